@@ -1,0 +1,383 @@
+"""The device: a comb-drive tuning-fork gyroscope's physical parameters (PHYSICS §1–§5, §8).
+
+Holds
+- `PARAMETERS`: every parameter's key, SI unit, one-line meaning and allowed range;
+- `Device`: the parameters of one gyro in SI, and their dependence on temperature, specific force
+  and rate (paper eqs. 13–22);
+- `load_device`: a shipped device by name (``default``, ``matched``) or a TOML file;
+- `DeviceError`: every problem with a device, naming the file, the parameter, the value and the fix.
+
+Frame (PHYSICS §1): X drive, Y input and output (sense rotation θ about Y), Z normal to the substrate.
+
+Device files are TOML. A dimensional parameter carries its unit in a text, ``proof_mass = "5 ng"``;
+only dimensionless ones (Q, mass mismatch) may be bare numbers. ``base = "default"`` starts from a
+shipped device and overrides only what the file lists.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from .units import UnitError, kelvin_to_celsius, parse_quantity
+
+class DeviceError(ValueError):
+    """A device that cannot be loaded or is not physical; the message names where and why."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One device parameter: SI unit (pint spelling), meaning, and allowed open/closed range."""
+
+    unit: str
+    description: str
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = True
+    optional_default: float | None = None
+
+    def check(self, value: float) -> str | None:
+        """Return why ``value`` is outside the range, or None."""
+        if not math.isfinite(value):
+            return "must be a finite number"
+        below = value <= self.low if self.low_open else value < self.low
+        if not (below or value > self.high):
+            return None
+        lower = f"{'>' if self.low_open else '>='} {self.low:g}"
+        if math.isinf(self.high):
+            return f"must be {lower}"
+        if math.isinf(self.low):
+            return f"must be <= {self.high:g}"
+        return f"must be {lower} and <= {self.high:g}"
+
+
+_P = Parameter
+PARAMETERS: dict[str, Parameter] = {
+    # Drive mode, paper eq. (1)
+    "proof_mass": _P("kg", "mass m of each of the two proof masses", 0.0),
+    "drive_frequency": _P("Hz", "drive-mode natural frequency f_x at the reference temperature", 0.0),
+    "drive_q": _P("1", "drive-mode quality factor Q_x = sqrt(m k_x)/D_x", 0.5),
+    "drive_amplitude": _P("m", "drive displacement amplitude X of each mass at the reference temperature", 0.0),
+    # Sense mode, paper eq. (2)
+    "lever_arm": _P("m", "distance l0 from each mass centroid to the Y (sense) axis", 0.0),
+    "sense_inertia": _P("kg*m**2", "sense-mode moment of inertia J_y about Y (2 m l0^2 plus the frame)", 0.0),
+    "sense_frequency": _P("Hz", "sense-mode natural frequency f_y at the reference temperature", 0.0),
+    "sense_q": _P("1", "sense-mode quality factor Q_y = sqrt(J_y k_y)/D_y", 0.5),
+    # Suspension and pick-off, paper eqs. (8), (20)-(21)
+    "suspension_stiffness_z": _P("N/m", "suspension stiffness k_z of the resonator along Z", 0.0),
+    "sense_gap": _P("m", "gap z0 between the masses and the sense electrodes at rest", 0.0),
+    "resonator_mass": _P("kg", "mass of the whole resonator (masses plus frame), m_resonant of eq. (21)", 0.0),
+    "pickoff_gain": _P("V/rad", "pick-off and amplifier gain k_c0*k_u from sense angle to voltage", 0.0),
+    # Imperfections, PHYSICS §3-§4
+    "com_offset_x": _P("m", "resonator centre-of-mass offset along X, Δx of eq. (5)"),
+    "com_offset_z": _P("m", "resonator centre-of-mass offset along Z, Δz of eq. (5)"),
+    "mass_mismatch": _P("1", "relative mass mismatch (m_R - m_L)/m of the two proof masses", -1.0, 1.0),
+    "demodulation_phase_error": _P("rad", "phase error φ_d of the sense demodulation reference", -math.pi / 2, math.pi / 2),
+    "demodulation_phase_drift": _P("rad/K", "temperature coefficient of φ_d"),
+    "quadrature_rate": _P("rad/s", "quadrature (cross-stiffness k_xy) torque expressed as an equivalent input rate"),
+    "anisodamping_rate": _P("rad/s", "anisodamping (cross-damping D_xy) torque expressed as an equivalent input rate"),
+    # Electronics
+    "sense_bandwidth": _P("Hz", "bandwidth of the low-pass filter after demodulation", 0.0),
+    "output_rate": _P("Hz", "output sample rate of the gyro", 0.0),
+    # Noise targets (PHYSICS §8): the Brownian part follows from the damping, electronics the rest
+    "angle_random_walk": _P("rad/s**0.5", "total angle random walk N", 0.0, low_open=False),
+    "bias_instability": _P("rad/s", "bias instability B (Allan minimum / 0.664)", 0.0, low_open=False),
+    "rate_random_walk": _P("rad/s**1.5", "rate random walk K", 0.0, low_open=False),
+    # Temperature, PHYSICS §5
+    "modulus_temperature_coefficient": _P("1/K", "α = (ΔE/E0)/ΔT of silicon's Young's modulus", -1e-3, 1e-3),
+    "expansion_coefficient": _P("1/K", "β = (ΔL/L0)/ΔT, thermal expansion of silicon", -1e-4, 1e-4),
+    "damping_temperature_coefficient": _P("1/K", "relative change of D_x and D_y per kelvin (0: vacuum package, as the paper)",
+                                          -1e-2, 1e-2, optional_default=0.0),
+    "reference_temperature": _P("K", "reference temperature T_ref, where ΔT = 0", 0.0),
+    "temperature_min": _P("K", "lowest operating temperature", 0.0),
+    "temperature_max": _P("K", "highest operating temperature", 0.0),
+}
+
+
+@dataclass(frozen=True)
+class Device:
+    """A tuning-fork gyro's parameters, all in SI (see `PARAMETERS` for units and meanings).
+
+    The methods give the temperature-, specific-force- and rate-dependent values of PHYSICS §5.
+    ``dT`` is always the temperature difference T - T_ref in K; arguments broadcast as numpy arrays.
+    """
+
+    name: str
+    proof_mass: float
+    drive_frequency: float
+    drive_q: float
+    drive_amplitude: float
+    lever_arm: float
+    sense_inertia: float
+    sense_frequency: float
+    sense_q: float
+    suspension_stiffness_z: float
+    sense_gap: float
+    resonator_mass: float
+    pickoff_gain: float
+    com_offset_x: float
+    com_offset_z: float
+    mass_mismatch: float
+    demodulation_phase_error: float
+    demodulation_phase_drift: float
+    quadrature_rate: float
+    anisodamping_rate: float
+    sense_bandwidth: float
+    output_rate: float
+    angle_random_walk: float
+    bias_instability: float
+    rate_random_walk: float
+    modulus_temperature_coefficient: float
+    expansion_coefficient: float
+    damping_temperature_coefficient: float
+    reference_temperature: float
+    temperature_min: float
+    temperature_max: float
+    description: str = ""
+    source: str = ""
+
+    # -- values at the reference temperature -------------------------------------------------
+    @property
+    def drive_omega0(self) -> float:
+        """Drive natural angular frequency ω_x0 = 2π f_x, rad/s."""
+        return 2.0 * math.pi * self.drive_frequency
+
+    @property
+    def sense_omega0(self) -> float:
+        """Sense natural angular frequency ω_y0 = 2π f_y, rad/s."""
+        return 2.0 * math.pi * self.sense_frequency
+
+    @property
+    def drive_stiffness0(self) -> float:
+        """k_x0 = m ω_x0², N/m."""
+        return self.proof_mass * self.drive_omega0**2
+
+    @property
+    def sense_stiffness0(self) -> float:
+        """k_θ0 = J_y ω_y0², N·m/rad."""
+        return self.sense_inertia * self.sense_omega0**2
+
+    @property
+    def drive_damping0(self) -> float:
+        """D_x = sqrt(m k_x0)/Q_x, N·s/m."""
+        return math.sqrt(self.proof_mass * self.drive_stiffness0) / self.drive_q
+
+    @property
+    def sense_damping0(self) -> float:
+        """D_y = sqrt(J_y k_θ0)/Q_y, N·m·s/rad."""
+        return math.sqrt(self.sense_inertia * self.sense_stiffness0) / self.sense_q
+
+    @property
+    def drive_force(self) -> float:
+        """F0 = X k_x0/Q_x, N: the force amplitude that gives X at resonance at T_ref (eq. 1)."""
+        return self.drive_amplitude * self.drive_stiffness0 / self.drive_q
+
+    @property
+    def mass_difference(self) -> float:
+        """δm = m_R - m_L, kg."""
+        return self.mass_mismatch * self.proof_mass
+
+    @property
+    def lambda_fz(self) -> float:
+        """λ_fz = 3 m_resonant/(z0 k_z), 1/(m/s²): relative pick-off gain change per f_z (eq. 21)."""
+        return 3.0 * self.resonator_mass / (self.sense_gap * self.suspension_stiffness_z)
+
+    @property
+    def mode_split(self) -> float:
+        """f_y - f_x at T_ref, Hz."""
+        return self.sense_frequency - self.drive_frequency
+
+    # -- PHYSICS §5: temperature, specific force and rate ------------------------------------
+    def temperature_factors(self, dT):
+        """(1 + α ΔT, 1 + β ΔT), the modulus and expansion factors of eqs. (13)-(19)."""
+        return 1.0 + self.modulus_temperature_coefficient * dT, 1.0 + self.expansion_coefficient * dT
+
+    def drive_stiffness(self, dT):
+        """k_x = k_x0 (1 + αΔT)(1 + βΔT), N/m (eq. 14)."""
+        a, b = self.temperature_factors(dT)
+        return self.drive_stiffness0 * a * b
+
+    def sense_stiffness(self, dT):
+        """k_θ = k_θ0 (1 + αΔT)(1 + βΔT)³, N·m/rad (eq. 17)."""
+        a, b = self.temperature_factors(dT)
+        return self.sense_stiffness0 * a * b**3
+
+    def lambda_rate(self, dT):
+        """λ_ω: sense inertia added per Ω², kg·m²·s² (eq. 22, corrected; see docs/physics.md).
+
+        Each mass moves out by Δx = m l0 Ω²/k_x under the centrifugal force, so J = 2 m (l0 + Δx)²
+        grows by 4 m l0 Δx = 4 m² l0² Ω²/k_x. The paper's λ_ω1 equals this when its Σ runs over
+        both masses; with Σ over one half, as in its eq. (18), it is half of it.
+        """
+        return 4.0 * self.proof_mass**2 * self.lever_arm**2 / self.drive_stiffness(dT)
+
+    def sense_inertia_at(self, dT, rate=0.0):
+        """J_θ = (J_θ0 + λ_ω Ω²)(1 + βΔT)², kg·m² (eqs. 19, 22). ``rate`` Ω in rad/s."""
+        _, b = self.temperature_factors(dT)
+        return (self.sense_inertia + self.lambda_rate(dT) * rate**2) * b**2
+
+    def drive_damping(self, dT):
+        """D_x at ΔT, N·s/m (constant by default, as the paper: vacuum package)."""
+        return self.drive_damping0 * (1.0 + self.damping_temperature_coefficient * dT)
+
+    def sense_damping(self, dT):
+        """D_y at ΔT, N·m·s/rad (constant by default, as the paper)."""
+        return self.sense_damping0 * (1.0 + self.damping_temperature_coefficient * dT)
+
+    def pickoff_gain_at(self, dT, fz=0.0):
+        """k_c k_u = k_c0 k_u (1 + βΔT)(1 + λ_fz f_z), V/rad (eq. 21). ``fz`` in m/s²."""
+        _, b = self.temperature_factors(dT)
+        return self.pickoff_gain * b * (1.0 + self.lambda_fz * fz)
+
+    def lever_arm_at(self, dT, expands: bool = False):
+        """l0 in the Coriolis prefactor: fixed (the paper's default) or expanding as (1 + βΔT)."""
+        if not expands:
+            return self.lever_arm + 0.0 * dT
+        return self.lever_arm * self.temperature_factors(dT)[1]
+
+    def delta_t(self, temperature_k):
+        """ΔT = T - T_ref, K."""
+        return temperature_k - self.reference_temperature
+
+    # -- files and display -------------------------------------------------------------------
+    def parameters_si(self) -> dict[str, float]:
+        """All parameters as {key: SI value}."""
+        return {key: getattr(self, key) for key in PARAMETERS}
+
+    def to_json_dict(self) -> dict:
+        """``{"name": …, "parameters": {KEY: {"value", "unit", "description"}}}``, SI units."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "parameters": {
+                key: {"value": getattr(self, key), "unit": spec.unit.replace("**", "^"),
+                      "description": spec.description}
+                for key, spec in PARAMETERS.items()
+            },
+        }
+
+    def replace(self, **changes) -> "Device":
+        """A copy with some parameters changed (SI values), validated again."""
+        device = dataclasses.replace(self, **changes)
+        validate(device, where=f"device '{self.name}'")
+        return device
+
+
+def validate(device: Device, where: str) -> None:
+    """Check each parameter's range and the relations between them; raise `DeviceError`."""
+    for key, spec in PARAMETERS.items():
+        value = getattr(device, key)
+        problem = spec.check(value)
+        if problem:
+            raise DeviceError(f"{where}: parameter '{key}' = {value:g} {spec.unit}: {problem} ({spec.description})")
+    minimum_inertia = 2.0 * device.proof_mass * device.lever_arm**2
+    if device.sense_inertia < minimum_inertia * (1 - 1e-12):
+        raise DeviceError(
+            f"{where}: parameter 'sense_inertia' = {device.sense_inertia:g} kg*m^2 is less than the two proof "
+            f"masses alone give (2 m l0^2 = {minimum_inertia:g} kg*m^2); raise it or check proof_mass and lever_arm")
+    if device.resonator_mass < 2.0 * device.proof_mass:
+        raise DeviceError(
+            f"{where}: parameter 'resonator_mass' = {device.resonator_mass:g} kg is less than the two proof masses "
+            f"(2 m = {2 * device.proof_mass:g} kg); it must include both masses and the frame")
+    if not device.temperature_min <= device.reference_temperature <= device.temperature_max:
+        raise DeviceError(
+            f"{where}: 'reference_temperature' = {kelvin_to_celsius(device.reference_temperature):g} °C must lie in the "
+            f"operating range [{kelvin_to_celsius(device.temperature_min):g}, {kelvin_to_celsius(device.temperature_max):g}] °C")
+    if device.sense_bandwidth >= device.output_rate / 2.0:
+        raise DeviceError(
+            f"{where}: 'sense_bandwidth' = {device.sense_bandwidth:g} Hz must be below half the output rate "
+            f"({device.output_rate / 2:g} Hz)")
+    if device.drive_amplitude >= device.lever_arm:
+        raise DeviceError(
+            f"{where}: 'drive_amplitude' = {device.drive_amplitude:g} m must be smaller than 'lever_arm' = {device.lever_arm:g} m")
+
+
+def shipped_devices() -> list[str]:
+    """Names of the devices shipped with tfgyro."""
+    folder = resources.files("tfgyro") / "devices"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def _read_toml(text: str, where: str) -> dict:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise DeviceError(f"{where}: not valid TOML ({exc})") from None
+
+
+def _shipped_text(name: str) -> str:
+    return (resources.files("tfgyro") / "devices" / f"{name}.toml").read_text(encoding="utf-8")
+
+
+def _raw_parameters(text: str, where: str, depth: int = 0) -> tuple[dict, dict]:
+    """(top-level table, parameter table) of a device file, with ``base`` resolved."""
+    data = _read_toml(text, where)
+    allowed_top = {"name", "description", "base", "parameters"}
+    for key in data:
+        if key not in allowed_top:
+            raise DeviceError(f"{where}: unknown top-level key '{key}'; allowed: {', '.join(sorted(allowed_top))}")
+    params = data.get("parameters", {})
+    if not isinstance(params, dict):
+        raise DeviceError(f"{where}: 'parameters' must be a table ([parameters])")
+    base = data.get("base")
+    if base is None:
+        return data, dict(params)
+    if depth > 4:
+        raise DeviceError(f"{where}: 'base' chain is too deep (a device may not be its own base)")
+    if base not in shipped_devices():
+        raise DeviceError(f"{where}: base device '{base}' is not shipped; choose one of {', '.join(shipped_devices())}")
+    _, merged = _raw_parameters(_shipped_text(base), f"shipped device '{base}'", depth + 1)
+    merged.update(params)
+    return data, merged
+
+
+def device_from_toml(text: str, where: str, default_name: str) -> Device:
+    """Build and validate a `Device` from the text of a device TOML file."""
+    data, params = _raw_parameters(text, where)
+    values = {}
+    for key, raw in params.items():
+        if key not in PARAMETERS:
+            near = difflib.get_close_matches(key, PARAMETERS, n=1)
+            hint = f"; did you mean '{near[0]}'?" if near else ""
+            raise DeviceError(f"{where}: unknown parameter '{key}'{hint}")
+        spec = PARAMETERS[key]
+        try:
+            values[key] = parse_quantity(raw, spec.unit)
+        except UnitError as exc:
+            raise DeviceError(f"{where}: parameter '{key}': {exc}") from None
+    for key, spec in PARAMETERS.items():
+        if key not in values:
+            if spec.optional_default is None:
+                raise DeviceError(f"{where}: missing parameter '{key}' ({spec.description}, in {spec.unit})")
+            values[key] = spec.optional_default
+    name = data.get("name", default_name)
+    device = Device(name=str(name), description=str(data.get("description", "")), source=where, **values)
+    validate(device, where)
+    return device
+
+
+def load_device(name_or_path: str | Path = "default") -> Device:
+    """A shipped device by name, or a device TOML file by path.
+
+    Raises `DeviceError` for an unknown name, an unreadable file, or a device that fails validation.
+    """
+    text_name = str(name_or_path)
+    path = Path(text_name)
+    if text_name in shipped_devices() and not path.is_file():
+        return device_from_toml(_shipped_text(text_name), f"shipped device '{text_name}'", text_name)
+    if path.suffix == ".toml" or path.exists() or "/" in text_name:
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise DeviceError(f"{path}: no such device file") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise DeviceError(f"{path}: cannot read the device file ({exc})") from None
+        return device_from_toml(text, str(path), path.stem)
+    raise DeviceError(f"unknown device '{text_name}'; shipped devices: {', '.join(shipped_devices())}, "
+                      f"or give the path of a .toml file")
+

@@ -1,0 +1,418 @@
+"""Analytic model of the comb-drive tuning-fork gyro (PHYSICS §2–§6; paper eqs. 1–23).
+
+Holds
+- the drive response for the three drive electronics (`drive_state`: open loop at fixed ω, PLL,
+  PLL with amplitude control), paper eq. (1);
+- the sense response, general mode-split (`sense_compliance`) and the matched-mode forms of eqs.
+  (3)-(4), corrected, beside the paper's printed (4) and (23) (`sensitivity_eq4_paper`,
+  `sensitivity_eq23_paper`);
+- the disturbance torques of eqs. (5), (8), (9);
+- `output_rate`: the steady-state demodulated output of the gyro, in rate units after the nominal
+  scale factor, for any rate, temperature and specific force;
+- `predict`: the error-model coefficients of PHYSICS §6 as local derivatives of `output_rate`, and
+  the paper's eq. (12)/(23) values beside them.
+
+Phasors. Every quantity at the drive frequency ω is a complex amplitude against the drive
+displacement x(t) = Re(X e^{iωt}), X > 0 (the demodulation reference is derived from the drive
+pick-off in every drive mode). Velocity phase is +i. The sense angle θ has the paper's sign: a
+positive rate gives a positive Coriolis torque M_G = 4 m l0 Ω ẋ (PHYSICS §1).
+
+How a torque reaches the output (PHYSICS §4, settled here; the simulator checks it):
+- torques at ω (Coriolis, quadrature k_xy x, anisodamping D_xy ẋ, and the drive-modulated lever
+  arm of the mass mismatch, −δm f_z x) pass the sense mode's compliance H(ω) and demodulation;
+- the quasi-static torque M_d of eq. (9) only tilts the damped sense mode by θ_s = M_d/k_θ. It
+  reaches the output because the pick-off reads the gap under each mass at its instantaneous
+  lever arm l0 + x(t) (k_c ∝ l0, eq. 20): the tilt appears at ω with amplitude θ_s X/l0, in
+  displacement phase. That is in phase with the Coriolis signal for matched modes and in
+  quadrature (seen only through φ_d) for split modes;
+- demodulation with reference phase arg(i H_ref) + φ_d(T), low-pass, division by S0.
+
+All inputs SI: rate Ω in rad/s, dT = T − T_ref in K, specific force in m/s². Arguments broadcast.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .device import Device
+from .errormodel import TERMS
+from .units import G, from_si, kelvin_to_celsius
+
+BOLTZMANN = 1.380649e-23
+"""Boltzmann constant, J/K."""
+
+DRIVE_MODES = ("open-loop", "pll", "pll-agc")
+"""Drive electronics: open loop at the fixed frequency ω_x0 and force F0; phase-locked loop at the
+drive resonance with fixed F0; PLL with automatic gain control holding X constant."""
+
+
+def _check_drive(drive: str) -> None:
+    if drive not in DRIVE_MODES:
+        raise ValueError(f"unknown drive mode '{drive}'; choose one of {', '.join(DRIVE_MODES)}")
+
+
+# --- drive mode, eq. (1) ------------------------------------------------------------------------
+def drive_state(device: Device, dT=0.0, drive: str = "pll"):
+    """Drive frequency ω (rad/s) and displacement amplitude X (m) at ΔT, paper eq. (1).
+
+    open-loop: ω = ω_x0 fixed, X = F0/|k_x − m ω² + i D_x ω| (leaves resonance as k_x drifts);
+    pll:       ω = sqrt(k_x/m) tracks resonance, X = F0 Q_x/k_x = F0/(D_x ω);
+    pll-agc:   ω tracks resonance, X = X0 held by the amplitude loop.
+    """
+    _check_drive(drive)
+    dT = np.asarray(dT, dtype=float)
+    k = device.drive_stiffness(dT)
+    damping = device.drive_damping(dT)
+    m = device.proof_mass
+    if drive == "open-loop":
+        omega = np.full_like(dT, device.drive_omega0)
+        amplitude = device.drive_force / np.abs(k - m * omega**2 + 1j * damping * omega)
+    else:
+        omega = np.sqrt(k / m)
+        if drive == "pll":
+            amplitude = device.drive_force / (damping * omega)
+        else:
+            amplitude = np.full_like(dT, device.drive_amplitude)
+    return omega, amplitude
+
+
+# --- sense mode, eqs. (2)-(4) --------------------------------------------------------------------
+def sense_compliance(device: Device, omega, dT=0.0, rate=0.0):
+    """H(ω) = 1/(k_θ − J_θ ω² + i D_y ω), rad/(N·m): sense response to a torque at ω (eq. 2).
+
+    General mode-split form; at ω = ω_y it is −i Q_y/k_θ, the matched case of eq. (3). J_θ and k_θ
+    follow temperature (eqs. 17, 19) and J_θ the rate (eq. 22).
+    """
+    k = device.sense_stiffness(dT)
+    inertia = device.sense_inertia_at(dT, rate)
+    return 1.0 / (k - inertia * omega**2 + 1j * device.sense_damping(dT) * omega)
+
+
+def coriolis_gain(device: Device, omega, amplitude, dT=0.0, lever_arm_expands: bool = False):
+    """G_c = 4 m l0 ω X, N·m per rad/s: Coriolis torque amplitude per unit rate (PHYSICS §1)."""
+    return 4.0 * device.proof_mass * device.lever_arm_at(dT, lever_arm_expands) * omega * amplitude
+
+
+def mechanical_sensitivity(device: Device, dT=0.0, rate=0.0, drive: str = "pll",
+                           lever_arm_expands: bool = False):
+    """Sense-angle amplitude per unit input rate, G_c |H(ω)|, rad per rad/s (eq. 3, general)."""
+    omega, amplitude = drive_state(device, dT, drive)
+    return (coriolis_gain(device, omega, amplitude, dT, lever_arm_expands)
+            * np.abs(sense_compliance(device, omega, dT, rate)))
+
+
+def sensitivity(device: Device, dT=0.0, fz=0.0, rate=0.0, drive: str = "pll", lever_arm_expands: bool = False):
+    """Open-loop sensitivity S = Δu/Ω = k_c k_u G_c |H(ω)|, V per rad/s (eq. 4, general form)."""
+    return device.pickoff_gain_at(dT, fz) * mechanical_sensitivity(device, dT, rate, drive, lever_arm_expands)
+
+
+def sensitivity_eq4(device: Device) -> float:
+    """Matched-mode open-loop sensitivity at T_ref, eq. (4) corrected, V per rad/s.
+
+    S = 4 m^(3/2) ω l0 F0 sqrt(J_y) k_c k_u / (D_x D_y sqrt(k_x k_y)), with ω = ω_x, which is
+    4 m ω l0 F0 Q_x Q_y k_c k_u/(k_x k_y) (eq. 3 times k_c k_u) when ω = ω_x = ω_y.
+    """
+    d = device
+    return (4.0 * d.proof_mass**1.5 * d.drive_omega0 * d.lever_arm * d.drive_force * math.sqrt(d.sense_inertia)
+            * d.pickoff_gain / (d.drive_damping0 * d.sense_damping0 * math.sqrt(d.drive_stiffness0 * d.sense_stiffness0)))
+
+
+def sensitivity_eq4_paper(device: Device) -> float:
+    """Eq. (4) as the paper prints it (dimensionally inconsistent; for reproducing the paper only).
+
+    S = 4 m ω l0 F0 sqrt(m J_y k_c k_u) / sqrt(k_x k_y D_x D_y), SI numbers in, a number out.
+    """
+    d = device
+    return (4.0 * d.proof_mass * d.drive_omega0 * d.lever_arm * d.drive_force
+            * math.sqrt(d.proof_mass * d.sense_inertia * d.pickoff_gain)
+            / math.sqrt(d.drive_stiffness0 * d.sense_stiffness0 * d.drive_damping0 * d.sense_damping0))
+
+
+def lambda_rate_paper(device: Device, dT=0.0):
+    """λ_ω1 of eq. (22) as printed, with Σ m_i|x_i0| = m l0 (one half, as in eq. 18), kg·m²·s²."""
+    return 2.0 * device.proof_mass * device.lever_arm * device.proof_mass * device.lever_arm / device.drive_stiffness(dT)
+
+
+def sensitivity_eq23_paper(device: Device, dT=0.0, fz=0.0, rate=0.0):
+    """Eq. (23) as the paper prints it (for reproducing the paper; see docs/physics.md).
+
+    S = 4 m ω l0 F0 sqrt(m (J_θ0 + λ_ω1 Ω²) k_c0 k_u (1 + βΔT)(1 + λ_fz f_z))
+        / sqrt(k_x0 k_θ0 D_x D_y (1 + αΔT)),  with ω and F0 fixed by the drive signal.
+    """
+    d = device
+    a, b = d.temperature_factors(dT)
+    inertia = d.sense_inertia + lambda_rate_paper(d, dT) * rate**2
+    return (4.0 * d.proof_mass * d.drive_omega0 * d.lever_arm * d.drive_force
+            * np.sqrt(d.proof_mass * inertia * d.pickoff_gain * b * (1.0 + d.lambda_fz * fz))
+            / np.sqrt(d.drive_stiffness0 * d.sense_stiffness0 * d.drive_damping0 * d.sense_damping0 * a))
+
+
+# --- disturbance torques, eqs. (5)-(9) -----------------------------------------------------------
+def torque_mass_imbalance(device: Device, fx, fz):
+    """M_dy1 = 2m f_x Δz − 2m f_z Δx, N·m (eq. 5): the resonator's centre-of-mass offset."""
+    return 2.0 * device.proof_mass * (fx * device.com_offset_z - fz * device.com_offset_x)
+
+
+def torque_anisoelastic(device: Device, fx, fz, dT=0.0):
+    """M_dy2 = 4 m² f_x f_z (1/k_z − 1/k_x), N·m (eq. 8): deflections 2m f/k with k_x ≠ k_z."""
+    m = device.proof_mass
+    return 4.0 * m**2 * fx * fz * (1.0 / device.suspension_stiffness_z - 1.0 / device.drive_stiffness(dT))
+
+
+def disturbance_torque(device: Device, fx, fz, dT=0.0):
+    """M_d = M_dy1 + M_dy2, N·m (eq. 9): the quasi-static specific-force torque on the sense mode."""
+    return torque_mass_imbalance(device, fx, fz) + torque_anisoelastic(device, fx, fz, dT)
+
+
+def quadrature_stiffness(device: Device, dT=0.0):
+    """k_xy, N·m per m of drive displacement: gives `quadrature_rate` at T_ref; a stiffness, so
+    it follows (1 + αΔT)(1 + βΔT) like k_x (eq. 14)."""
+    a, b = device.temperature_factors(dT)
+    gain0 = 4.0 * device.proof_mass * device.lever_arm * device.drive_omega0
+    return gain0 * device.quadrature_rate * a * b
+
+
+def anisodamping(device: Device, dT=0.0):
+    """D_xy, N·m per m/s of drive velocity: gives `anisodamping_rate` at T_ref (4 m l0 Ω_D)."""
+    return (4.0 * device.proof_mass * device.lever_arm * device.anisodamping_rate
+            * (1.0 + device.damping_temperature_coefficient * dT))
+
+
+def demodulation_phase_error(device: Device, dT=0.0):
+    """φ_d(T) = φ_d0 + (dφ_d/dT) ΔT, rad."""
+    return device.demodulation_phase_error + device.demodulation_phase_drift * dT
+
+
+# --- the steady-state output ---------------------------------------------------------------------
+@dataclass
+class SensePhasors:
+    """Pick-off voltage phasors at ω by source (V), and what the demodulator needs."""
+
+    coriolis: np.ndarray
+    quadrature: np.ndarray
+    anisodamping: np.ndarray
+    mass_mismatch: np.ndarray
+    static_tilt: np.ndarray
+    reference_phase: np.ndarray
+
+    @property
+    def total(self):
+        return self.coriolis + self.quadrature + self.anisodamping + self.mass_mismatch + self.static_tilt
+
+
+def sense_phasors(device: Device, rate, dT=0.0, fx=0.0, fz=0.0, drive: str = "pll",
+                  lever_arm_expands: bool = False) -> SensePhasors:
+    """Pick-off voltage phasor of each torque source at the drive frequency (PHYSICS §4)."""
+    rate, dT, fx, fz = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (rate, dT, fx, fz)))
+    omega, amplitude = drive_state(device, dT, drive)
+    compliance = sense_compliance(device, omega, dT, rate)
+    gain = device.pickoff_gain_at(dT, fz)
+    coriolis_torque = 1j * coriolis_gain(device, omega, amplitude, dT, lever_arm_expands) * rate
+    quadrature_torque = quadrature_stiffness(device, dT) * amplitude
+    anisodamping_torque = 1j * omega * anisodamping(device, dT) * amplitude
+    # f_z on masses at ±(l0 + x(t)) with m_R − m_L = δm: the part at ω is −δm f_z x(t).
+    mismatch_torque = -device.mass_difference * fz * amplitude
+    tilt = disturbance_torque(device, fx, fz, dT) / device.sense_stiffness(dT)
+    pickoff_lever = device.lever_arm * device.temperature_factors(dT)[1]
+    reference = _coriolis_phase(device) + demodulation_phase_error(device, dT)
+    return SensePhasors(
+        coriolis=gain * compliance * coriolis_torque,
+        quadrature=gain * compliance * quadrature_torque,
+        anisodamping=gain * compliance * anisodamping_torque,
+        mass_mismatch=gain * compliance * mismatch_torque,
+        static_tilt=gain * tilt * amplitude / pickoff_lever,
+        reference_phase=reference,
+    )
+
+
+def _coriolis_phase(device: Device) -> float:
+    """Phase of the Coriolis signal at T_ref, Ω → 0: where the electronics put the reference."""
+    return float(np.angle(1j * sense_compliance(device, device.drive_omega0)))
+
+
+def demodulate(phasor, reference_phase):
+    """Synchronous demodulation and low-pass: the in-phase amplitude Re(P e^{−iψ}), V."""
+    return np.real(phasor * np.exp(-1j * reference_phase))
+
+
+def nominal_scale_factor(device: Device) -> float:
+    """S0, V per rad/s: the demodulated output per unit rate at T_ref, f = 0, Ω → 0."""
+    omega, amplitude = device.drive_omega0, device.drive_amplitude
+    coriolis = (device.pickoff_gain * sense_compliance(device, omega) * 1j
+                * coriolis_gain(device, omega, amplitude))
+    return float(demodulate(coriolis, _coriolis_phase(device) + device.demodulation_phase_error))
+
+
+def output_rate(device: Device, rate, dT=0.0, fx=0.0, fz=0.0, drive: str = "pll",
+                lever_arm_expands: bool = False):
+    """Steady-state gyro output in rate units, rad/s: demodulated pick-off divided by S0.
+
+    The deterministic part of Ω_out = Ω·K + B of PHYSICS §6, from the device's physics.
+    """
+    p = sense_phasors(device, rate, dT, fx, fz, drive, lever_arm_expands)
+    return demodulate(p.total, p.reference_phase) / nominal_scale_factor(device)
+
+
+def paper_bias_eq12(device: Device, fx, fz, dT=0.0, drive: str = "pll"):
+    """Additive error of eq. (12), read dimensionally consistently, rad/s.
+
+    The paper's step response M_d(1 − cos ωt)/k_θ (eq. 10, undamped) has a cos ωt term of amplitude
+    M_d/k_θ that it demodulates like the signal: Ω_error = −M_d/(k_θ G_c |H|); for matched modes
+    −M_d/(Q_y G_c). The simulator shows where this holds (docs/physics.md).
+    """
+    omega, amplitude = drive_state(device, dT, drive)
+    gain = coriolis_gain(device, omega, amplitude, dT) * np.abs(sense_compliance(device, omega, dT))
+    return -disturbance_torque(device, fx, fz, dT) / (device.sense_stiffness(dT) * gain)
+
+
+def brownian_arw(device: Device, temperature_k: float, drive: str = "pll") -> float:
+    """Angle random walk from the sense mode's thermomechanical noise, rad/√s.
+
+    Torque noise of one-sided PSD 4 k_B T D_y near ω, demodulated against G_c: the rate noise has
+    one-sided PSD 2·4 k_B T D_y/G_c², so N = sqrt(4 k_B T D_y)/G_c (σ_A²(τ) = N²/τ).
+    """
+    dT = device.delta_t(temperature_k)
+    omega, amplitude = drive_state(device, dT, drive)
+    torque_psd = 4.0 * BOLTZMANN * temperature_k * device.sense_damping(dT)
+    return float(math.sqrt(torque_psd) / coriolis_gain(device, omega, amplitude, dT))
+
+
+# --- predicted coefficients ----------------------------------------------------------------------
+@dataclass
+class Prediction:
+    """Predicted error-model coefficients of one device at one operating point.
+
+    ``coefficients`` and ``paper`` are {name: SI value}; `field_units` converts to the field's units.
+    """
+
+    device: str
+    drive: str
+    temperature_c: float
+    fx_g: float
+    fz_g: float
+    rate_dps: float
+    drive_frequency_hz: float
+    sense_frequency_hz: float
+    drive_amplitude_m: float
+    mechanical_sensitivity: float
+    sensitivity_v_per_rad_s: float
+    coefficients: dict = field(default_factory=dict)
+    paper: dict = field(default_factory=dict)
+    arw_brownian: float = 0.0
+
+    def to_json_dict(self) -> dict:
+        def fmt(values):
+            return {name: {"value": from_si(v, TERMS[name].unit), "unit": TERMS[name].unit} for name, v in values.items()}
+
+        out = {
+            "device": self.device,
+            "drive": self.drive,
+            "conditions": {"temperature_c": self.temperature_c, "fx_g": self.fx_g, "fz_g": self.fz_g,
+                           "rate_dps": self.rate_dps},
+            "drive_frequency_hz": self.drive_frequency_hz,
+            "sense_frequency_hz": self.sense_frequency_hz,
+            "mode_split_hz": self.sense_frequency_hz - self.drive_frequency_hz,
+            "drive_amplitude_m": self.drive_amplitude_m,
+            "mechanical_sensitivity": self.mechanical_sensitivity,
+            "mechanical_sensitivity_unit": "rad/(rad/s)",
+            "scale_factor": {"value": from_si(self.sensitivity_v_per_rad_s, "mV/(deg/s)"), "unit": "mV/(deg/s)"},
+            "coefficients": fmt(self.coefficients),
+            "paper": fmt(self.paper),
+            "noise": {"angle_random_walk_brownian": {"value": from_si(self.arw_brownian, "deg/sqrt(h)"),
+                                                     "unit": "deg/sqrt(h)"}},
+        }
+        for name, entry in out["coefficients"].items():
+            entry["ieee1431"] = TERMS[name].ieee1431
+        return out
+
+
+# Finite-difference steps (SI), where truncation (∝ step²) and rounding (∝ 1e-16/step) errors
+# both stay below 1e-5 of each coefficient. Specific force and rate enter smoothly; temperature
+# does too with a PLL, but an open-loop drive leaves its resonance within 1/(Q |α + β|) kelvin
+# (0.35 K for the default device), so the temperature steps scale with that.
+_STEP_F = G
+_STEP_RATE = math.radians(10.0)
+
+
+def _temperature_steps(device: Device, drive: str) -> tuple[float, float]:
+    """(first-derivative step, second-derivative step) in K."""
+    drift = abs(device.modulus_temperature_coefficient + device.expansion_coefficient) + 1e-12
+    q = max(device.drive_q, device.sense_q) if drive == "open-loop" else 1.0
+    scale = 1.0 / (q * drift)
+    return min(1.0, 3e-3 * scale), min(10.0, 3e-2 * scale)
+
+
+def predict(device: Device, drive: str = "pll", temperature_k: float | None = None, fx: float = 0.0,
+            fz: float = 0.0, rate: float = 0.0, lever_arm_expands: bool = False) -> Prediction:
+    """Predict the error-model coefficients (PHYSICS §6) at an operating point.
+
+    Each coefficient is the local derivative of `output_rate` at (T, f_x, f_z, Ω): e.g. sf_temp =
+    ∂K/∂T, bias_fxfz = ∂²B/∂f_x∂f_z, sf_rate2 = ∂K/∂(Ω²). ``paper`` holds the same coefficients as
+    the paper's eq. (12) (biases) and eq. (23) as printed (scale factor) give them.
+    """
+    _check_drive(drive)
+    t_k = device.reference_temperature if temperature_k is None else float(temperature_k)
+    dT = device.delta_t(t_k)
+
+    def out(rate_, dT_=dT, fx_=fx, fz_=fz):
+        return output_rate(device, rate_, dT_, fx_, fz_, drive, lever_arm_expands)
+
+    def bias(dT_=dT, fx_=fx, fz_=fz):
+        return float(out(0.0, dT_, fx_, fz_))
+
+    rate_probe = max(abs(rate), _STEP_RATE)
+
+    def scale(dT_=dT, fx_=fx, fz_=fz, at=rate_probe):
+        return float((out(at, dT_, fx_, fz_) - out(-at, dT_, fx_, fz_)) / (2.0 * at))
+
+    hT, hT2 = _temperature_steps(device, drive)
+    hF, hR = _STEP_F, _STEP_RATE
+    k0 = scale()
+    c = {
+        "bias": bias(),
+        "bias_temp": (bias(dT + hT) - bias(dT - hT)) / (2 * hT),
+        "bias_temp2": (bias(dT + hT2) - 2 * bias() + bias(dT - hT2)) / (2 * hT2**2),
+        "bias_fx": (bias(fx_=fx + hF) - bias(fx_=fx - hF)) / (2 * hF),
+        "bias_fz": (bias(fz_=fz + hF) - bias(fz_=fz - hF)) / (2 * hF),
+        "bias_fxfz": (bias(fx_=fx + hF, fz_=fz + hF) - bias(fx_=fx + hF, fz_=fz - hF)
+                      - bias(fx_=fx - hF, fz_=fz + hF) + bias(fx_=fx - hF, fz_=fz - hF)) / (4 * hF**2),
+        "sf_error": k0 - 1.0,
+        "sf_temp": (scale(dT + hT) - scale(dT - hT)) / (2 * hT),
+        "sf_temp2": (scale(dT + hT2) - 2 * k0 + scale(dT - hT2)) / (2 * hT2**2),
+        "sf_fz": (scale(fz_=fz + hF) - scale(fz_=fz - hF)) / (2 * hF),
+        "sf_rate2": (scale(at=rate_probe + hR) - k0) / ((rate_probe + hR) ** 2 - rate_probe**2),
+    }
+
+    s0 = float(sensitivity_eq23_paper(device))
+
+    def s23(dT_=dT, fz_=fz, rate_=rate):
+        return float(sensitivity_eq23_paper(device, dT_, fz_, rate_)) / s0
+
+    def b12(fx_=fx, fz_=fz):
+        return float(paper_bias_eq12(device, fx_, fz_, dT, drive))
+
+    paper = {
+        "bias_fx": (b12(fx_=fx + hF) - b12(fx_=fx - hF)) / (2 * hF),
+        "bias_fz": (b12(fz_=fz + hF) - b12(fz_=fz - hF)) / (2 * hF),
+        "bias_fxfz": (b12(fx + hF, fz + hF) - b12(fx + hF, fz - hF) - b12(fx - hF, fz + hF)
+                      + b12(fx - hF, fz - hF)) / (4 * hF**2),
+        "sf_temp": (s23(dT + hT) - s23(dT - hT)) / (2 * hT),
+        "sf_fz": (s23(fz_=fz + hF) - s23(fz_=fz - hF)) / (2 * hF),
+        "sf_rate2": (s23(rate_=rate_probe + hR) - s23(rate_=rate_probe)) / ((rate_probe + hR) ** 2 - rate_probe**2),
+    }
+
+    omega, amplitude = drive_state(device, dT, drive)
+    sense_omega = np.sqrt(device.sense_stiffness(dT) / device.sense_inertia_at(dT, rate))
+    return Prediction(
+        device=device.name, drive=drive, temperature_c=kelvin_to_celsius(t_k), fx_g=fx / G, fz_g=fz / G,
+        rate_dps=math.degrees(rate),
+        drive_frequency_hz=float(omega) / (2 * math.pi),
+        sense_frequency_hz=float(sense_omega) / (2 * math.pi),
+        drive_amplitude_m=float(amplitude),
+        mechanical_sensitivity=float(mechanical_sensitivity(device, dT, rate, drive, lever_arm_expands)),
+        sensitivity_v_per_rad_s=float(sensitivity(device, dT, fz, rate, drive, lever_arm_expands)),
+        coefficients=c, paper=paper, arw_brownian=brownian_arw(device, t_k, drive),
+    )

@@ -1,0 +1,167 @@
+"""Units at the edges of tfgyro.
+
+Inside the library every number is SI (kg, m, s, rad, K, N·m). At the edges (device files, the
+command line, reports) numbers speak the field's units: deg/s and deg/h for rates and biases, g for
+specific force, °C for temperature, ppm for scale-factor terms, deg/√h for angle random walk.
+
+This module holds:
+- `G`: standard gravity, 9.80665 m/s² (the "g" of every g-unit here);
+- `FIELD_UNITS`: the factor that turns one field unit into SI, for the units the error model uses;
+- `to_si` / `from_si`: conversions with those factors;
+- `parse_quantity`: text such as ``"15 kHz"`` or ``"-60 ppm/degC"`` to an SI float, checked
+  against the expected SI unit (pint does the parsing).
+
+A temperature *coefficient* such as ``ppm/degC`` is per temperature difference; pint would read
+``degC`` there as an absolute temperature (and divide by 298.15 K), so ``parse_quantity`` reads
+``degC`` as ``delta_degC`` everywhere except in a quantity that is itself a temperature.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from functools import lru_cache
+
+G = 9.80665
+"""Standard gravity, m/s². One g of specific force."""
+
+DEG = math.pi / 180.0
+HOUR = 3600.0
+PPM = 1e-6
+
+FIELD_UNITS: dict[str, float] = {
+    "1": 1.0,
+    "rad/s": 1.0,
+    "deg/s": DEG,
+    "deg/h": DEG / HOUR,
+    "deg/h/degC": DEG / HOUR,
+    "deg/h/degC^2": DEG / HOUR,
+    "deg/h/(degC/min)": (DEG / HOUR) / (1.0 / 60.0),
+    "deg/h/g": DEG / HOUR / G,
+    "deg/h/g^2": DEG / HOUR / G**2,
+    "ppm": PPM,
+    "ppm/degC": PPM,
+    "ppm/degC^2": PPM,
+    "ppm/g": PPM / G,
+    "ppm/(deg/s)^2": PPM / DEG**2,
+    "ppm/(deg/s)": PPM / DEG,
+    "g": G,
+    "degC": 1.0,
+    "deg/sqrt(h)": DEG / math.sqrt(HOUR),
+    "deg/h/sqrt(h)": DEG / HOUR / math.sqrt(HOUR),
+    "deg/h/h": DEG / HOUR / HOUR,
+    "V/(rad/s)": 1.0,
+    "mV/(deg/s)": 1e-3 / DEG,
+    "rad/(rad/s)": 1.0,
+}
+"""Multiply a value in the key's unit by this factor to get SI (rad/s, K differences, m/s², …).
+
+Temperatures (``degC``) appear here only as differences; absolute temperatures cross the edge
+through `celsius_to_kelvin` / `kelvin_to_celsius`.
+"""
+
+ZERO_CELSIUS = 273.15
+
+
+def to_si(value, unit: str):
+    """Convert ``value`` given in the field unit ``unit`` (a key of `FIELD_UNITS`) to SI."""
+    return value * FIELD_UNITS[unit]
+
+
+def from_si(value, unit: str):
+    """Convert an SI ``value`` to the field unit ``unit`` (a key of `FIELD_UNITS`)."""
+    return value / FIELD_UNITS[unit]
+
+
+def celsius_to_kelvin(t_c):
+    """Absolute temperature, °C to K."""
+    return t_c + ZERO_CELSIUS
+
+
+def kelvin_to_celsius(t_k):
+    """Absolute temperature, K to °C."""
+    return t_k - ZERO_CELSIUS
+
+
+class UnitError(ValueError):
+    """A quantity's text has no unit where one is needed, an unknown unit, or the wrong dimension."""
+
+
+@lru_cache(maxsize=1)
+def _registry():
+    import pint
+
+    return pint.UnitRegistry()
+
+
+_NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+_SQRT = re.compile(r"(?:sqrt|√)\s*\(?\s*([A-Za-z]+)\s*\)?")
+_DEGC = re.compile(r"(?<![A-Za-z_])(degC|°C|celsius)(?![A-Za-z_])")
+
+
+def _normalise(text: str, absolute_temperature: bool) -> str:
+    text = _SQRT.sub(r"(\1)**0.5", text.strip())
+    if not absolute_temperature:
+        text = _DEGC.sub("delta_degC", text)
+    else:
+        text = _DEGC.sub("degC", text)
+    return text.replace("µ", "u").replace("μ", "u")
+
+
+def parse_quantity(value, si_unit: str) -> float:
+    """Parse ``value`` (a number or a text with a unit) into a float in ``si_unit``.
+
+    Parameters
+    ----------
+    value : str, int or float
+        ``"15 kHz"``, ``"-60 ppm/degC"``, ``"0.3 deg/sqrt(h)"``, ``"25 degC"``, or a bare number.
+        A bare number is accepted only when ``si_unit`` is dimensionless (``"1"``).
+    si_unit : str
+        The SI unit to return, in pint's spelling (``"kg"``, ``"Hz"``, ``"1/K"``, ``"K"``, ``"1"``).
+        ``"K"`` means an absolute temperature; any other unit containing K is a coefficient per
+        temperature difference.
+
+    Returns
+    -------
+    float
+        The value in ``si_unit``.
+
+    Raises
+    ------
+    UnitError
+        No unit where one is needed, an unknown unit, or a unit of another dimension.
+    """
+    dimensionless = si_unit == "1"
+    if isinstance(value, bool):
+        raise UnitError(f"expected a quantity in {si_unit}, got a boolean")
+    if isinstance(value, (int, float)):
+        if dimensionless:
+            return float(value)
+        raise UnitError(f"the number {value!r} has no unit; write it with one, e.g. \"{value} {si_unit}\"")
+    if not isinstance(value, str):
+        raise UnitError(f"expected a text such as \"1.0 {si_unit}\", got {type(value).__name__}")
+    import pint
+
+    ureg = _registry()
+    absolute = si_unit == "K"
+    match = _NUMBER.match(value)
+    try:
+        if match:
+            unit_text = _normalise(match.group(2), absolute) or "dimensionless"
+            quantity = ureg.Quantity(float(match.group(1)), unit_text)
+        else:
+            quantity = ureg.Quantity(_normalise(value, absolute))
+    except (pint.UndefinedUnitError, pint.errors.DefinitionSyntaxError, AttributeError, TypeError,
+            ValueError, SyntaxError) as exc:
+        raise UnitError(f"cannot read {value!r} as a quantity ({exc})") from None
+    if not isinstance(quantity, ureg.Quantity):
+        quantity = ureg.Quantity(quantity)
+    if quantity.unitless and not dimensionless:
+        raise UnitError(f"{value!r} has no unit; write it with one in {si_unit} or a unit of the same kind")
+    target = "dimensionless" if dimensionless else si_unit
+    try:
+        # 15 significant digits: a decimal input times a decimal prefix stays the decimal it was
+        # (10 um is 1e-05 m, not 9.999999999999999e-06), far inside any physical tolerance.
+        return float(f"{float(quantity.to(target).magnitude):.15g}")
+    except pint.DimensionalityError:
+        raise UnitError(f"{value!r} is not a quantity of the kind of {si_unit}") from None

@@ -1,0 +1,19 @@
+"""Shared fixtures: the shipped devices, and where the shared data lives."""
+
+from pathlib import Path
+
+import pytest
+
+from tfgyro.device import load_device
+
+SHARED = Path(__file__).resolve().parents[2] / "shared"
+
+
+@pytest.fixture(scope="session")
+def default_device():
+    return load_device("default")
+
+
+@pytest.fixture(scope="session")
+def matched_device():
+    return load_device("matched")

@@ -1,0 +1,115 @@
+"""The command line: JSON shapes, the issue's named values, and one-line errors for bad input."""
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tfgyro.cli import main
+from tfgyro.device import load_device
+
+
+def run(capsys, *args):
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_device_show_json(capsys):
+    code, out, _ = run(capsys, "device", "show", "default", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["name"] == "default"
+    for key in ("proof_mass", "drive_frequency", "sense_frequency", "drive_q", "sense_q", "drive_amplitude",
+                "lever_arm", "sense_inertia", "suspension_stiffness_z", "sense_gap", "resonator_mass",
+                "com_offset_x", "com_offset_z", "mass_mismatch", "demodulation_phase_error",
+                "modulus_temperature_coefficient", "expansion_coefficient", "reference_temperature"):
+        entry = data["parameters"][key]
+        assert set(entry) == {"value", "unit", "description"}
+    assert data["parameters"]["drive_frequency"] == {
+        "value": 15000.0, "unit": "Hz", "description": data["parameters"]["drive_frequency"]["description"]}
+    assert data["parameters"]["reference_temperature"]["unit"] == "K"
+
+
+def test_predict_json_matched_pll(capsys):
+    code, out, _ = run(capsys, "predict", "--device", "matched", "--drive", "pll", "--json")
+    assert code == 0
+    data = json.loads(out)
+    for key in ("drive_frequency_hz", "sense_frequency_hz", "mechanical_sensitivity", "coefficients"):
+        assert key in data
+    c = data["coefficients"]
+    for name, unit in (("sf_temp", "ppm/degC"), ("sf_fz", "ppm/g"), ("sf_rate2", "ppm/(deg/s)^2"),
+                       ("bias_fx", "deg/h/g"), ("bias_fz", "deg/h/g"), ("bias_fxfz", "deg/h/g^2")):
+        assert c[name]["unit"] == unit
+    d = load_device("matched")
+    alpha, beta = d.modulus_temperature_coefficient, d.expansion_coefficient
+    # eq. (23)'s temperature factor to first order, plus the demodulation-phase drift term
+    phase_term = -d.demodulation_phase_error * d.demodulation_phase_drift
+    assert c["sf_temp"]["value"] == pytest.approx(((beta - alpha) / 2 + phase_term) * 1e6, rel=1e-4)
+    assert data["paper"]["sf_temp"]["value"] == pytest.approx((beta - alpha) / 2 * 1e6, rel=1e-6)
+    assert c["sf_fz"]["value"] == pytest.approx(d.lambda_fz * 9.80665 * 1e6, rel=1e-9)
+    assert data["drive_frequency_hz"] == pytest.approx(15000.0)
+
+
+def test_predict_conditions_move_the_operating_point(capsys):
+    _, cold, _ = run(capsys, "predict", "--temperature", "-20", "--fz", "1", "--rate", "100", "--json")
+    _, ref, _ = run(capsys, "predict", "--json")
+    cold, ref = json.loads(cold), json.loads(ref)
+    assert cold["conditions"] == {"temperature_c": pytest.approx(-20.0), "fx_g": 0.0, "fz_g": 1.0, "rate_dps": 100.0}
+    assert cold["drive_frequency_hz"] > ref["drive_frequency_hz"]  # silicon stiffens when cold (α < 0)
+
+
+def test_predict_table(capsys):
+    code, out, _ = run(capsys, "predict", "--device", "default")
+    assert code == 0
+    assert "sf_temp" in out and "ppm/degC" in out and "bias_fxfz" in out
+
+
+@pytest.mark.parametrize("args, message", [
+    (("predict", "--device", "nope"), "unknown device 'nope'"),
+    (("predict", "--drive", "foo"), "'foo' is not one of"),
+    (("predict", "--temperature", "200"), "outside device 'default''s operating range"),
+    (("predict", "--fz", "abc"), "'abc' is not a valid float"),
+    (("predict", "--rate", "nan"), "not a finite number"),
+    (("predict", "--bogus"), "No such option"),
+    (("device", "show", "missing.toml"), "no such device file"),
+])
+def test_bad_input_is_one_line_and_exit_2(capsys, args, message):
+    code, out, err = run(capsys, *args)
+    assert code == 2
+    assert out == ""
+    assert err.count("\n") == 1 and err.startswith("tfgyro: error: ")
+    assert message in err
+
+
+@pytest.mark.parametrize("body, message", [
+    ('proof_mass = 5e-9', "parameter 'proof_mass': the number 5e-09 has no unit"),
+    ('proof_mass = "-5e-9 kg"', "'proof_mass' = -5e-09 kg: must be > 0"),
+    ('drive_q = 0.2', "'drive_q' = 0.2 1: must be > 0.5"),
+])
+def test_bad_device_file_is_one_line(capsys, tmp_path, body, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(f'base = "default"\n[parameters]\n{body}\n')
+    code, _, err = run(capsys, "predict", "--device", str(path))
+    assert code == 2 and err.count("\n") == 1
+    assert str(path) in err and message in err
+
+
+def test_missing_parameter_in_file(capsys, tmp_path):
+    path = tmp_path / "partial.toml"
+    path.write_text('[parameters]\nproof_mass = "5e-9 kg"\n')
+    code, _, err = run(capsys, "device", "show", str(path))
+    assert code == 2 and "missing parameter 'drive_frequency'" in err
+
+
+def test_console_script_has_no_traceback():
+    beside = Path(sys.executable).with_name("tfgyro")
+    exe = str(beside) if beside.exists() else shutil.which("tfgyro")
+    if exe is None:
+        pytest.fail("the tfgyro console script is not installed (pip install -e .)")
+    proc = subprocess.run([exe, "predict", "--device", "nope"], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and proc.stderr.startswith("tfgyro: error:")

@@ -1,0 +1,127 @@
+"""Device description: the shipped values, validation, and the dependences of PHYSICS §5."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tfgyro.device import PARAMETERS, DeviceError, device_from_toml, load_device, shipped_devices
+
+# PHYSICS.md §8, in SI.
+REFERENCE = {
+    "proof_mass": 5.0e-9, "drive_frequency": 15.0e3, "drive_q": 5.0e4, "drive_amplitude": 10e-6,
+    "lever_arm": 400e-6, "sense_inertia": 2.0e-15, "sense_frequency": 15.3e3, "sense_q": 5.0e3,
+    "suspension_stiffness_z": 2.0e3, "sense_gap": 2.0e-6, "resonator_mass": 1.2e-8,
+    "com_offset_x": 0.1e-6, "com_offset_z": 0.05e-6, "mass_mismatch": 1e-3,
+    "demodulation_phase_error": 5e-3, "demodulation_phase_drift": 0.05e-3,
+    "quadrature_rate": math.radians(20.0), "anisodamping_rate": math.radians(50.0) / 3600,
+    "sense_bandwidth": 100.0, "output_rate": 1000.0,
+    "angle_random_walk": math.radians(0.3) / 60, "bias_instability": math.radians(5.0) / 3600,
+    "rate_random_walk": math.radians(1.0) / 3600 / 60,
+    "modulus_temperature_coefficient": -60e-6, "expansion_coefficient": 2.6e-6,
+    "reference_temperature": 298.15, "temperature_min": 233.15, "temperature_max": 358.15,
+}
+
+
+def test_shipped_devices():
+    assert {"default", "matched"} <= set(shipped_devices())
+
+
+def test_default_holds_physics_md_values(default_device):
+    for key, value in REFERENCE.items():
+        assert getattr(default_device, key) == pytest.approx(value, rel=1e-14), key
+    assert default_device.drive_stiffness0 == pytest.approx(44.41, rel=1e-3)  # PHYSICS §8: ≈ 44.4 N/m
+
+
+def test_matched_differs_only_in_sense_frequency(default_device, matched_device):
+    assert matched_device.sense_frequency == matched_device.drive_frequency
+    for key in PARAMETERS:
+        if key != "sense_frequency":
+            assert getattr(matched_device, key) == getattr(default_device, key), key
+
+
+def test_every_parameter_has_unit_and_description(default_device):
+    data = default_device.to_json_dict()
+    assert set(data["parameters"]) == set(PARAMETERS)
+    for entry in data["parameters"].values():
+        assert entry["unit"] and entry["description"]
+
+
+def _toml(**overrides):
+    lines = ['base = "default"', "[parameters]"] + [f"{k} = {v}" for k, v in overrides.items()]
+    return "\n".join(lines)
+
+
+@pytest.mark.parametrize("override, message", [
+    ({"proof_mass": '"-5e-9 kg"'}, "'proof_mass' = -5e-09 kg: must be > 0"),
+    ({"drive_q": "0.4"}, "'drive_q' = 0.4 1: must be > 0.5"),
+    ({"sense_q": "0.5"}, "'sense_q' = 0.5 1: must be > 0.5"),
+    ({"drive_frequency": '"0 Hz"'}, "'drive_frequency' = 0 Hz: must be > 0"),
+    ({"proof_mass": "5e-9"}, "has no unit"),
+    ({"proof_mass": '"5e-9 m"'}, "not a quantity of the kind of kg"),
+    ({"proof_mas": '"5e-9 kg"'}, "did you mean 'proof_mass'"),
+    ({"sense_inertia": '"1e-16 kg*m^2"'}, "less than the two proof masses alone"),
+    ({"resonator_mass": '"6e-9 kg"'}, "less than the two proof masses"),
+    ({"sense_bandwidth": '"600 Hz"'}, "below half the output rate"),
+    ({"reference_temperature": '"90 degC"'}, "operating range"),
+    ({"mass_mismatch": "1.5"}, "'mass_mismatch' = 1.5 1: must be > -1 and <= 1"),
+])
+def test_validation_names_parameter_value_and_range(override, message):
+    with pytest.raises(DeviceError, match=None) as info:
+        device_from_toml(_toml(**override), "my.toml", "my")
+    assert message in str(info.value)
+    assert str(info.value).startswith("my.toml: ")
+
+
+def test_missing_parameter_is_named():
+    with pytest.raises(DeviceError, match="missing parameter 'drive_frequency'"):
+        device_from_toml('[parameters]\nproof_mass = "5 ng"\n', "x.toml", "x")
+
+
+def test_unknown_device_and_bad_files(tmp_path):
+    with pytest.raises(DeviceError, match="unknown device 'nope'"):
+        load_device("nope")
+    with pytest.raises(DeviceError, match="no such device file"):
+        load_device(tmp_path / "absent.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("this is = = not toml")
+    with pytest.raises(DeviceError, match="not valid TOML"):
+        load_device(bad)
+
+
+def test_device_file_by_path(tmp_path):
+    path = tmp_path / "mine.toml"
+    path.write_text(_toml(sense_frequency='"15.1 kHz"'))
+    dev = load_device(path)
+    assert dev.name == "mine" and dev.sense_frequency == 15.1e3
+
+
+def test_temperature_dependence_eqs_14_17_19(default_device):
+    d, dT = default_device, 40.0
+    a, b = 1 + d.modulus_temperature_coefficient * dT, 1 + d.expansion_coefficient * dT
+    assert d.drive_stiffness(dT) == pytest.approx(d.drive_stiffness0 * a * b, rel=1e-15)
+    assert d.sense_stiffness(dT) == pytest.approx(d.sense_stiffness0 * a * b**3, rel=1e-15)
+    assert d.sense_inertia_at(dT) == pytest.approx(d.sense_inertia * b**2, rel=1e-15)
+    # PHYSICS §5: ω_x² and ω_y² both scale with (1+αΔT)(1+βΔT): temperature keeps the split ratio.
+    ratio = lambda t: (d.sense_stiffness(t) / d.sense_inertia_at(t)) / (d.drive_stiffness(t) / d.proof_mass)
+    assert ratio(dT) == pytest.approx(ratio(0.0), rel=1e-14)
+
+
+def test_pickoff_gain_eq_21(default_device):
+    d = default_device
+    assert d.lambda_fz == pytest.approx(3 * 1.2e-8 / (2e-6 * 2e3), rel=1e-15)
+    fz, dT = 9.80665, 10.0
+    assert d.pickoff_gain_at(dT, fz) == pytest.approx(
+        d.pickoff_gain * (1 + d.expansion_coefficient * dT) * (1 + d.lambda_fz * fz), rel=1e-15)
+
+
+def test_centrifugal_inertia_eq_22_from_point_masses(default_device):
+    # Independent derivation: each mass moves out by m l0 Ω²/k_x; J = J_frame + 2 m (l0 + Δx)².
+    d = default_device
+    rate = np.array([1e-3, 1.0, 5.0])
+    shift = d.proof_mass * d.lever_arm * rate**2 / d.drive_stiffness0
+    frame = d.sense_inertia - 2 * d.proof_mass * d.lever_arm**2
+    exact = frame + 2 * d.proof_mass * (d.lever_arm + shift) ** 2
+    # first order in Ω² agrees; the (Δx)² term is the only difference
+    assert np.allclose(d.sense_inertia_at(0.0, rate) - d.sense_inertia, exact - d.sense_inertia,
+                       rtol=1e-6)

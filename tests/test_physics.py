@@ -1,0 +1,254 @@
+"""The analytic model against physics: dimensions, limits, symmetry, hand-derived coefficients."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pint
+import pytest
+
+from tfgyro import physics
+from tfgyro.device import PARAMETERS
+from tfgyro.errormodel import TERMS, evaluate
+from tfgyro.units import FIELD_UNITS, G
+
+UREG = pint.UnitRegistry()
+# Arbitrary rescaling of the base units: a dimensionally consistent formula's value in the new
+# units is the old value times the scale of its own dimension.
+BASE = {"[mass]": 1.7, "[length]": 0.31, "[time]": 2.9, "[temperature]": 1.9, "[current]": 0.63}
+
+
+def scale_of(unit: str) -> float:
+    dims = UREG.Quantity(1.0, unit).dimensionality
+    return math.prod(BASE[d] ** e for d, e in dims.items())
+
+
+def rescaled(device):
+    return dataclasses.replace(device, **{k: getattr(device, k) * scale_of(spec.unit) for k, spec in PARAMETERS.items()})
+
+
+INPUTS = {"rate": (0.7, "rad/s"), "dT": (13.0, "K"), "fx": (4.0, "m/s^2"), "fz": (-6.0, "m/s^2")}
+
+
+def scaled_inputs():
+    return {k: v * scale_of(u) for k, (v, u) in INPUTS.items()}
+
+
+def plain_inputs():
+    return {k: v for k, (v, _) in INPUTS.items()}
+
+
+FORMULAS = [
+    ("drive frequency", lambda d, x: physics.drive_state(d, x["dT"], "open-loop")[0], "1/s"),
+    ("drive amplitude", lambda d, x: physics.drive_state(d, x["dT"], "pll")[1], "m"),
+    ("sense compliance", lambda d, x: abs(physics.sense_compliance(d, physics.drive_state(d, x["dT"])[0], x["dT"], x["rate"])), "1/(N*m)"),
+    ("coriolis gain", lambda d, x: physics.coriolis_gain(d, physics.drive_state(d, x["dT"])[0], d.drive_amplitude, x["dT"]), "N*m*s"),
+    ("mechanical sensitivity", lambda d, x: physics.mechanical_sensitivity(d, x["dT"], x["rate"], "pll-agc"), "s"),
+    ("sensitivity eq. (4) general", lambda d, x: physics.sensitivity(d, x["dT"], x["fz"], x["rate"], "pll"), "V*s"),
+    ("sensitivity eq. (4) corrected", lambda d, x: physics.sensitivity_eq4(d), "V*s"),
+    ("torque eq. (9)", lambda d, x: physics.disturbance_torque(d, x["fx"], x["fz"], x["dT"]), "N*m"),
+    ("output rate", lambda d, x: physics.output_rate(d, x["rate"], x["dT"], x["fx"], x["fz"], "open-loop"), "1/s"),
+    ("paper bias eq. (12), consistent reading", lambda d, x: physics.paper_bias_eq12(d, x["fx"], x["fz"], x["dT"]), "1/s"),
+]
+
+
+@pytest.mark.parametrize("name, formula, unit", FORMULAS, ids=[f[0] for f in FORMULAS])
+def test_dimensional_consistency(default_device, name, formula, unit):
+    value = formula(default_device, plain_inputs())
+    value_scaled = formula(rescaled(default_device), scaled_inputs())
+    assert float(value_scaled) == pytest.approx(float(value) * scale_of(unit), rel=1e-10)
+
+
+@pytest.mark.parametrize("formula", [physics.sensitivity_eq4_paper, physics.sensitivity_eq23_paper])
+def test_printed_equations_are_not_dimensionally_consistent(default_device, formula):
+    # The erratum of PHYSICS §2: k_c k_u and D_x D_y under the root cannot give V*s.
+    ratio = float(formula(rescaled(default_device))) / float(formula(default_device))
+    assert abs(ratio / scale_of("V*s") - 1.0) > 0.1
+    # what it scales as instead: kg·m·sqrt(V)
+    assert ratio == pytest.approx(scale_of("kg*m*V**0.5"), rel=1e-10)
+
+
+def _si_unit_of_term(name):
+    # Field unit of the term, spelled for pint, to find its SI dimension.
+    spelled = (TERMS[name].unit.replace("deg", "degree").replace("degreeC", "kelvin").replace("^", "**")
+               .replace("/g", "/(m/s**2)").replace("ppm", "1").replace("/h", "/s"))
+    return spelled
+
+
+@pytest.mark.parametrize("drive", physics.DRIVE_MODES)
+def test_predicted_coefficients_have_the_dimensions_of_their_units(default_device, drive):
+    plain = physics.predict(default_device, drive).coefficients
+    scaled = physics.predict(rescaled(default_device), drive).coefficients
+    for name, value in plain.items():
+        if name == "sf_error":
+            continue  # zero at the reference by construction
+        expected = value * scale_of(_si_unit_of_term(name))
+        assert scaled[name] == pytest.approx(expected, rel=2e-4, abs=abs(plain["bias"]) * 1e-13), name
+
+
+def test_brownian_arw_dimension(default_device, monkeypatch):
+    value = physics.brownian_arw(default_device, 300.0)
+    monkeypatch.setattr(physics, "BOLTZMANN", physics.BOLTZMANN * scale_of("J/K"))
+    scaled = physics.brownian_arw(rescaled(default_device), 300.0 * BASE["[temperature]"])
+    assert scaled == pytest.approx(value * scale_of("1/s**0.5"), rel=1e-12)
+
+
+# --- limits ---------------------------------------------------------------------------------
+def test_matched_limit_is_eq_3(matched_device):
+    d = matched_device
+    eq3 = (4 * d.proof_mass * d.drive_omega0 * d.lever_arm * d.drive_force * d.drive_q * d.sense_q
+           / (d.drive_stiffness0 * d.sense_stiffness0))
+    for drive in physics.DRIVE_MODES:
+        assert physics.mechanical_sensitivity(d, 0.0, 0.0, drive) == pytest.approx(eq3, rel=1e-12)
+    assert physics.sensitivity(d) == pytest.approx(physics.sensitivity_eq4(d), rel=1e-12)
+
+
+def test_general_form_tends_to_matched_as_split_closes(matched_device):
+    matched = physics.mechanical_sensitivity(matched_device)
+    nearly = physics.mechanical_sensitivity(matched_device.replace(sense_frequency=15000.0 + 1e-6))
+    assert nearly == pytest.approx(matched, rel=1e-9)
+
+
+def test_mode_split_limit_is_static_compliance_ratio(default_device):
+    # Far from resonance, damping drops out: Θ/Ω = G_c/(k_θ − J ω²).
+    d = default_device.replace(sense_q=1e12)
+    w = d.drive_omega0
+    expected = 4 * d.proof_mass * d.lever_arm * w * d.drive_amplitude / (d.sense_stiffness0 - d.sense_inertia * w**2)
+    assert physics.mechanical_sensitivity(d) == pytest.approx(expected, rel=1e-12)
+
+
+def test_output_is_unity_scale_and_zero_bias_for_a_perfect_device(default_device):
+    perfect = default_device.replace(quadrature_rate=0.0, anisodamping_rate=0.0, demodulation_phase_error=0.0)
+    rate = np.radians([-300.0, -1.0, 2.0, 100.0])
+    assert physics.output_rate(perfect, 0.0) == 0.0
+    # what remains is the centrifugal Ω² term of eq. (22), as predicted
+    sf_rate2 = physics.predict(perfect, "pll").coefficients["sf_rate2"]
+    relative = physics.output_rate(perfect, rate) / rate - 1.0
+    assert np.allclose(relative, sf_rate2 * rate**2, rtol=1e-3, atol=1e-14)
+    assert np.all(np.abs(relative) < 2e-7)
+
+
+# --- symmetry -------------------------------------------------------------------------------
+def _balanced(device):
+    return device.replace(com_offset_x=0.0, com_offset_z=0.0, mass_mismatch=0.0,
+                          suspension_stiffness_z=device.drive_stiffness0)
+
+
+@pytest.mark.parametrize("drive", physics.DRIVE_MODES)
+def test_no_g_terms_without_imbalance_anisoelasticity_or_bias(default_device, drive):
+    d = _balanced(default_device).replace(quadrature_rate=0.0, anisodamping_rate=0.0)
+    c = physics.predict(d, drive).coefficients
+    for name in ("bias", "bias_fx", "bias_fz", "bias_fxfz"):
+        assert c[name] == 0.0, name
+    assert physics.torque_anisoelastic(d, 3.0, 4.0) == 0.0
+
+
+def test_balanced_device_keeps_only_pickoff_g_sensitivity_of_its_bias(default_device):
+    # With quadrature and anisodamping the only g-term left is k_c(f_z) scaling the bias: λ_fz·b0.
+    d = _balanced(default_device)
+    c = physics.predict(d, "pll").coefficients
+    assert c["bias_fx"] == pytest.approx(0.0, abs=abs(c["bias"]) * 1e-14)
+    assert c["bias_fz"] == pytest.approx(d.lambda_fz * c["bias"], rel=1e-9)
+
+
+def test_output_is_odd_in_rate_without_bias_sources(default_device):
+    d = default_device.replace(quadrature_rate=0.0, anisodamping_rate=0.0)
+    rate = np.radians([0.5, 50.0, 400.0])
+    assert np.allclose(physics.output_rate(d, -rate), -physics.output_rate(d, rate), rtol=1e-14, atol=0)
+
+
+def test_quadrature_bias_changes_with_rate_squared_only(default_device):
+    # J(Ω²) moves H, so the quadrature leakage has a tiny even-in-Ω part: B(Ω²), never odd.
+    rate = math.radians(200.0)
+    b0 = physics.output_rate(default_device, 0.0)
+    even = (physics.output_rate(default_device, rate) + physics.output_rate(default_device, -rate)) / 2
+    d, w = default_device, default_device.drive_omega0
+    # |H| grows by ε = λ_ω Ω² ω²/(k_θ − J ω²) and its phase ψ_H by ε ψ_H. The quadrature leak
+    # ∝ |H| sin(Δψ − φ_d) changes by ε(1 − ψ_H/tan φ_d), the anisodamping part ∝ |H| cos(…) by ε.
+    eps = d.lambda_rate(0.0) * rate**2 * w**2 / (d.sense_stiffness0 - d.sense_inertia * w**2)
+    psi_h = float(np.angle(physics.sense_compliance(d, w)))
+    p = physics.sense_phasors(d, 0.0)
+    scale0 = physics.nominal_scale_factor(d)
+    b_quadrature = physics.demodulate(p.quadrature, p.reference_phase) / scale0
+    b_aniso = physics.demodulate(p.anisodamping, p.reference_phase) / scale0
+    expected = eps * (1 - psi_h / math.tan(d.demodulation_phase_error)) * b_quadrature + eps * b_aniso
+    assert even - b0 == pytest.approx(expected, rel=2e-3)
+
+
+# --- hand-derived first-order temperature coefficients (PHYSICS §5) ---------------------------
+def _hand_sf_temp(d, drive):
+    a, b = d.modulus_temperature_coefficient, d.expansion_coefficient
+    phase_drift = -math.tan(d.demodulation_phase_error) * d.demodulation_phase_drift
+    matched = d.sense_frequency == d.drive_frequency
+    if matched:
+        # S ∝ k_c X |H| ω with ω_x = ω_y at all T under a PLL (k_c ∝ 1+β, PHYSICS §5)
+        if drive == "pll":
+            return (b - a) / 2 + phase_drift  # eq. (23)'s factor sqrt((1+βΔT)/(1+αΔT))
+        if drive == "pll-agc":
+            return b + phase_drift
+        # fixed ω: X and |H| are at their peaks (no first-order change); the sense phase
+        # turns by Q_y(α+β) per kelvin and leaks through φ_d.
+        return b + math.tan(d.demodulation_phase_error) * d.sense_q * (a + b) + phase_drift
+    # split modes: |H| ≈ 1/(J ω²(r² − 1)), r fixed by temperature under a PLL
+    if drive == "pll":
+        return -a - 2 * b + phase_drift
+    if drive == "pll-agc":
+        return -(a + 3 * b) / 2 + phase_drift
+    r2 = (d.sense_frequency / d.drive_frequency) ** 2
+    return b - (r2 * (a + 3 * b) - 2 * b) / (r2 - 1) + phase_drift
+
+
+@pytest.mark.parametrize("drive", physics.DRIVE_MODES)
+@pytest.mark.parametrize("name", ["default", "matched"])
+def test_sf_temp_matches_hand_derivation(request, name, drive):
+    d = request.getfixturevalue(f"{name}_device")
+    predicted = physics.predict(d, drive).coefficients["sf_temp"]
+    assert predicted == pytest.approx(_hand_sf_temp(d, drive), rel=2e-4)
+
+
+def test_matched_pll_without_phase_drift_reproduces_eq_23_factor(matched_device):
+    d = matched_device.replace(demodulation_phase_drift=0.0)
+    c = physics.predict(d, "pll").coefficients
+    a, b = d.modulus_temperature_coefficient, d.expansion_coefficient
+    assert c["sf_temp"] == pytest.approx((b - a) / 2, rel=1e-6)  # 31.3 ppm/°C
+    assert c["sf_temp"] / FIELD_UNITS["ppm/degC"] == pytest.approx(31.3, rel=1e-6)
+
+
+def test_sf_fz_is_lambda_fz_linear_not_halved(matched_device):
+    p = physics.predict(matched_device, "pll")
+    assert p.coefficients["sf_fz"] == pytest.approx(matched_device.lambda_fz, rel=1e-9)
+    assert p.paper["sf_fz"] == pytest.approx(matched_device.lambda_fz / 2, rel=1e-6)  # eq. (23) as printed
+
+
+def test_bias_temp_is_quadrature_through_phase_drift(default_device):
+    # Dominant term: d(−Ω_q tan φ_d)/dT = −Ω_q φ_d' / cos² φ_d, plus the stiffness drift of k_xy.
+    d = default_device
+    c = physics.predict(d, "pll-agc").coefficients
+    expected = -d.quadrature_rate * d.demodulation_phase_drift / math.cos(d.demodulation_phase_error) ** 2
+    assert c["bias_temp"] == pytest.approx(expected, rel=5e-3)
+
+
+def test_matched_static_tilt_bias_is_paper_times_minus_x_over_l0(matched_device):
+    p = physics.predict(matched_device, "pll")
+    ratio = -matched_device.drive_amplitude / matched_device.lever_arm
+    assert p.coefficients["bias_fx"] == pytest.approx(ratio * p.paper["bias_fx"], rel=1e-6)
+
+
+def test_error_model_with_predicted_coefficients_reproduces_the_physics(default_device):
+    d = default_device
+    c = physics.predict(d, "pll").coefficients
+    rate = np.radians(np.array([-200.0, -20.0, 0.0, 30.0, 150.0]))
+    dT, fx, fz = 3.0, 0.7 * G, -0.5 * G
+    full = physics.output_rate(d, rate, dT, fx, fz, "pll")
+    model = evaluate(c, rate, dT, fx, fz)
+    # second-order cross terms (e.g. ΔT·f_z) are outside the model; they are ~1e-9 of the rate
+    assert np.allclose(model, full, rtol=0, atol=1e-8 * np.max(np.abs(rate)) + 1e-10)
+
+
+def test_brownian_arw_formula(default_device):
+    d, t = default_device, 300.0
+    dT = d.delta_t(t)
+    omega, amplitude = physics.drive_state(d, dT, "pll")
+    gain = 4 * d.proof_mass * d.lever_arm * omega * amplitude
+    damping = d.sense_inertia * d.sense_omega0 / d.sense_q
+    assert physics.brownian_arw(d, t) == pytest.approx(math.sqrt(4 * 1.380649e-23 * t * damping) / gain, rel=1e-6)
