@@ -88,6 +88,7 @@ PARAMETERS: dict[str, Parameter] = {
     "angle_random_walk": _P("rad/s**0.5", "total angle random walk N", 0.0, low_open=False),
     "bias_instability": _P("rad/s", "bias instability B (Allan minimum / 0.664)", 0.0, low_open=False),
     "rate_random_walk": _P("rad/s**1.5", "rate random walk K", 0.0, low_open=False),
+    "quantization": _P("rad/s", "output quantisation step (0: none)", 0.0, low_open=False, optional_default=0.0),
     # Temperature, PHYSICS §5
     "modulus_temperature_coefficient": _P("1/K", "α = (ΔE/E0)/ΔT of silicon's Young's modulus", -1e-3, 1e-3),
     "expansion_coefficient": _P("1/K", "β = (ΔL/L0)/ΔT, thermal expansion of silicon", -1e-4, 1e-4),
@@ -132,6 +133,7 @@ class Device:
     angle_random_walk: float
     bias_instability: float
     rate_random_walk: float
+    quantization: float
     modulus_temperature_coefficient: float
     expansion_coefficient: float
     damping_temperature_coefficient: float

@@ -217,7 +217,7 @@ def sense_phasors(device: Device, rate, dT=0.0, fx=0.0, fz=0.0, drive: str = "pl
     mismatch_torque = -device.mass_difference * fz * amplitude
     tilt = disturbance_torque(device, fx, fz, dT) / device.sense_stiffness(dT)
     pickoff_lever = device.lever_arm * device.temperature_factors(dT)[1]
-    reference = _coriolis_phase(device) + demodulation_phase_error(device, dT)
+    reference = coriolis_phase(device) + demodulation_phase_error(device, dT)
     return SensePhasors(
         coriolis=gain * compliance * coriolis_torque,
         quadrature=gain * compliance * quadrature_torque,
@@ -228,7 +228,7 @@ def sense_phasors(device: Device, rate, dT=0.0, fx=0.0, fz=0.0, drive: str = "pl
     )
 
 
-def _coriolis_phase(device: Device) -> float:
+def coriolis_phase(device: Device) -> float:
     """Phase of the Coriolis signal at T_ref, Ω → 0: where the electronics put the reference."""
     return float(np.angle(1j * sense_compliance(device, device.drive_omega0)))
 
@@ -243,7 +243,7 @@ def nominal_scale_factor(device: Device) -> float:
     omega, amplitude = device.drive_omega0, device.drive_amplitude
     coriolis = (device.pickoff_gain * sense_compliance(device, omega) * 1j
                 * coriolis_gain(device, omega, amplitude))
-    return float(demodulate(coriolis, _coriolis_phase(device) + device.demodulation_phase_error))
+    return float(demodulate(coriolis, coriolis_phase(device) + device.demodulation_phase_error))
 
 
 def output_rate(device: Device, rate, dT=0.0, fx=0.0, fz=0.0, drive: str = "pll",

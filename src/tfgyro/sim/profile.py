@@ -1,0 +1,248 @@
+"""Input profiles: what the gyro experiences over time (rate, specific force, temperature).
+
+A profile is a list of segments. In a file (TOML ``[[segment]]`` tables, or JSON
+``{"segments": [...]}``) each segment has
+    duration        s, > 0 (required)
+    rate            deg/s, true rate about the input axis Y
+    specific_force  [f_x, f_y, f_z] in g, in the gyro frame
+    temperature     °C
+    ramp            true: ramp linearly from the previous segment's values to these
+    name            optional label, used in messages
+An omitted value keeps the previous segment's; the first segment starts from rate 0, specific force
+[0, 0, 1] g (at rest, Z up) and the device's reference temperature.
+
+Holds `Segment`, `Profile` (SI inside; `evaluate` gives the inputs at any times), `load_profile`,
+`ProfileError`. The generators of the standard lab tests are in `labtests.py`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from ..units import G, celsius_to_kelvin
+
+KEYS = ("duration", "rate", "specific_force", "temperature", "ramp", "name")
+
+
+class ProfileError(ValueError):
+    """A profile that cannot be used; the message names the file, the segment and the key."""
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One segment in field units: duration s, rate deg/s, specific force g (gyro frame), °C."""
+
+    duration: float
+    rate: float | None = None
+    specific_force: tuple[float, float, float] | None = None
+    temperature: float | None = None
+    ramp: bool = False
+    name: str = ""
+
+
+@dataclass
+class Profile:
+    """Segments resolved to SI: start times (s), end values of rate (rad/s), f (m/s²), T (K)."""
+
+    starts: np.ndarray
+    durations: np.ndarray
+    rate: np.ndarray
+    force: np.ndarray
+    temperature: np.ndarray
+    ramp: np.ndarray
+    start_rate: float
+    start_force: np.ndarray
+    start_temperature: float
+    names: list = field(default_factory=list)
+    source: str = ""
+
+    @cached_property
+    def _previous(self):
+        """Values at each segment's start: the previous segment's (the start values for the first)."""
+        return (np.concatenate([[self.start_rate], self.rate[:-1]]),
+                np.vstack([self.start_force, self.force[:-1]]),
+                np.concatenate([[self.start_temperature], self.temperature[:-1]]))
+
+    @property
+    def duration(self) -> float:
+        """Total duration, s."""
+        return float(self.starts[-1] + self.durations[-1])
+
+    def evaluate(self, t):
+        """Inputs at times ``t`` (s, 1-D): (rate (n,) rad/s, specific force (n, 3) m/s², temperature (n,) K).
+
+        Times before 0 take the start values; times past the end take the last segment's values.
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        if t.size > 1 and np.any(t[1:] < t[:-1]):
+            order = np.argsort(t, kind="stable")
+            rate, force, temp = self.evaluate(t[order])
+            back = np.empty_like(order)
+            back[order] = np.arange(order.size)
+            return rate[back], force[back], temp[back]
+        prev_rate, prev_force, prev_temp = self._previous
+        rate, force, temp = np.empty(t.size), np.empty((t.size, 3)), np.empty(t.size)
+        edges = np.concatenate([[0], np.searchsorted(t, self.starts[1:], side="left"), [t.size]])
+        for i in range(len(self.starts)):
+            lo, hi = edges[i], edges[i + 1]
+            if lo == hi:
+                continue
+            if not self.ramp[i]:
+                rate[lo:hi], force[lo:hi], temp[lo:hi] = self.rate[i], self.force[i], self.temperature[i]
+                continue
+            frac = np.clip((t[lo:hi] - self.starts[i]) / self.durations[i], 0.0, 1.0)
+            rate[lo:hi] = prev_rate[i] + frac * (self.rate[i] - prev_rate[i])
+            force[lo:hi] = prev_force[i] + frac[:, None] * (self.force[i] - prev_force[i])
+            temp[lo:hi] = prev_temp[i] + frac * (self.temperature[i] - prev_temp[i])
+        return rate, force, temp
+
+    def runs(self, t):
+        """Group sorted times into runs of equal inputs: (representative times, counts).
+
+        A constant segment is one run; in a ramp every time is its own run.
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        edges = np.concatenate([[0], np.searchsorted(t, self.starts[1:], side="left"), [t.size]])
+        times, counts = [], []
+        for i in range(len(self.starts)):
+            lo, hi = edges[i], edges[i + 1]
+            if lo == hi:
+                continue
+            if self.ramp[i]:
+                times.append(t[lo:hi])
+                counts.append(np.ones(hi - lo, dtype=np.int64))
+            else:
+                times.append(t[lo:lo + 1])
+                counts.append(np.array([hi - lo], dtype=np.int64))
+        return np.concatenate(times), np.concatenate(counts)
+
+    def to_segments(self) -> list[dict]:
+        """The profile as file segments (field units)."""
+        out = []
+        for i in range(len(self.starts)):
+            seg = {"duration": float(self.durations[i]), "rate": math.degrees(self.rate[i]),
+                   "specific_force": [float(v) / G for v in self.force[i]],
+                   "temperature": float(self.temperature[i]) - 273.15}
+            if self.ramp[i]:
+                seg["ramp"] = True
+            if self.names[i]:
+                seg["name"] = self.names[i]
+            out.append(seg)
+        return out
+
+    def save(self, path: str | Path) -> None:
+        """Write the profile as JSON ``{"segments": [...]}``."""
+        Path(path).write_text(json.dumps({"segments": self.to_segments()}, indent=1), encoding="utf-8")
+
+
+def _label(where: str, index: int, name: str) -> str:
+    return f"{where}: segment {index + 1}" + (f" ('{name}')" if name else "")
+
+
+def _number(value, label, key):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ProfileError(f"{label}: '{key}' must be a finite number, got {value!r}")
+    return float(value)
+
+
+def segment_from_dict(raw: dict, index: int, where: str) -> Segment:
+    """Check one segment table from a file and return it as a `Segment`."""
+    name = raw.get("name", "")
+    label = _label(where, index, str(name))
+    if not isinstance(raw, dict):
+        raise ProfileError(f"{label}: a segment must be a table of keys")
+    for key in raw:
+        if key not in KEYS:
+            raise ProfileError(f"{label}: unknown key '{key}'; allowed: {', '.join(KEYS)}")
+    if "duration" not in raw:
+        raise ProfileError(f"{label}: 'duration' (s) is required")
+    duration = _number(raw["duration"], label, "duration")
+    if duration <= 0:
+        raise ProfileError(f"{label}: 'duration' = {duration:g} s must be > 0")
+    force = raw.get("specific_force")
+    if force is not None:
+        if not isinstance(force, (list, tuple)) or len(force) != 3:
+            raise ProfileError(f"{label}: 'specific_force' must be [f_x, f_y, f_z] in g")
+        force = tuple(_number(v, label, "specific_force") for v in force)
+    ramp = raw.get("ramp", False)
+    if not isinstance(ramp, bool):
+        raise ProfileError(f"{label}: 'ramp' must be true or false")
+    return Segment(duration=duration,
+                   rate=_number(raw["rate"], label, "rate") if "rate" in raw else None,
+                   specific_force=force,
+                   temperature=_number(raw["temperature"], label, "temperature") if "temperature" in raw else None,
+                   ramp=ramp, name=str(name))
+
+
+def build_profile(segments: list[Segment], reference_temperature_c: float = 25.0, source: str = "profile") -> Profile:
+    """Resolve segments (field units) to a `Profile` in SI, carrying omitted values forward."""
+    if not segments:
+        raise ProfileError(f"{source}: the profile has no segments")
+    rate, force, temp = 0.0, (0.0, 0.0, 1.0), reference_temperature_c
+    rows = []
+    for seg in segments:
+        rate = seg.rate if seg.rate is not None else rate
+        force = seg.specific_force if seg.specific_force is not None else force
+        temp = seg.temperature if seg.temperature is not None else temp
+        rows.append((seg.duration, rate, force, temp, seg.ramp, seg.name))
+    durations = np.array([r[0] for r in rows])
+    return Profile(
+        starts=np.concatenate([[0.0], np.cumsum(durations)[:-1]]),
+        durations=durations,
+        rate=np.radians([r[1] for r in rows]),
+        force=np.array([r[2] for r in rows], dtype=float) * G,
+        temperature=celsius_to_kelvin(np.array([r[3] for r in rows], dtype=float)),
+        ramp=np.array([r[4] for r in rows], dtype=bool),
+        start_rate=0.0, start_force=np.array([0.0, 0.0, G]),
+        start_temperature=celsius_to_kelvin(reference_temperature_c),
+        names=[r[5] for r in rows], source=source)
+
+
+def load_profile(path: str | Path, reference_temperature_c: float = 25.0) -> Profile:
+    """Read a profile file (.toml or .json); raise `ProfileError` naming the segment and key."""
+    path = Path(path)
+    where = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ProfileError(f"{where}: no such profile file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProfileError(f"{where}: cannot read the profile ({exc})") from None
+    if path.suffix.lower() == ".json":
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ProfileError(f"{where}: not valid JSON ({exc})") from None
+        raw_segments = data.get("segments") if isinstance(data, dict) else None
+        top = set(data) - {"segments"} if isinstance(data, dict) else set()
+    else:
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ProfileError(f"{where}: not valid TOML ({exc})") from None
+        raw_segments = data.get("segment")
+        top = set(data) - {"segment"}
+    if top:
+        raise ProfileError(f"{where}: unknown top-level key '{sorted(top)[0]}'; "
+                           "segments go in [[segment]] tables (TOML) or a \"segments\" list (JSON)")
+    if not isinstance(raw_segments, list) or not raw_segments:
+        raise ProfileError(f"{where}: no segments; write [[segment]] tables (TOML) or {{\"segments\": [...]}} (JSON)")
+    segments = [segment_from_dict(raw, i, where) for i, raw in enumerate(raw_segments)]
+    return build_profile(segments, reference_temperature_c, source=where)
+
+
+def check_temperatures(profile: Profile, low_k: float, high_k: float, device_name: str) -> None:
+    """Every segment's temperature within the device's operating range, or `ProfileError`."""
+    slack = 1e-9  # K: °C to K conversions of the range's own end points round by ~1e-13
+    for i, t in enumerate(profile.temperature):
+        if not low_k - slack <= t <= high_k + slack:
+            raise ProfileError(
+                f"{_label(profile.source, i, profile.names[i])}: 'temperature' = {t - 273.15:g} °C is outside "
+                f"device '{device_name}''s operating range [{low_k - 273.15:g}, {high_k - 273.15:g}] °C")

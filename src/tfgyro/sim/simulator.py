@@ -1,0 +1,353 @@
+"""The time-domain simulator of the gyro and its electronics: the ground truth of every prediction.
+
+`simulate(device, profile, method=…)` integrates the drive and sense modes (paper eqs. 1–2) with
+every torque taken at the masses' instantaneous positions, runs the pick-off through synchronous
+demodulation, a low-pass filter and decimation like the electronics, and returns the log.
+
+Methods
+- ``carrier``: every drive cycle is integrated (exact matrix-exponential steps at the carrier
+  sample rate, `kernels.carrier_run`). Transients, the pick-off's (1 + x/l0)θ product and the
+  demodulator's 2ω ripple are all in it.
+- ``envelope``: the slowly varying complex amplitudes of drive and sense (`kernels.envelope_run`),
+  for long runs.
+
+Electronics (both methods)
+- Drive: ``open-loop`` holds ω = ω_x0 and F0. ``pll`` sets the drive frequency to the drive
+  resonance sqrt(k_x(T)/m) each output sample; the loop's own dynamics are not modelled (ideal
+  tracking). ``pll-agc`` also sets the force amplitude to X0·D_x(T)·ω, the force that holds X0 at
+  resonance (ideal amplitude control). The drive amplitude still follows with the drive mode's own
+  time constant 2Q_x/ω.
+- Sense: the demodulation reference is taken from the drive pick-off (x, ẋ), with the phase that
+  the electronics were trimmed to at T_ref (the Coriolis phase) plus φ_d(T). A 4th-order
+  Butterworth low-pass (cut-off min(sense bandwidth, output rate/4)) follows, then decimation to the
+  output rate and division by the nominal scale factor S0.
+
+The run starts in the exact periodic steady state of its own equations at t = 0 (drive, sense and
+static tilt; `scipy.linalg.solve_sylvester`), and the low-pass settles during a pre-roll before
+t = 0. So a log has no start-up transient.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import solve_sylvester
+from scipy.signal import butter
+
+from .. import __version__, physics
+from ..device import Device
+from ..units import G
+from . import kernels as K
+from .noise import NoiseConfig, OutputNoise, electronic_arw
+from .profile import Profile, ProfileError, check_temperatures
+
+METHODS = ("carrier", "envelope")
+MIN_SAMPLES_PER_CYCLE = 8
+"""The demodulator forms products up to 3ω; below 8 samples per drive cycle they alias."""
+DEFAULT_SAMPLES_PER_CYCLE = 12
+ENVELOPE_RATE_PER_CUTOFF = 100
+"""Envelope sample rate over the low-pass cut-off. The low-pass is what limits the envelope's
+transient accuracy against the carrier method: at 100× a 350 °/s step agrees within 0.06 % of the
+rate (20×: 2 %); steady states agree to 1e-13 at any rate."""
+INNER_SAMPLES_PER_CHUNK = 1_000_000
+"""Work unit of a run: bounds the noise buffer (24 MB) and sets how often progress is reported."""
+COLUMNS = ("time_s", "gyro_dps", "rate_true_dps", "fx_g", "fy_g", "fz_g", "temp_c")
+
+
+class SimulationError(ValueError):
+    """Settings that cannot be simulated (step too coarse, unknown method, …)."""
+
+
+@dataclass
+class SimResult:
+    """A simulated log: columns of `COLUMNS` (field units) and the run's settings."""
+
+    columns: dict
+    metadata: dict = field(default_factory=dict)
+
+    def __len__(self):
+        return len(self.columns["time_s"])
+
+    @property
+    def gyro_dps(self):
+        return self.columns["gyro_dps"]
+
+
+def lowpass_cutoff(device: Device, output_rate: float) -> float:
+    """Low-pass cut-off, Hz: the sense bandwidth, or output_rate/4 if that is lower (no aliasing)."""
+    return min(device.sense_bandwidth, output_rate / 4.0)
+
+
+def drive_control(device: Device, dT, drive: str):
+    """Drive frequency ω (rad/s) and force amplitude F_amp (N) set by the drive electronics."""
+    dT = np.asarray(dT, dtype=float)
+    if drive == "open-loop":
+        return np.full_like(dT, device.drive_omega0), np.full_like(dT, device.drive_force)
+    omega = np.sqrt(device.drive_stiffness(dT) / device.proof_mass)
+    if drive == "pll":
+        return omega, np.full_like(dT, device.drive_force)
+    return omega, device.drive_amplitude * device.drive_damping(dT) * omega
+
+
+@dataclass
+class BlockInputs:
+    """Physical parameters of each output block (arrays over blocks, SI)."""
+
+    omega: np.ndarray
+    force: np.ndarray
+    kx: np.ndarray
+    dx: np.ndarray
+    ktheta: np.ndarray
+    inertia: np.ndarray
+    dy: np.ndarray
+    cv: np.ndarray
+    cx: np.ndarray
+    md: np.ndarray
+    gain: np.ndarray
+    inv_l0: np.ndarray
+    ref_phase: np.ndarray
+    torque_psd: np.ndarray  # one-sided, (N·m)²/Hz
+    mass: float
+
+
+def block_inputs(device: Device, drive: str, rate, force, temperature, noise: NoiseConfig,
+                 lever_arm_expands: bool = False) -> BlockInputs:
+    """Evaluate the device (PHYSICS §5) and torque coefficients (§3–§4) for each block."""
+    dT = temperature - device.reference_temperature
+    fx, fz = force[:, 0], force[:, 2]
+    omega, amp = drive_control(device, dT, drive)
+    lever = device.lever_arm_at(dT, lever_arm_expands)
+    dy = device.sense_damping(dT)
+    brownian = 4.0 * physics.BOLTZMANN * temperature * dy if noise.brownian else np.zeros_like(dT)
+    return BlockInputs(
+        omega=omega, force=amp,
+        kx=device.drive_stiffness(dT), dx=device.drive_damping(dT),
+        ktheta=device.sense_stiffness(dT), inertia=device.sense_inertia_at(dT, rate), dy=dy,
+        # Coriolis 4 m l0 Ω ẋ (masses at ±(l0 + x): the x ẋ part is at 2ω and is left out) + D_xy ẋ
+        cv=4.0 * device.proof_mass * lever * rate + physics.anisodamping(device, dT),
+        # k_xy x, and −δm f_z x from the f_z force on masses at ±(l0 + x(t))
+        cx=physics.quadrature_stiffness(device, dT) - device.mass_difference * fz,
+        md=physics.disturbance_torque(device, fx, fz, dT),
+        gain=device.pickoff_gain_at(dT, fz),
+        inv_l0=1.0 / (device.lever_arm * device.temperature_factors(dT)[1]),
+        ref_phase=physics.coriolis_phase(device) + physics.demodulation_phase_error(device, dT),
+        torque_psd=brownian,
+        mass=device.proof_mass,
+    )
+
+
+def _carrier_params(b: BlockInputs) -> np.ndarray:
+    p = np.empty((len(b.omega), K.N_PARAMS))
+    p[:, K.P_OMEGA] = b.omega
+    p[:, K.P_FORCE] = b.force / b.mass
+    p[:, K.P_KX] = b.kx / b.mass
+    p[:, K.P_DX] = b.dx / b.mass
+    p[:, K.P_KT] = b.ktheta / b.inertia
+    p[:, K.P_DT] = b.dy / b.inertia
+    p[:, K.P_CV] = b.cv / b.inertia
+    p[:, K.P_CX] = b.cx / b.inertia
+    p[:, K.P_MD] = b.md / b.inertia
+    p[:, K.P_GAIN] = b.gain
+    p[:, K.P_INV_L0] = b.inv_l0
+    p[:, K.P_REF_COS] = np.cos(b.ref_phase)
+    p[:, K.P_REF_SIN] = np.sin(b.ref_phase)
+    p[:, K.P_NOISE] = b.torque_psd / 2.0 / b.inertia**2
+    return p
+
+
+def _envelope_params(b: BlockInputs, fs_env: float) -> np.ndarray:
+    p = np.empty((len(b.omega), K.N_ENVELOPE_PARAMS))
+    m = b.mass
+    p[:, K.E_OMEGA] = b.omega
+    p[:, K.E_FORCE] = b.force / m
+    p[:, K.E_KX] = b.kx / m
+    p[:, K.E_DX] = b.dx / m
+    p[:, K.E_MASS] = m
+    p[:, K.E_KT] = b.ktheta / b.inertia
+    p[:, K.E_JT] = b.inertia
+    p[:, K.E_DT] = b.dy / b.inertia
+    p[:, K.E_CV] = b.cv / b.inertia
+    p[:, K.E_CX] = b.cx / b.inertia
+    p[:, K.E_TILT] = b.md / b.ktheta
+    p[:, K.E_GAIN] = b.gain
+    p[:, K.E_INV_L0] = b.inv_l0
+    p[:, K.E_REF_COS] = np.cos(b.ref_phase)
+    p[:, K.E_REF_SIN] = np.sin(b.ref_phase)
+    # baseband I and Q of white noise of one-sided PSD S: each of variance S·fs per sample
+    p[:, K.E_TORQUE_SIGMA] = np.sqrt(b.torque_psd * fs_env) / b.inertia
+    p[:, K.E_VOLT_SIGMA] = 0.0
+    return p
+
+
+def _carrier_steady_state(p_row: np.ndarray, omega0: float, h: float) -> np.ndarray:
+    """Periodic steady state of the discrete carrier map itself, at t = 0 (NCO phase 0).
+
+    The steady state of the sampled map Φ is taken, not that of the continuous equations: with
+    Q_x = 5e4 the drive loses only 5e-6 of its energy per step, so the 1e-15 rounding in Φ moves
+    the map's steady state by ~1e-9 from the continuous one, and starting from the latter would
+    leave a transient with the drive's 1 s time constant.
+    """
+    _, phi = K._carrier_matrix(p_row, omega0, h)
+    rot = phi[0:2, 0:2]
+    # y_n = P o_n with P R = Φ_yy P + Φ_yo, solved block by block (NCO → drive → sense): with
+    # matched modes drive and sense eigenvalues nearly coincide and a joint Schur form mixes them.
+    drive = solve_sylvester(phi[2:4, 2:4], -rot, -phi[2:4, 0:2])
+    sense = solve_sylvester(phi[4:6, 4:6], -rot, -(phi[4:6, 0:2] + phi[4:6, 2:4] @ drive))
+    static = np.linalg.solve(np.eye(2) - phi[4:6, 4:6], phi[4:6, 6])  # the drive has no static part
+    state = np.zeros(7)
+    state[0], state[6] = 1.0, 1.0
+    state[2:4] = drive[:, 0]
+    state[4:6] = sense[:, 0] + static
+    return state
+
+
+def _envelope_steady_state(p_row: np.ndarray) -> np.ndarray:
+    """Envelope state at the forced steady state of the first block (`kernels.envelope_run`)."""
+    _, a_ss, _, sense, _, _, _, _, _ = K._envelope_modes(p_row)
+    b = sense * a_ss
+    return np.array([a_ss.real, a_ss.imag, b.real, b.imag, 0.0, p_row[K.E_TILT], sense.real, sense.imag,
+                     a_ss.real, a_ss.imag, 1.0])
+
+
+def simulate(device: Device, profile: Profile, method: str = "carrier", drive: str = "pll",
+             output_rate: float | None = None, noise: NoiseConfig | bool = False, seed: int = 0,
+             carrier_rate: float | None = None, envelope_rate: float | None = None,
+             lever_arm_expands: bool = False, progress=None) -> SimResult:
+    """Simulate the gyro over a profile and return its log.
+
+    Parameters
+    ----------
+    device, profile : the gyro and what it experiences.
+    method : ``"carrier"`` or ``"envelope"``.
+    drive : ``"open-loop"``, ``"pll"`` or ``"pll-agc"``.
+    output_rate : Hz; the device's output rate by default.
+    noise : `NoiseConfig`, or True (all on) / False (all off: deterministic output).
+    seed : seed of numpy's PCG64; the same seed gives the same log bit for bit.
+    carrier_rate : Hz, carrier method; by default 12 samples per drive cycle, rounded up to a
+        multiple of the output rate. Fewer than 8 samples per cycle is refused.
+    envelope_rate : Hz, envelope method; by default 100× the low-pass cut-off, at least the output rate.
+    progress : optional callable(fraction done), called after each chunk of about a second.
+
+    Returns
+    -------
+    SimResult with columns time_s, gyro_dps, rate_true_dps, fx_g, fy_g, fz_g, temp_c.
+    """
+    if method not in METHODS:
+        raise SimulationError(f"unknown method '{method}'; choose one of {', '.join(METHODS)}")
+    if drive not in physics.DRIVE_MODES:
+        raise SimulationError(f"unknown drive '{drive}'; choose one of {', '.join(physics.DRIVE_MODES)}")
+    if isinstance(noise, bool):
+        noise = NoiseConfig() if noise else NoiseConfig.off()
+    fs_out = float(output_rate or device.output_rate)
+    if not (fs_out > 0 and math.isfinite(fs_out)):
+        raise SimulationError(f"output rate {fs_out:g} Hz must be > 0")
+    check_temperatures(profile, device.temperature_min, device.temperature_max, device.name)
+    cutoff = lowpass_cutoff(device, fs_out)
+    highest_drive = float(np.max(drive_control(device, profile.temperature - device.reference_temperature, drive)[0]))
+    highest_drive = max(highest_drive, device.drive_omega0) / (2 * math.pi)
+
+    if method == "carrier":
+        fs_inner = carrier_rate or DEFAULT_SAMPLES_PER_CYCLE * highest_drive * 1.01
+        steps = max(1, int(math.ceil(fs_inner / fs_out - 1e-9)))
+        fs_inner = steps * fs_out
+        if fs_inner / highest_drive < MIN_SAMPLES_PER_CYCLE:
+            raise SimulationError(
+                f"carrier rate {fs_inner:g} Hz gives {fs_inner / highest_drive:.2f} samples per drive cycle "
+                f"({highest_drive:.1f} Hz); the step is too coarse for the resonance: at least "
+                f"{MIN_SAMPLES_PER_CYCLE} are needed, i.e. a carrier rate of {MIN_SAMPLES_PER_CYCLE * highest_drive:.0f} Hz or more")
+    else:
+        fs_inner = envelope_rate or max(ENVELOPE_RATE_PER_CUTOFF * cutoff, fs_out)
+        steps = max(1, int(math.ceil(fs_inner / fs_out - 1e-9)))
+        fs_inner = steps * fs_out
+    h = 1.0 / fs_inner
+    sos = butter(4, cutoff, fs=fs_inner, output="sos")
+
+    n_out = int(math.floor(profile.duration * fs_out + 1e-9)) + 1
+    t_out = np.arange(n_out) / fs_out
+    rng_seq = np.random.SeedSequence(seed)
+    rng_mech, rng_out = (np.random.Generator(np.random.PCG64(s)) for s in rng_seq.spawn(2))
+    scale0 = physics.nominal_scale_factor(device)
+    n_brown = physics.brownian_arw(device, device.reference_temperature, drive)
+    n_elec = electronic_arw(device.angle_random_walk, n_brown if noise.brownian else 0.0) if noise.electronic else 0.0
+    volt_psd = (n_elec * scale0) ** 2   # one-sided V²/Hz at the pick-off: N_elec = sqrt(S_v)/S0
+    output_noise = OutputNoise(fs_out, device.bias_instability if noise.bias_instability else 0.0,
+                               device.rate_random_walk if noise.rate_random_walk else 0.0,
+                               device.quantization if noise.quantization else 0.0, rng_out, profile.duration)
+    mech_noise = noise.brownian or noise.electronic
+
+    def params_for(times):
+        # blocks in a constant segment share their inputs: evaluate each run once
+        run_times, counts = profile.runs(times)
+        b = block_inputs(device, drive, *profile.evaluate(run_times), noise, lever_arm_expands)
+        if method == "carrier":
+            return _carrier_params(b), counts
+        p = _envelope_params(b, fs_inner)
+        p[:, K.E_VOLT_SIGMA] = math.sqrt(volt_psd * fs_inner)
+        return p, counts
+
+    omega0 = device.drive_omega0
+    zi = np.zeros((sos.shape[0], 2))
+    first, _ = params_for(np.array([-0.5 / fs_out]))
+    n_noise_cols = 3 if method == "carrier" else 4
+    empty_noise = np.zeros((0, n_noise_cols))
+    carrier_sigma = math.sqrt(volt_psd * fs_inner / 2.0)
+
+    def run(params, counts, out):
+        n_steps = int(counts.sum()) * steps
+        z = rng_mech.standard_normal((n_steps, n_noise_cols)) if mech_noise else empty_noise
+        if method == "carrier":
+            K.carrier_run(state, params, counts, steps, omega0, h, sos, zi, z, carrier_sigma, out)
+        else:
+            K.envelope_run(state, params, counts, steps, h, sos, zi, z, out)
+
+    state = _carrier_steady_state(first[0], omega0, h) if method == "carrier" else _envelope_steady_state(first[0])
+    preroll_blocks = int(math.ceil(10.5 / cutoff * fs_out))
+    run(first, np.array([preroll_blocks]), np.empty(preroll_blocks))
+
+    columns = {name: np.empty(n_out) for name in COLUMNS}
+    demod = columns["gyro_dps"]
+    chunk = max(1, INNER_SAMPLES_PER_CHUNK // steps)
+    for start in range(0, n_out, chunk):
+        stop = min(n_out, start + chunk)
+        index = np.arange(start, stop, dtype=float)
+        run(*params_for((index - 0.5) / fs_out), demod[start:stop])
+        t = np.divide(index, fs_out, out=columns["time_s"][start:stop])
+        rate, force, temp = profile.evaluate(t)
+        np.degrees(rate, out=columns["rate_true_dps"][start:stop])
+        for axis, name in enumerate(("fx_g", "fy_g", "fz_g")):
+            np.divide(force[:, axis], G, out=columns[name][start:stop])
+        np.subtract(temp, 273.15, out=columns["temp_c"][start:stop])
+        if progress is not None:
+            progress(stop / n_out)
+
+    demod /= scale0   # rad/s from here on
+    if noise.bias_instability or noise.rate_random_walk:
+        demod += output_noise.sample(n_out)
+    if noise.quantization:
+        demod[:] = output_noise.quantize(demod)
+    np.degrees(demod, out=demod)
+    metadata = {
+        "tfgyro_version": __version__,
+        "device": device.name,
+        "device_parameters_si": device.parameters_si(),
+        "method": method, "drive": drive,
+        "output_rate_hz": fs_out,
+        "inner_rate_hz": fs_inner,
+        "lowpass_cutoff_hz": cutoff,
+        "lowpass": "4th-order Butterworth (second-order sections)",
+        "nominal_scale_factor_v_per_rad_s": scale0,
+        "noise": noise.to_dict(), "seed": seed,
+        "angle_random_walk_brownian_deg_sqrt_h": math.degrees(n_brown) * 60.0,
+        "angle_random_walk_electronic_deg_sqrt_h": math.degrees(n_elec) * 60.0,
+        "lever_arm_expands": lever_arm_expands,
+        "profile_source": profile.source,
+        "profile_segments": profile.to_segments(),
+        "columns": {"time_s": "s", "gyro_dps": "deg/s", "rate_true_dps": "deg/s", "fx_g": "g",
+                    "fy_g": "g", "fz_g": "g", "temp_c": "degC"},
+    }
+    return SimResult(columns, metadata)
+
+
+__all__ = ["simulate", "SimResult", "SimulationError", "ProfileError", "METHODS", "COLUMNS"]
