@@ -201,7 +201,7 @@ def _floats(text: str, flag: str) -> tuple[float, ...]:
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="profile file (.json)")
 @click.option("--rates", default="1,10,50,100,200,300", show_default=True, help="rate-table: rates, deg/s")
 @click.option("--positions", type=int, default=8, show_default=True, help="tumble: number of positions")
-@click.option("--axis", default="y", show_default=True, help="tumble: x|y|z; centrifuge: x|z")
+@click.option("--axis", default=None, help="tumble: x|y|z [y]; centrifuge: x|z [x]")
 @click.option("--latitude", type=float, default=45.0, show_default=True, help="tumble, static: latitude, deg")
 @click.option("--heading", type=float, default=0.0, show_default=True, help="tumble: heading of the input axis, deg")
 @click.option("--temperatures", default="-40,25,85", show_default=True, help="thermal-soak: °C")
@@ -222,13 +222,13 @@ def profile_command(kind, out_path, rates, positions, axis, latitude, heading, t
         if kind == "rate-table":
             prof = labtests.rate_table(_floats(rates, "--rates"), temperature_c=temperature, **extra)
         elif kind == "tumble":
-            prof = labtests.tumble(positions, axis, latitude, heading, temperature_c=temperature, **extra)
+            prof = labtests.tumble(positions, axis or "y", latitude, heading, temperature_c=temperature, **extra)
         elif kind == "thermal-soak":
             prof = labtests.thermal_soak(_floats(temperatures, "--temperatures"), **extra)
         elif kind == "thermal-ramp":
             prof = labtests.thermal_ramp(start, end, ramp_rate, **({"hold": dwell} if dwell else {}))
         elif kind == "centrifuge":
-            prof = labtests.centrifuge(_floats(levels, "--levels"), axis, temperature_c=temperature, **extra)
+            prof = labtests.centrifuge(_floats(levels, "--levels"), axis or "x", temperature_c=temperature, **extra)
         else:
             prof = labtests.static(duration, temperature, latitude)
     except ValueError as exc:
