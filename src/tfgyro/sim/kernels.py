@@ -274,21 +274,41 @@ def envelope_run(state, params, counts, substeps, h, sos, zi, noise, out):
         tilt_pick = tilt * p[E_INV_L0]
         torque_kick = p[E_TORQUE_SIGMA] * hj * (1.0 - eb)
         volt_sigma = p[E_VOLT_SIGMA]
+        # drive deviation from its forced response: da' = ea·da; sense: b' = eb·b + d2s·da + c2s
+        er, ei = ea.real, ea.imag
+        br, bi = eb.real, eb.imag
+        dr, di = drive_to_sense.real, drive_to_sense.imag
+        cr, ci = const_to_sense.real, const_to_sense.imag
+        kr, ki = torque_kick.real, torque_kick.imag
+        volt_per_gain = volt_sigma / gain if gain != 0 else 0.0
         for _block in range(counts[run]):
-            # the reference follows the drive pick-off's phase, read once per block (it moves slowly)
+            # the reference follows the drive pick-off's phase, read once per block (it moves slowly);
+            # y = Re(g·(b + θ_s/l0·a)), g = gain·e^{−i(arg a + ψ)}, written out in real arithmetic
             amp = abs(a)
-            unit_ref = (a.conjugate() / amp if amp > 0 else 0.0) * ref
+            g = gain * (a.conjugate() / amp if amp > 0 else 0.0) * ref
+            gt = g * tilt_pick
+            y0 = (gt * a_ss).real
+            gr, gi, tr, ti = g.real, g.imag, gt.real, gt.imag
+            xr, xi = (a - a_ss).real, (a - a_ss).imag
+            sr, si = bb.real, bb.imag
             y = 0.0
             for _ in range(substeps):
-                b_new = eb * bb + drive_to_sense * (a - a_ss) + const_to_sense
-                a = a_ss + ea * (a - a_ss)
-                bb = b_new
-                pick = gain * (bb + a * tilt_pick)
+                nsr = br * sr - bi * si + dr * xr - di * xi + cr
+                nsi = br * si + bi * sr + dr * xi + di * xr + ci
+                nxr = er * xr - ei * xi
+                xi = er * xi + ei * xr
+                xr = nxr
+                sr, si = nsr, nsi
+                v = gr * sr - gi * si + tr * xr - ti * xi + y0
                 if use_noise:
-                    bb += torque_kick * complex(noise[k, 0], noise[k, 1])
-                    pick += volt_sigma * complex(noise[k, 2], noise[k, 3])
-                y, z00, z01, z10, z11 = _biquads(sos, (pick * unit_ref).real, z00, z01, z10, z11)
+                    n0, n1 = noise[k, 0], noise[k, 1]
+                    sr += kr * n0 - ki * n1
+                    si += kr * n1 + ki * n0
+                    v += volt_per_gain * (gr * noise[k, 2] - gi * noise[k, 3])  # volts see only e^{−i…}
+                y, z00, z01, z10, z11 = _biquads(sos, v, z00, z01, z10, z11)
                 k += 1
+            a = a_ss + complex(xr, xi)
+            bb = complex(sr, si)
             out[blk] = y
             blk += 1
         # the phase is needed only where a run starts
