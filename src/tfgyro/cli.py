@@ -9,8 +9,10 @@ from __future__ import annotations
 import json
 import math
 import sys
+from pathlib import Path
 
 import click
+import numpy as np
 
 from . import __version__
 from .device import DeviceError, load_device, shipped_devices
@@ -235,6 +237,129 @@ def profile_command(kind, out_path, rates, positions, axis, latitude, heading, t
         raise click.UsageError(str(exc)) from None
     prof.save(out_path)
     click.echo(f"wrote {kind} profile: {len(prof.durations)} segments, {prof.duration:g} s, to {out_path}", err=True)
+
+
+RATE_UNITS = {"deg/s": 1.0, "rad/s": 57.29577951308232, "deg/h": 1.0 / 3600.0, "rad/h": 57.29577951308232 / 3600.0}
+TIME_COLUMNS = ("time_s", "time", "t", "timestamp")
+
+
+def _pick_rate_column(columns: dict, name: str | None, path: str) -> str:
+    if name is not None:
+        if name not in columns:
+            raise click.UsageError(f"{path}: no column '{name}'; the log has {', '.join(columns)}")
+        return name
+    if len(columns) == 1:
+        return next(iter(columns))
+    gyro = [c for c in columns if "gyro" in c.lower()]
+    if len(gyro) == 1:
+        return gyro[0]
+    listed = ", ".join(gyro or list(columns))
+    raise click.UsageError(f"{path}: choose the rate column with --column; candidates: {listed}")
+
+
+def _range(text: str) -> tuple[float, float]:
+    try:
+        low, high = (float(v) if v else default for v, default in zip(text.split(":"), (0.0, float("inf"))))
+    except ValueError:
+        raise click.BadParameter(f"'{text}' is not MIN:MAX in seconds", param_hint="--fit-taus") from None
+    return low, high
+
+
+def _sample_rate(columns: dict, fs: float | None, path: str) -> float:
+    time_name = next((c for c in TIME_COLUMNS if c in columns), None)
+    if time_name is None:
+        if fs is None:
+            raise click.UsageError(f"{path}: the log has no time column ({', '.join(TIME_COLUMNS)}); give --fs HZ")
+        return fs
+    t = np.asarray(columns[time_name], dtype=float)
+    if t.size < 2:
+        raise click.UsageError(f"{path}: fewer than 2 samples")
+    step = np.diff(t)
+    nominal = float(np.median(step))
+    irregular = np.flatnonzero(np.abs(step - nominal) > 1e-6 * abs(nominal) + 1e-12)
+    if nominal <= 0 or irregular.size:
+        row = int(irregular[0]) + 1 if irregular.size else 1
+        raise click.UsageError(
+            f"{path}: column '{time_name}' is not regular: row {row} steps by {step[row - 1]:g} s against "
+            f"{nominal:g} s ({irregular.size} such steps); an Allan deviation needs evenly spaced samples "
+            "without gaps (split the log at the gaps)")
+    if fs is not None and abs(fs * nominal - 1.0) > 1e-6:
+        raise click.UsageError(f"{path}: --fs {fs:g} Hz disagrees with the timestamps ({1 / nominal:g} Hz)")
+    return 1.0 / nominal
+
+
+@cli.command()
+@click.argument("log", type=click.Path(dir_okay=False))
+@click.option("--column", default=None, help="rate (or angle) column [default: the log's one gyro column]")
+@click.option("--fs", type=float, default=None, help="sample rate, Hz [default: from the time column]")
+@click.option("--phase", is_flag=True, help="the column holds angle (integrated rate), not rate")
+@click.option("--deviation", "kind", type=click.Choice(["oadev", "adev", "mdev", "hdev", "ohdev", "totdev", "tdev"]),
+              default="oadev", show_default=True)
+@click.option("--taus", default="octave", show_default=True, help="octave | decade | all | comma list of τ in s")
+@click.option("--units", "unit", type=click.Choice(list(RATE_UNITS)), default="deg/s", show_default=True,
+              help="the column's rate unit (angle unit × 1 s with --phase)")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None, help="figure file, .png or .svg")
+@click.option("--fit-taus", default=None, help="τ range of the noise fit, MIN:MAX in s [default: from 10 τ0]")
+@click.option("--json", "as_json", is_flag=True, help="print JSON")
+def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json):
+    """Allan-family deviation of a gyro log, and its noise terms (IEEE Std 952 Annex C)."""
+    from .allan import (AllanError, allan_deviation, allan_minimum, confidence_interval, edf_white_fm, fit_noise,
+                        noise_in_field_units)
+    from .io import read_table
+
+    columns = read_table(log)
+    name = _pick_rate_column(columns, column, log)
+    rate_hz = _sample_rate(columns, fs, log)
+    data = columns[name]
+    if not np.issubdtype(np.asarray(data).dtype, np.number):
+        raise click.UsageError(f"{log}: column '{name}' is not numeric (it holds {np.asarray(data).dtype} values)")
+    tau_choice = taus if taus in ("octave", "decade", "all") else _floats(taus, "--taus")
+    if plot_path and not plot_path.lower().endswith((".png", ".svg")):
+        raise click.UsageError(f"{plot_path}: the plot must be a .png or .svg file")
+    try:
+        result = allan_deviation(data, fs=rate_hz, kind=kind, taus=tau_choice, phase=phase,
+                                 what=f"{log} column {name}")
+        n_points = len(data) + (0 if phase else 1)
+        edf = edf_white_fm(n_points, result.factor, overlapping=kind != "adev")
+        low, high = confidence_interval(result.deviation, edf)
+        fit = field = None
+        if kind in ("oadev", "adev"):
+            fit = fit_noise(result, n_points, _range(fit_taus) if fit_taus else None)
+            field = noise_in_field_units(fit, RATE_UNITS[unit])
+    except AllanError as exc:
+        raise click.UsageError(str(exc)) from None
+    if plot_path:
+        from .report.allan_figure import plot_allan
+
+        plot_allan(result, low, high, fit, field, plot_path, unit, title=f"{Path(log).name}: {name}")
+    out = {"file": str(log), "column": name, "unit": unit, "fs_hz": rate_hz, "deviation_kind": kind,
+           "tau_s": result.tau.tolist(), "deviation": result.deviation.tolist(), "ci_low": low.tolist(),
+           "ci_high": high.tolist(), "edf": edf.tolist(), "terms": result.terms.tolist(),
+           "ci_method": "chi-squared, edf from the white-FM approximation (NIST SP 1065)",
+           "left_out": [{"tau_s": t, "why": why} for t, why in result.left_out],
+           "noise": field or {},
+           "noise_fit_tau_range_s": list(fit.tau_range) if fit else None,
+           "allan_minimum": allan_minimum(result, RATE_UNITS[unit]) if kind in ("oadev", "adev") else None}
+    if as_json:
+        click.echo(json.dumps(out, indent=1))
+        return
+    click.echo(f"{log}: column {name} ({unit}), {len(data)} samples at {rate_hz:g} Hz, {kind}")
+    click.echo(f"  {'tau (s)':>12s} {'deviation':>12s} {'ci low':>12s} {'ci high':>12s} {'terms':>10s}")
+    for row in zip(result.tau, result.deviation, low, high, result.terms):
+        click.echo(f"  {row[0]:12.5g} {row[1]:12.5g} {row[2]:12.5g} {row[3]:12.5g} {row[4]:10d}")
+    for t, why in result.left_out:
+        click.echo(f"  τ = {t:g} s left out: {why}")
+    if field:
+        click.echo(f"  noise (weighted fit of the five-term Allan variance model, τ from {fit.tau_range[0]:g} "
+                   f"to {fit.tau_range[1]:g} s):")
+        for key, entry in field.items():
+            click.echo(f"    {key:18s} {entry['value']:.4g} ± {entry['sigma']:.2g} {entry['unit']}")
+        minimum = out["allan_minimum"]
+        click.echo(f"    Allan minimum      {minimum['deviation']['value']:.4g} deg/h at τ = {minimum['tau_s']:g} s: "
+                   f"bias instability read as minimum/0.664 = {minimum['bias_instability']['value']:.4g} deg/h")
+        click.echo(f"    (bias instability B = Allan floor/0.664; ARW N as rate noise density: "
+                   f"{field['angle_random_walk']['rate_noise_density_one_sided']['value']:.3g} deg/s/√Hz one-sided, "
+                   f"{field['angle_random_walk']['rate_noise_density_two_sided']['value']:.3g} two-sided)")
 
 
 def main(argv=None) -> int:

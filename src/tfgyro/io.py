@@ -1,4 +1,6 @@
-"""Logs on disk: writing the simulator's logs (CSV, Parquet) with their metadata, atomically.
+"""Logs on disk: writing the simulator's logs (CSV, Parquet) with their metadata, atomically, and
+reading logs as users have them (`read_table`: CSV, gzip CSV with ``#`` comment lines, Parquet,
+HDF5, ``.npy`` memory-mapped).
 
 - CSV: the columns, and the metadata in a sidecar ``FILE.meta.json``;
 - Parquet: the columns, and the metadata as JSON under the schema key ``tfgyro``.
@@ -100,3 +102,74 @@ def _json_default(value):
     if isinstance(value, np.ndarray):
         return value.tolist()
     raise TypeError(f"cannot store {type(value).__name__} in log metadata")
+
+
+READ_FORMATS = (".csv", ".csv.gz", ".txt", ".parquet", ".pq", ".h5", ".hdf5", ".npy")
+
+
+def _suffix(path: Path) -> str:
+    name = path.name.lower()
+    for ending in sorted(READ_FORMATS, key=len, reverse=True):
+        if name.endswith(ending):
+            return ending
+    return path.suffix.lower()
+
+
+def _comment_lines(path: Path) -> int:
+    import gzip
+
+    opener = gzip.open if path.name.lower().endswith(".gz") else open
+    count = 0
+    with opener(path, "rt", encoding="utf-8", errors="replace") as handle:
+        for line in handle:
+            if not line.startswith("#"):
+                break
+            count += 1
+    return count
+
+
+def read_table(path: str | Path) -> dict:
+    """All columns of a user's log as {name: 1-D array}, in file order.
+
+    CSV (also ``.gz``) with a header row, after any leading ``#`` comment lines; Parquet; HDF5 (each
+    1-D dataset is a column); ``.npy`` (memory-mapped; a 1-D array is the column ``data``, a 2-D
+    array's columns are ``column_0`` …). Raises `LogError` naming the file and what is wrong.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise LogError(f"{path}: no such file")
+    kind = _suffix(path)
+    try:
+        if kind in (".csv", ".csv.gz", ".txt"):
+            import pyarrow.csv as pacsv
+
+            skip = _comment_lines(path)
+            table = pacsv.read_csv(path, read_options=pacsv.ReadOptions(skip_rows=skip))
+            return {name: table.column(name).to_numpy() for name in table.column_names}
+        if kind in (".parquet", ".pq"):
+            import pyarrow.parquet as pq
+
+            table = pq.read_table(path)
+            return {name: table.column(name).to_numpy() for name in table.column_names}
+        if kind in (".h5", ".hdf5"):
+            import h5py
+
+            out = {}
+            with h5py.File(path, "r") as handle:
+                handle.visititems(lambda name, obj: out.__setitem__(name, obj[()])
+                                  if isinstance(obj, h5py.Dataset) and obj.ndim == 1 else None)
+            if not out:
+                raise LogError(f"{path}: no 1-D datasets (columns) in the HDF5 file")
+            return out
+        if kind == ".npy":
+            array = np.load(path, mmap_mode="r")
+            if array.ndim == 1:
+                return {"data": array}
+            if array.ndim == 2:
+                return {f"column_{j}": array[:, j] for j in range(array.shape[1])}
+            raise LogError(f"{path}: a .npy log must be 1-D or 2-D, this one has shape {array.shape}")
+    except LogError:
+        raise
+    except (OSError, ValueError, KeyError) as exc:
+        raise LogError(f"{path}: cannot read it as {kind} ({str(exc).splitlines()[0]})") from None
+    raise LogError(f"{path}: unknown log format; use one of {', '.join(READ_FORMATS)}")

@@ -1,0 +1,50 @@
+"""The Allan-deviation figure: deviation with its confidence band, the fitted noise lines with their
+slopes, and the identified values in the legend. PNG or SVG by the file name."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..allan import FLICKER_FLOOR, NOISE_TERMS, noise_model_columns
+
+SLOPES = {"quantization": "−1", "angle_random_walk": "−1/2", "bias_instability": "0",
+          "rate_random_walk": "+1/2", "rate_ramp": "+1"}
+LABELS = {"quantization": "Q", "angle_random_walk": "N (ARW)", "bias_instability": "B",
+          "rate_random_walk": "K (RRW)", "rate_ramp": "R"}
+
+
+def plot_allan(result, low, high, fit, field, path, unit: str = "deg/s", title: str = "") -> None:
+    """Write the figure to ``path`` (.png or .svg); ``fit``/``field`` may be None (no noise lines)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 5.2), constrained_layout=True)
+    ax.fill_between(result.tau, low, high, color="C0", alpha=0.25, lw=0, label="confidence interval (68.3 %)")
+    ax.loglog(result.tau, result.deviation, "o-", color="C0", ms=3.5, lw=1.2, label=f"{result.kind}")
+    if fit is not None:
+        tau = np.geomspace(result.tau[0], result.tau[-1], 200)
+        g = noise_model_columns(tau)
+        for j, name in enumerate(NOISE_TERMS):
+            value = fit.values[name]
+            if value <= 0:
+                continue
+            line = np.sqrt(g[:, j] * value**2)
+            entry = field[name]
+            ax.loglog(tau, line, "--", lw=1.0,
+                      label=f"{LABELS[name]}, slope {SLOPES[name]}: {entry['value']:.3g} ± {entry['sigma']:.2g} {entry['unit']}")
+        total = np.sqrt(g @ np.array([fit.values[n] ** 2 for n in NOISE_TERMS]))
+        ax.loglog(tau, total, "-", color="k", lw=0.8, label="sum of the fitted terms")
+        if fit.values["bias_instability"] > 0:
+            ax.axhline(FLICKER_FLOOR * fit.values["bias_instability"], color="0.6", lw=0.6, ls=":")
+    ax.set_xlabel("averaging time τ (s)")
+    ax.set_ylabel(f"Allan deviation ({unit})")
+    ax.grid(True, which="both", lw=0.3, alpha=0.6)
+    ax.set_title(title or "Allan deviation")
+    ax.legend(fontsize=7.5, loc="lower left")
+    path = Path(path)
+    fig.savefig(path, dpi=120 if path.suffix.lower() == ".png" else None)
+    plt.close(fig)

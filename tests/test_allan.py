@@ -1,0 +1,220 @@
+"""Allan-family deviations against the Stable32 tables and the NIST SP 1065 reference values."""
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import SHARED
+from tfgyro.allan import DEVIATIONS, AllanError, allan_deviation, tau_list
+
+NIST = SHARED / "data" / "nist"
+
+
+def stable32(path):
+    rows = [line.split() for line in path.read_text().splitlines() if line.strip() and not line.startswith("#")]
+    table = np.array(rows, dtype=float)
+    return table[:, 0].astype(int), table[:, 2].astype(int), table[:, 5]
+
+
+@pytest.fixture(scope="module")
+def phase_dat():
+    return np.loadtxt(NIST / "phasedat" / "PHASE.DAT", comments="#")
+
+
+@pytest.fixture(scope="module")
+def ocxo():
+    f = np.loadtxt(NIST / "ocxo" / "ocxo_frequency.txt", comments="#")
+    return (f - 1e7) / 1e7
+
+
+@pytest.mark.parametrize("suffix", ["", "_octave"])
+@pytest.mark.parametrize("kind", DEVIATIONS)
+def test_phase_dat_matches_stable32(phase_dat, kind, suffix):
+    factors, counts, reference = stable32(NIST / "phasedat" / f"phase_dat_{kind}{suffix}.txt")
+    result = allan_deviation(phase_dat, tau0=1.0, kind=kind, taus=factors.astype(float), phase=True)
+    assert result.factor.tolist() == factors.tolist()
+    assert np.allclose(result.deviation, reference, rtol=1e-4, atol=0)
+    if kind != "totdev":  # Stable32 lists N−2 for every total-deviation row, as we do
+        assert result.terms.tolist() == counts.tolist()
+
+
+@pytest.mark.parametrize("kind", ["adev", "oadev", "mdev", "hdev", "ohdev"])
+def test_ocxo_rate_data_matches_stable32_at_every_factor(ocxo, kind):
+    factors, counts, reference = stable32(NIST / "ocxo" / f"stable32_{kind}_alltau.txt")
+    result = allan_deviation(ocxo, tau0=1.0, kind=kind, taus=factors.astype(float))
+    assert result.factor.tolist() == factors.tolist()
+    assert np.allclose(result.deviation, reference, rtol=1e-4, atol=0)
+
+
+def nbs14_1000():
+    n = [1234567890]
+    for _ in range(999):
+        n.append((16807 * n[-1]) % 2147483647)
+    assert n[1:4] == [395529916, 1209410747, 633705974]
+    return np.array(n[:1000], dtype=float) / 2147483647
+
+
+NBS14 = {  # NIST SP 1065, 1000-point set (frequency data, τ0 = 1 s), τ = 1, 10, 100
+    "adev": (2.922319e-01, 9.965736e-02, 3.897804e-02),
+    "oadev": (2.922319e-01, 9.159953e-02, 3.241343e-02),
+    "mdev": (2.922319e-01, 6.172376e-02, 2.170921e-02),
+    "totdev": (2.922319e-01, 9.134743e-02, 3.406530e-02),
+    "hdev": (2.943883e-01, 1.052754e-01, 3.910860e-02),
+    "tdev": (1.687202e-01, 3.563623e-01, 1.253382e+00),
+    "ohdev": (2.943883e-01, 9.581083e-02, 3.237638e-02),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(NBS14))
+def test_nbs14_1000_point_to_all_printed_digits(kind):
+    result = allan_deviation(nbs14_1000(), tau0=1.0, kind=kind, taus=[1.0, 10.0, 100.0])
+    for value, printed in zip(result.deviation, NBS14[kind]):
+        # within one unit of the 7th significant digit: the table rounds some values and
+        # truncates others (HDEV(100) = 0.0391086056 is printed 3.910860e-02)
+        unit = 10.0 ** (math.floor(math.log10(printed)) - 6)
+        assert abs(value - printed) <= unit, (kind, value, printed)
+
+
+NBS14_10 = {"adev": (91.22945, 115.8082), "oadev": (91.22945, 85.95287), "mdev": (91.22945, 74.78849),
+            "totdev": (91.22945, 93.90379), "hdev": (70.80608, 116.7980), "tdev": (52.67135, 86.35831),
+            "ohdev": (70.80607, 85.61487)}
+
+
+@pytest.mark.parametrize("kind", sorted(NBS14_10))
+def test_nbs14_10_point(kind):
+    y = np.array([892, 809, 823, 798, 671, 644, 883, 903, 677], dtype=float)
+    result = allan_deviation(y, tau0=1.0, kind=kind, taus=[1.0, 2.0])
+    # the published table has 7 significant digits; hdev and ohdev at τ = 1 are printed as
+    # 70.80608 and 70.80607 for the same number, so the last digit is compared to ±1
+    assert np.allclose(result.deviation, NBS14_10[kind], rtol=2e-7, atol=0)
+
+
+def test_rate_and_phase_input_agree(phase_dat):
+    rate = np.diff(phase_dat)
+    for kind in DEVIATIONS:
+        a = allan_deviation(phase_dat, tau0=1.0, kind=kind, phase=True)
+        b = allan_deviation(rate, tau0=1.0, kind=kind)
+        assert np.allclose(a.deviation, b.deviation, rtol=1e-12), kind
+
+
+def test_white_noise_slope_and_level():
+    rng = np.random.default_rng(1)
+    sigma, fs = 0.2, 100.0
+    y = rng.standard_normal(400_000) * sigma
+    r = allan_deviation(y, fs=fs, taus=[0.1, 1.0, 10.0])
+    # white rate noise: σ(τ) = σ_y/sqrt(m) with m = τ fs
+    assert np.allclose(r.deviation, sigma / np.sqrt(r.tau * fs), rtol=0.05)
+
+
+def test_too_long_tau_is_left_out_and_said():
+    r = allan_deviation(np.arange(10.0), tau0=1.0, taus=[1.0, 4.0, 8.0])
+    assert r.factor.tolist() == [1, 4]
+    assert r.left_out and r.left_out[0][0] == 8.0 and "needs 16 samples" in r.left_out[0][1]
+
+
+def test_constant_data_give_zeros():
+    r = allan_deviation(np.full(1000, 3.5), tau0=1.0)
+    assert np.all(r.deviation == 0.0) and np.all(np.isfinite(r.deviation))
+
+
+@pytest.mark.parametrize("data, message", [
+    (np.array([1.0, np.nan, 2.0, 3.0]), r"sample 1 \(0-based\) is nan"),
+    (np.array([1.0]), "at least 2 are needed"),
+    (np.array(["a", "b", "c"]), "not numbers"),
+    (np.ones((3, 3)), "one column"),
+])
+def test_bad_input(data, message):
+    with pytest.raises(AllanError, match=message):
+        allan_deviation(data, tau0=1.0, what="log.csv column gyro_z")
+
+
+def test_tau_choices():
+    assert tau_list(1000, 1.0, "octave").tolist() == [1, 2, 4, 8, 16, 32, 64, 128, 256, 512]
+    assert tau_list(1000, 1.0, "decade").tolist()[:6] == [1, 2, 4, 10, 20, 40]
+    with pytest.raises(AllanError, match="not a whole multiple"):
+        tau_list(1000, 0.01, [0.015])
+
+
+# --- noise identification, confidence intervals, the command line -----------------------------
+from tfgyro.allan import confidence_interval, edf_white_fm, fit_noise, noise_in_field_units  # noqa: E402
+
+
+def test_fit_recovers_the_simulated_devices_noise(default_device):
+    from tfgyro.sim import labtests, simulate
+
+    run = simulate(default_device, labtests.static(20000.0), "envelope", output_rate=100.0, noise=True, seed=1)
+    result = allan_deviation(run.gyro_dps, fs=100.0)
+    field = noise_in_field_units(fit_noise(result, len(run.gyro_dps) + 1), 1.0)
+    assert field["angle_random_walk"]["value"] == pytest.approx(math.degrees(default_device.angle_random_walk) * 60,
+                                                                rel=0.05)
+    assert field["bias_instability"]["value"] == pytest.approx(math.degrees(default_device.bias_instability) * 3600,
+                                                               rel=0.15)
+    assert field["angle_random_walk"]["unit"] == "deg/sqrt(h)" and field["bias_instability"]["unit"] == "deg/h"
+
+
+def test_fit_of_pure_white_noise_finds_only_arw():
+    rng = np.random.default_rng(4)
+    fs, n_arw = 100.0, 0.5 / 60  # 0.5 deg/√h in deg/√s
+    y = rng.standard_normal(2_000_000) * n_arw * math.sqrt(fs)
+    field = noise_in_field_units(fit_noise(allan_deviation(y, fs=fs), y.size + 1), 1.0)
+    assert field["angle_random_walk"]["value"] == pytest.approx(0.5, rel=0.02)
+    assert field["bias_instability"]["value"] < 3 * field["bias_instability"]["sigma"] + 1e-12
+    one_sided = field["angle_random_walk"]["rate_noise_density_one_sided"]["value"]
+    assert one_sided == pytest.approx(math.sqrt(2) * 0.5 / 60, rel=0.02)  # PSD one-sided = 2N²
+
+
+def test_confidence_interval_brackets_the_estimate():
+    dev = np.array([1.0, 0.5, 0.2])
+    low, high = confidence_interval(dev, edf_white_fm(1000, np.array([1, 10, 100])))
+    assert np.all(low <= dev) and np.all(dev <= high) and np.all(low > 0)
+    assert np.all(np.diff((high - low) / dev) > 0)  # fewer degrees of freedom, wider interval
+
+
+def test_cli_on_the_real_adis16405_log(capsys, tmp_path):
+    import json
+
+    from tfgyro.cli import main
+
+    log = SHARED / "data" / "adis16405" / "adis_16405_imu1.csv.gz"
+    plot = tmp_path / "adis.svg"
+    code = main(["allan", str(log), "--fs", "100", "--column", "gyro_x", "--json", "--plot", str(plot)])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and plot.stat().st_size > 10_000
+    for key in ("tau_s", "deviation", "ci_low", "ci_high", "edf"):
+        assert len(out[key]) == len(out["tau_s"]) > 10
+    assert all(lo <= d <= hi for lo, d, hi in zip(out["ci_low"], out["deviation"], out["ci_high"]))
+    noise = out["noise"]
+    assert set(noise) == {"quantization", "angle_random_walk", "bias_instability", "rate_random_walk", "rate_ramp"}
+    assert noise["angle_random_walk"]["unit"] == "deg/sqrt(h)" and 1.5 < noise["angle_random_walk"]["value"] < 3.5
+    assert 10 < noise["bias_instability"]["value"] < 60  # deg/h; datasheet in-run stability 25 deg/h
+    assert out["left_out"] and out["left_out"][0]["tau_s"] > 5000
+
+
+@pytest.mark.parametrize("content, args, message", [
+    ("time_s,gyro\n0,1\n0.01,2\n0.03,3\n0.04,1\n", [], "is not regular: row 2"),
+    ("time_s,gyro\n0,1\n0.01,nan\n0.02,3\n", [], "sample 1 (0-based) is nan"),
+    ("time_s,gyro\n0,a\n0.01,b\n0.02,c\n", [], "is not numeric"),
+    ("gyro_x,gyro_y\n1,2\n3,4\n", ["--fs", "10"], "choose the rate column with --column"),
+    ("gyro\n1\n2\n3\n", [], "give --fs HZ"),
+])
+def test_cli_bad_logs(capsys, tmp_path, content, args, message):
+    from tfgyro.cli import main
+
+    path = tmp_path / "log.csv"
+    path.write_text(content)
+    code = main(["allan", str(path), *args])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and message in err and str(path) in err
+
+
+def test_cli_npy_is_one_rate_column(capsys, tmp_path):
+    import json
+
+    from tfgyro.cli import main
+
+    path = tmp_path / "rate.npy"
+    np.save(path, np.random.default_rng(0).standard_normal(10_000))
+    assert main(["allan", str(path), "--fs", "100", "--deviation", "mdev", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["column"] == "data" and out["deviation_kind"] == "mdev" and out["noise"] == {}
