@@ -17,9 +17,11 @@ Definitions, with phase x_i (N points, spacing τ0), rate samples y_i = (x_{i+1}
              about both end points (x*_{−j} = 2x_0 − x_j, x*_{N−1+j} = 2x_{N−1} − x_{N−1−j})
 
 Speed and memory. ``adev``, ``oadev``, ``hdev`` and ``ohdev`` for all τ come from one pass over
-the rate samples (`_difference_sums`, compiled). The pass slides windowed sums, so it allocates
-nothing the size of the input: peak memory is the input array plus O(number of τ), and a
-memory-mapped ``.npy`` is read straight from disk. ``mdev``, ``tdev`` and ``totdev`` work on the
+the rate samples (`_difference_sums`, compiled, both cores). Every offset i + j·m that some τ needs
+is a stream carrying its running phase through the data block by block, so the differences of a
+block are vector arithmetic and the data are read once from memory for all τ. Nothing the size of
+the input is allocated: peak memory is the input array plus (number of streams) × 2048 doubles, and
+a memory-mapped ``.npy`` is read straight from disk. ``mdev``, ``tdev`` and ``totdev`` work on the
 phase and use up to four temporary arrays of the input's size.
 """
 
@@ -56,122 +58,149 @@ class AllanResult:
     left_out: list = field(default_factory=list)
 
 
+BLOCK = 2048
+"""Positions per block of the fused kernel: its buffers (streams × BLOCK doubles) stay in L2."""
+
+
 @njit(cache=True)
-def _difference_sums(y, factors, windows, mean):
-    """One pass over rate samples ``y``: sums of squared differences of window sums, for every m.
-
-    windows = 2: d = W(i+m) − W(i) (Allan); windows = 3: d = W(i+2m) − 2W(i+m) + W(i) (Hadamard),
-    W(i) = Σ_{t=i}^{i+m−1} (y_t − mean). Returns (overlapping sum, count, non-overlapping sum, count)
-    per m; ``factors`` ascending.
-    """
-    n = y.shape[0]
-    k_count = factors.shape[0]
-    over = np.zeros(k_count)
-    over_n = np.zeros(k_count, dtype=np.int64)
-    non = np.zeros(k_count)
-    non_n = np.zeros(k_count, dtype=np.int64)
-    win = np.zeros((k_count, 3))
-    next_non = np.zeros(k_count, dtype=np.int64)
-    for k in range(k_count):
-        m = factors[k]
-        for j in range(windows):
-            total = 0.0
-            for t in range(j * m, min((j + 1) * m, n)):
-                total += y[t] - mean
-            win[k, j] = total
-    for i in range(n):
-        for k in range(k_count):
-            m = factors[k]
-            span = windows * m
-            if i + span > n:
-                break  # larger m need still more samples
-            if windows == 2:
-                d = win[k, 1] - win[k, 0]
-            else:
-                d = win[k, 2] - 2.0 * win[k, 1] + win[k, 0]
-            dd = d * d
-            over[k] += dd
-            over_n[k] += 1
-            if i == next_non[k]:
-                non[k] += dd
-                non_n[k] += 1
-                next_non[k] += m
-            if i + span < n:  # slide every window by one sample (the mean cancels)
-                for j in range(windows):
-                    win[k, j] += y[i + (j + 1) * m] - y[i + j * m]
-    return over, over_n, non, non_n
+def _phase_values(y, positions, mean):
+    """Phase x(p) = Σ_{q<p} (y_q − mean) at sorted ``positions``, by one chain of additions from x(0) = 0."""
+    out = np.empty(positions.shape[0])
+    x = 0.0
+    q = 0
+    for j in range(positions.shape[0]):
+        target = min(positions[j], y.shape[0])  # a stream that starts past the end is never read
+        while q < target:
+            x += y[q] - mean
+            q += 1
+        out[j] = x
+    return out
 
 
-@njit(cache=True, inline="always")
-def _window(y, start, m, mean):
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def _block_sum(buf, rows, coef, n):
+    """Σ_t (Σ_j coef_j · buf[rows_j, t])² over the first n columns (vectorised)."""
     total = 0.0
-    for t in range(start, start + m):
-        total += y[t] - mean
+    if rows.shape[0] == 3:
+        r0, r1, r2 = buf[rows[0]], buf[rows[1]], buf[rows[2]]
+        c0, c1, c2 = coef[0], coef[1], coef[2]
+        for t in range(n):
+            d = c0 * r0[t] + c1 * r1[t] + c2 * r2[t]
+            total += d * d
+    else:
+        r0, r1, r2, r3 = buf[rows[0]], buf[rows[1]], buf[rows[2]], buf[rows[3]]
+        c0, c1, c2, c3 = coef[0], coef[1], coef[2], coef[3]
+        for t in range(n):
+            d = c0 * r0[t] + c1 * r1[t] + c2 * r2[t] + c3 * r3[t]
+            total += d * d
     return total
 
 
 @njit(cache=True)
-def _allan_sums_one(y, m, mean, non_overlapping):
-    """Overlapping and non-overlapping sums of (W(i+m) − W(i))² for one m, W the m-sample window sum.
+def _segment_sums(y, offsets, rows, coef, factors, span, start, stop, mean, non_overlapping):
+    """Sums of squared phase differences for positions [start, stop), every m at once.
 
-    The positions i are split into four quarters run side by side, so the four running sums are
-    independent chains (the add latency, not the arithmetic, bounds a single chain).
+    Stream s holds the phase at positions i + offsets[s] for the block of i; all streams reach a
+    position by the same chain of additions, so their values are those of one cumulative sum.
     """
-    positions = y.shape[0] - 2 * m + 1
-    quarter = positions // 4
-    over = 0.0
-    non = 0.0
-    non_n = 0
-    starts = (0, quarter, 2 * quarter, 3 * quarter)
-    a0, b0 = _window(y, starts[0], m, mean), _window(y, starts[0] + m, m, mean)
-    a1, b1 = _window(y, starts[1], m, mean), _window(y, starts[1] + m, m, mean)
-    a2, b2 = _window(y, starts[2], m, mean), _window(y, starts[2] + m, m, mean)
-    a3, b3 = _window(y, starts[3], m, mean), _window(y, starts[3] + m, m, mean)
-    s0 = s1 = s2 = s3 = 0.0
-    for j in range(quarter):
-        i0, i1, i2, i3 = j, quarter + j, 2 * quarter + j, 3 * quarter + j
-        d0, d1, d2, d3 = b0 - a0, b1 - a1, b2 - a2, b3 - a3
-        s0 += d0 * d0
-        s1 += d1 * d1
-        s2 += d2 * d2
-        s3 += d3 * d3
-        a0 += y[i0 + m] - y[i0]
-        b0 += y[i0 + 2 * m] - y[i0 + m]
-        a1 += y[i1 + m] - y[i1]
-        b1 += y[i1 + 2 * m] - y[i1 + m]
-        a2 += y[i2 + m] - y[i2]
-        b2 += y[i2 + 2 * m] - y[i2 + m]
-        if i3 + 2 * m < y.shape[0]:
-            a3 += y[i3 + m] - y[i3]
-            b3 += y[i3 + 2 * m] - y[i3 + m]
-    over = s0 + s1 + s2 + s3
-    for i in range(4 * quarter, positions):  # the remainder, continuing the last chain
-        d = b3 - a3
-        over += d * d
-        if i + 2 * m < y.shape[0]:
-            a3 += y[i + m] - y[i]
-            b3 += y[i + 2 * m] - y[i + m]
-    if non_overlapping:  # fresh windows, n/m of them: another pass over the data
-        for i in range(0, positions, m):
-            d = _window(y, i + m, m, mean) - _window(y, i, m, mean)
-            non += d * d
-            non_n += 1
-    return over, positions, non, non_n
+    n_rate = y.shape[0]
+    k_count = factors.shape[0]
+    n_streams = offsets.shape[0]
+    over = np.zeros(k_count)
+    non = np.zeros(k_count)
+    non_n = np.zeros(k_count, dtype=np.int64)
+    current = _phase_values(y, start + offsets, mean)
+    buf = np.empty((n_streams, BLOCK + 8))  # one cache line of padding: rows 16 KB apart alias
+    last_offset = offsets[n_streams - 1]
+    for block in range(start, stop, BLOCK):
+        n = min(BLOCK, stop - block)
+        if block + last_offset + n < n_rate:
+            # every stream has n more samples: four streams advance side by side, their running
+            # phases in registers (one stream's additions form a chain that waits on itself)
+            s = 0
+            while s + 4 <= n_streams:
+                f0, f1, f2, f3 = block + offsets[s], block + offsets[s + 1], block + offsets[s + 2], block + offsets[s + 3]
+                x0, x1, x2, x3 = current[s], current[s + 1], current[s + 2], current[s + 3]
+                r0, r1, r2, r3 = buf[s], buf[s + 1], buf[s + 2], buf[s + 3]
+                for t in range(n):
+                    r0[t] = x0
+                    r1[t] = x1
+                    r2[t] = x2
+                    r3[t] = x3
+                    x0 += y[f0 + t] - mean
+                    x1 += y[f1 + t] - mean
+                    x2 += y[f2 + t] - mean
+                    x3 += y[f3 + t] - mean
+                current[s], current[s + 1], current[s + 2], current[s + 3] = x0, x1, x2, x3
+                s += 4
+            while s < n_streams:
+                first = block + offsets[s]
+                x = current[s]
+                row = buf[s]
+                for t in range(n):
+                    row[t] = x
+                    x += y[first + t] - mean
+                current[s] = x
+                s += 1
+        else:
+            for s in range(n_streams):
+                first = block + offsets[s]
+                valid = min(n, n_rate - first + 1)  # phase positions run 0 … n_rate
+                x = current[s]
+                for t in range(valid):
+                    buf[s, t] = x
+                    if first + t < n_rate:
+                        x += y[first + t] - mean
+                current[s] = x
+        for k in range(k_count):
+            m = factors[k]
+            count = min(n, n_rate - span[k] - block + 1)  # positions i with i + span ≤ n_rate
+            if count <= 0:
+                continue
+            over[k] += _block_sum(buf, rows[k], coef, count)
+            if non_overlapping:
+                t = (m - block % m) % m
+                while t < count:
+                    d = 0.0
+                    for j in range(rows.shape[1]):
+                        d += coef[j] * buf[rows[k, j], t]
+                    non[k] += d * d
+                    non_n[k] += 1
+                    t += m
+    return over, non, non_n
 
 
 @njit(cache=True, parallel=True)
-def _allan_sums(y, factors, mean, non_overlapping):
-    """`_allan_sums_one` for every m, the m in parallel."""
+def _threaded_sums(y, offsets, rows, coef, factors, span, edges, mean, non_overlapping):
+    """`_segment_sums` over the position ranges [edges[q], edges[q+1]), one per thread, summed."""
+    n_parts = edges.shape[0] - 1
     k_count = factors.shape[0]
-    over = np.zeros(k_count)
-    over_n = np.zeros(k_count, dtype=np.int64)
-    non = np.zeros(k_count)
-    non_n = np.zeros(k_count, dtype=np.int64)
-    order = np.argsort(-factors)  # long m first: they cost the same, but start the slowest work early
-    for q in prange(k_count):
-        k = order[q]
-        over[k], over_n[k], non[k], non_n[k] = _allan_sums_one(y, factors[k], mean, non_overlapping)
-    return over, over_n, non, non_n
+    over = np.zeros((n_parts, k_count))
+    non = np.zeros((n_parts, k_count))
+    non_n = np.zeros((n_parts, k_count), dtype=np.int64)
+    for q in prange(n_parts):
+        o, nn, c = _segment_sums(y, offsets, rows, coef, factors, span, edges[q], edges[q + 1], mean,
+                                 non_overlapping)
+        over[q], non[q], non_n[q] = o, nn, c
+    return over.sum(axis=0), non.sum(axis=0), non_n.sum(axis=0)
+
+
+def _difference_sums(y, factors, order, mean, non_overlapping, threads: int = 2):
+    """Overlapping and non-overlapping sums of squared phase differences of ``order`` (2: Allan,
+    3: Hadamard) for every averaging factor, in one pass over the rate samples.
+
+    Returns (overlapping sums, their counts, non-overlapping sums, their counts), one per factor.
+    """
+    coef = np.array([1.0, -2.0, 1.0]) if order == 2 else np.array([-1.0, 3.0, -3.0, 1.0])
+    multiples = np.outer(factors, np.arange(order + 1))
+    offsets = np.unique(multiples)
+    rows = np.searchsorted(offsets, multiples).astype(np.int64)
+    span = (order * factors).astype(np.int64)
+    positions = y.shape[0] - int(span.min()) + 1
+    edges = np.linspace(0, positions, threads + 1).astype(np.int64)
+    over, non, non_n = _threaded_sums(y, offsets.astype(np.int64), rows, coef, factors, span, edges, mean,
+                                      non_overlapping)
+    return over, y.shape[0] - span + 1, non, non_n
 
 
 def tau_list(n_points: int, tau0: float, taus="octave") -> np.ndarray:
@@ -273,11 +302,8 @@ def allan_deviation(data, fs: float | None = None, tau0: float | None = None, ki
                 for m in factors if m not in set(usable.tolist())]
     tau = usable * tau0
     if kind in ("adev", "oadev", "hdev", "ohdev"):
-        kernel_args = (np.ascontiguousarray(rate), usable.astype(np.int64))
-        if windows == 2:
-            over, over_n, non, non_n = _allan_sums(*kernel_args, float(np.mean(rate)), kind == "adev")
-        else:
-            over, over_n, non, non_n = _difference_sums(*kernel_args, windows, float(np.mean(rate)))
+        over, over_n, non, non_n = _difference_sums(np.ascontiguousarray(rate), usable.astype(np.int64), windows,
+                                                    float(np.mean(rate)), kind in ("adev", "hdev"))
         norm = 2.0 if windows == 2 else 6.0
         if kind.startswith("o"):
             var, terms = over / (norm * usable**2 * over_n), over_n
