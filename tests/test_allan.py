@@ -137,7 +137,51 @@ def test_tau_choices():
 
 
 # --- noise identification, confidence intervals, the command line -----------------------------
-from tfgyro.allan import confidence_interval, edf_white_fm, fit_noise, noise_in_field_units  # noqa: E402
+from tfgyro.allan import fit_noise, noise_in_field_units  # noqa: E402
+from tfgyro.allan_edf import confidence_interval, edf_greenhall, intervals, noise_types  # noqa: E402
+
+
+def fitted(result, data):
+    _, edf, _, _ = intervals(result.kind, result.factor, result.deviation, data, phase=False)
+    return noise_in_field_units(fit_noise(result, edf), 1.0)
+
+
+OCTAVE = [("phasedat", "phase_dat_{}_octave.txt", True), ("ocxo", "{}_octave.txt", False)]
+
+
+@pytest.mark.parametrize("kind", ["adev", "oadev", "mdev", "tdev", "hdev", "ohdev"])
+@pytest.mark.parametrize("folder, pattern, phase", OCTAVE)
+def test_confidence_intervals_match_stable32_octave_tables(phase_dat, ocxo, kind, folder, pattern, phase):
+    rows = np.array([line.split() for line in (NIST / folder / pattern.format(kind)).read_text().splitlines()
+                     if line.strip() and not line.startswith("#")], dtype=float)
+    factors, alphas, low, sigma, high = rows[:, 0].astype(int), rows[:, 3].astype(int), rows[:, 4], rows[:, 5], rows[:, 6]
+    data = phase_dat if phase else ocxo
+    # Stable32's own noise types, so that the edf is what is tested here
+    _, edf, ours_low, ours_high = intervals(kind, factors, sigma, data, phase, alphas=alphas)
+    assert np.allclose(ours_low, low, rtol=1e-2) and np.allclose(ours_high, high, rtol=1e-2)
+    assert np.all(ours_low <= sigma) and np.all(sigma <= ours_high)
+
+
+@pytest.mark.parametrize("kind", ["adev", "oadev", "mdev", "hdev", "ohdev", "totdev"])
+@pytest.mark.parametrize("folder, pattern, phase", OCTAVE)
+def test_noise_type_matches_stable32_where_lag1_applies(phase_dat, ocxo, kind, folder, pattern, phase):
+    rows = np.array([line.split() for line in (NIST / folder / pattern.format(kind)).read_text().splitlines()
+                     if line.strip() and not line.startswith("#")], dtype=float)
+    factors, alphas = rows[:, 0].astype(int), rows[:, 3].astype(int)
+    data = phase_dat if phase else ocxo
+    ours = noise_types(data, factors, phase, d_max=3 if kind in ("hdev", "ohdev") else 2)
+    enough = data.size // factors >= 30
+    assert np.array_equal(ours[enough], alphas[enough])
+
+
+@pytest.mark.parametrize("m", [100, 300])
+def test_edf_white_fm_overlapping_allan_tends_to_the_classic_approximation(m):
+    # the older white-FM formula, edf ≈ (3(N−1)/(2m) − 2(N−2)/N)·4m²/(4m²+5), is asymptotic: it
+    # agrees at large m (1 % at m = 100) and not at small m (Greenhall–Riley, which Stable32 uses,
+    # is 17 % higher at m = 1)
+    n = 10001
+    classic = (3 * (n - 1) / (2 * m) - 2 * (n - 2) / n) * 4 * m * m / (4 * m * m + 5)
+    assert edf_greenhall(0, 2, m, n, overlapping=True) == pytest.approx(classic, rel=0.02)
 
 
 def test_fit_recovers_the_simulated_devices_noise(default_device):
@@ -145,7 +189,7 @@ def test_fit_recovers_the_simulated_devices_noise(default_device):
 
     run = simulate(default_device, labtests.static(20000.0), "envelope", output_rate=100.0, noise=True, seed=1)
     result = allan_deviation(run.gyro_dps, fs=100.0)
-    field = noise_in_field_units(fit_noise(result, len(run.gyro_dps) + 1), 1.0)
+    field = fitted(result, run.gyro_dps)
     assert field["angle_random_walk"]["value"] == pytest.approx(math.degrees(default_device.angle_random_walk) * 60,
                                                                 rel=0.05)
     assert field["bias_instability"]["value"] == pytest.approx(math.degrees(default_device.bias_instability) * 3600,
@@ -157,7 +201,7 @@ def test_fit_of_pure_white_noise_finds_only_arw():
     rng = np.random.default_rng(4)
     fs, n_arw = 100.0, 0.5 / 60  # 0.5 deg/√h in deg/√s
     y = rng.standard_normal(2_000_000) * n_arw * math.sqrt(fs)
-    field = noise_in_field_units(fit_noise(allan_deviation(y, fs=fs), y.size + 1), 1.0)
+    field = fitted(allan_deviation(y, fs=fs), y)
     assert field["angle_random_walk"]["value"] == pytest.approx(0.5, rel=0.02)
     assert field["bias_instability"]["value"] < 3 * field["bias_instability"]["sigma"] + 1e-12
     one_sided = field["angle_random_walk"]["rate_noise_density_one_sided"]["value"]
@@ -166,7 +210,7 @@ def test_fit_of_pure_white_noise_finds_only_arw():
 
 def test_confidence_interval_brackets_the_estimate():
     dev = np.array([1.0, 0.5, 0.2])
-    low, high = confidence_interval(dev, edf_white_fm(1000, np.array([1, 10, 100])))
+    low, high = confidence_interval(dev, [edf_greenhall(0, 2, m, 1000) for m in (1, 10, 100)])
     assert np.all(low <= dev) and np.all(dev <= high) and np.all(low > 0)
     assert np.all(np.diff((high - low) / dev) > 0)  # fewer degrees of freedom, wider interval
 

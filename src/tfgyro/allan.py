@@ -321,33 +321,7 @@ def allan_deviation(data, fs: float | None = None, tau0: float | None = None, ki
                        terms=np.asarray(terms), tau0=tau0, left_out=left_out)
 
 
-# --- confidence intervals and noise identification ------------------------------------------
-def edf_white_fm(n_points: int, factor, overlapping: bool = True):
-    """Equivalent degrees of freedom of an Allan variance estimate, white-FM approximation.
-
-    NIST SP 1065 (Howe, Allan, Barnes): overlapping, edf = (3(N−1)/(2m) − 2(N−2)/N)·4m²/(4m² + 5);
-    non-overlapping, edf = N/m − 1 (N phase points). An approximation for every other noise type:
-    the Greenhall–Riley algorithm, which depends on the noise type, is not implemented yet.
-    """
-    m = np.asarray(factor, dtype=float)
-    n = float(n_points)
-    if not overlapping:
-        return np.maximum(n / m - 1.0, 1.0)
-    edf = (3.0 * (n - 1.0) / (2.0 * m) - 2.0 * (n - 2.0) / n) * 4.0 * m * m / (4.0 * m * m + 5.0)
-    return np.maximum(edf, 1.0)
-
-
-def confidence_interval(deviation, edf, confidence: float = 0.683):
-    """(low, high) deviation bounds from the χ² distribution with ``edf`` degrees of freedom."""
-    from scipy.stats import chi2
-
-    deviation, edf = np.asarray(deviation, dtype=float), np.asarray(edf, dtype=float)
-    tail = (1.0 - confidence) / 2.0
-    low = deviation * np.sqrt(edf / chi2.ppf(1.0 - tail, edf))
-    high = deviation * np.sqrt(edf / chi2.ppf(tail, edf))
-    return low, high
-
-
+# --- noise identification (five-term model) --------------------------------------------------
 NOISE_TERMS = ("quantization", "angle_random_walk", "bias_instability", "rate_random_walk", "rate_ramp")
 FLICKER_FLOOR = math.sqrt(2.0 * math.log(2.0) / math.pi)
 """The Allan deviation of flicker rate noise of bias instability B is 0.664·B (IEEE Std 952 C.1)."""
@@ -370,7 +344,6 @@ class NoiseFit:
     sigmas: dict
     model_deviation: np.ndarray
     tau_range: tuple = (0.0, math.inf)
-    edf_method: str = "white-FM approximation (NIST SP 1065)"
 
 
 FIT_MIN_FACTOR = 10
@@ -378,10 +351,11 @@ FIT_MIN_FACTOR = 10
 the first few samples, and the five-term model assumes white noise at τ well above them."""
 
 
-def fit_noise(result: AllanResult, n_points: int, tau_range: tuple[float, float] | None = None) -> NoiseFit:
+def fit_noise(result: AllanResult, edf, tau_range: tuple[float, float] | None = None) -> NoiseFit:
     """Weighted least squares of the five-term model to an (overlapping) Allan variance.
 
     Each τ is weighted by its estimate's inverse variance, edf/(2σ̂⁴), with σ̂² the measured value
+    and edf per τ (`allan_edf.intervals`, Greenhall–Riley)
     (weighting by the model instead lets an overshoot lower its own weight and run away). The
     coefficients c_j ≥ 0 (scipy.optimize.nnls, on unit-norm columns: they span many decades); a term
     the data do not show comes out 0, with its one-sigma room as its sigma.
@@ -395,7 +369,7 @@ def fit_noise(result: AllanResult, n_points: int, tau_range: tuple[float, float]
         raise AllanError(f"fewer than 2 non-zero Allan variances with τ in [{low:g}, {high:g}] s to fit the noise "
                          "terms; widen the range (--fit-taus MIN:MAX) or use a longer log")
     tau, avar = tau[keep], avar[keep]
-    edf = edf_white_fm(n_points, result.factor[keep], overlapping=result.kind != "adev")
+    edf = np.asarray(edf, dtype=float)[keep]
     w = np.sqrt(edf / 2.0) / avar                # sqrt of the inverse variance of each σ² estimate
     design = noise_model_columns(tau) * w[:, None]
     scale = np.linalg.norm(design, axis=0)

@@ -303,8 +303,8 @@ def _sample_rate(columns: dict, fs: float | None, path: str) -> float:
 @click.option("--json", "as_json", is_flag=True, help="print JSON")
 def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json):
     """Allan-family deviation of a gyro log, and its noise terms (IEEE Std 952 Annex C)."""
-    from .allan import (AllanError, allan_deviation, allan_minimum, confidence_interval, edf_white_fm, fit_noise,
-                        noise_in_field_units)
+    from .allan import AllanError, allan_deviation, allan_minimum, fit_noise, noise_in_field_units
+    from .allan_edf import intervals
     from .io import read_table
 
     columns = read_table(log)
@@ -319,12 +319,10 @@ def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json
     try:
         result = allan_deviation(data, fs=rate_hz, kind=kind, taus=tau_choice, phase=phase,
                                  what=f"{log} column {name}")
-        n_points = len(data) + (0 if phase else 1)
-        edf = edf_white_fm(n_points, result.factor, overlapping=kind != "adev")
-        low, high = confidence_interval(result.deviation, edf)
+        alphas, edf, low, high = intervals(kind, result.factor, result.deviation, data, phase)
         fit = field = None
         if kind in ("oadev", "adev"):
-            fit = fit_noise(result, n_points, _range(fit_taus) if fit_taus else None)
+            fit = fit_noise(result, edf, _range(fit_taus) if fit_taus else None)
             field = noise_in_field_units(fit, RATE_UNITS[unit])
     except AllanError as exc:
         raise click.UsageError(str(exc)) from None
@@ -334,8 +332,9 @@ def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json
         plot_allan(result, low, high, fit, field, plot_path, unit, title=f"{Path(log).name}: {name}")
     out = {"file": str(log), "column": name, "unit": unit, "fs_hz": rate_hz, "deviation_kind": kind,
            "tau_s": result.tau.tolist(), "deviation": result.deviation.tolist(), "ci_low": low.tolist(),
-           "ci_high": high.tolist(), "edf": edf.tolist(), "terms": result.terms.tolist(),
-           "ci_method": "chi-squared, edf from the white-FM approximation (NIST SP 1065)",
+           "ci_high": high.tolist(), "edf": edf.tolist(), "noise_alpha": alphas.tolist(),
+           "terms": result.terms.tolist(), "confidence": 0.683,
+           "ci_method": "chi-squared with the Greenhall-Riley edf; noise type per tau from the lag-1 autocorrelation",
            "left_out": [{"tau_s": t, "why": why} for t, why in result.left_out],
            "noise": field or {},
            "noise_fit_tau_range_s": list(fit.tau_range) if fit else None,
