@@ -23,30 +23,36 @@ import math
 import numpy as np
 
 
-def _sw(t: float, alpha: int) -> float:
-    """Generalised structure function of power-law noise of exponent α (up to a constant)."""
-    a = abs(t)
+def _sw(t, alpha: int):
+    """Generalised structure function of power-law noise of exponent α (up to a constant), vectorised."""
+    t = np.asarray(t, dtype=float)
+    a = np.abs(t)
     if alpha == 2:
         return -a
     if alpha in (1, -1, -3):
-        if t == 0.0:
-            return 0.0
-        return t ** (3 - alpha) * math.log(a)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(a > 0, t ** (3 - alpha) * np.log(np.where(a > 0, a, 1.0)), 0.0)
     if alpha in (0, -2, -4):
         return a ** (3 - alpha)
     raise ValueError(f"noise exponent α = {alpha} is outside 2 … −4")
 
 
-def _sx(t: float, f: float, alpha: int) -> float:
+def _sx(t, f: float, alpha: int):
     """The filter of the (modified) average applied to `_sw`; F = ∞ is its long-filter limit."""
     if math.isinf(f):
         return _sw(t, alpha + 2)
     return f * f * (2.0 * _sw(t, alpha) - _sw(t - 1.0 / f, alpha) - _sw(t + 1.0 / f, alpha))
 
 
-def _sz(t: float, f: float, alpha: int, d: int) -> float:
+def _sz(t, f: float, alpha: int, d: int):
     """The d-th difference of `_sx`: Σ_k (−1)^k C(2d, d+k) sx(t + k)."""
+    t = np.asarray(t, dtype=float)
     return sum((-1) ** k * math.comb(2 * d, d + k) * _sx(t + k, f, alpha) for k in range(-d, d + 1))
+
+
+J_MAX = 100
+"""Greenhall–Riley's size above which an unmodified variance of noise α ≤ 0 uses the filter's limit
+F = ∞ (its second difference with step 1/m would lose digits to cancellation at large m)."""
 
 
 def edf_greenhall(alpha: int, d: int, m: int, n: int, overlapping: bool = True, modified: bool = False) -> float:
@@ -63,10 +69,12 @@ def edf_greenhall(alpha: int, d: int, m: int, n: int, overlapping: bool = True, 
     if terms < 1:
         raise ValueError(f"m = {m} leaves no terms of the estimate with {n} points")
     j = int(min(terms, (d + 1) * s))
-    z0 = _sz(0.0, f, alpha, d)
-    total = z0 * z0 + (1.0 - j / terms) * _sz(j / s, f, alpha, d) ** 2
-    for k in range(1, j):
-        total += 2.0 * (1.0 - k / terms) * _sz(k / s, f, alpha, d) ** 2
+    if not modified and alpha <= 0 and m * (d + 1) > J_MAX:
+        f = math.inf  # the paper's case 2; for α = 1, 2 it keeps F = m
+    z0 = float(_sz(0.0, f, alpha, d))
+    lags = np.arange(1, j)
+    total = z0 * z0 + (1.0 - j / terms) * float(_sz(j / s, f, alpha, d)) ** 2
+    total += float(np.sum(2.0 * (1.0 - lags / terms) * _sz(lags / s, f, alpha, d) ** 2))
     return terms * z0 * z0 / total
 
 
