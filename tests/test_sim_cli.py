@@ -29,7 +29,7 @@ def test_simulate_writes_log_with_metadata(capsys, tmp_path, rate_profile, suffi
     code, _, err = run(capsys, "simulate", "--profile", str(rate_profile), "--out", str(out), "--seed", "5",
                        "--method", "envelope", "--quiet")
     assert code == 0 and err == ""
-    columns = io.read_columns(out)
+    columns = io.read_table(out)
     assert list(columns) == ["time_s", "gyro_dps", "rate_true_dps", "fx_g", "fy_g", "fz_g", "temp_c"]
     duration = sum(seg["duration"] for seg in json.loads(rate_profile.read_text())["segments"])
     assert len(columns["time_s"]) == round(duration * 1000) + 1  # every sample, t = 0 … duration at 1 kHz
@@ -46,7 +46,7 @@ def test_same_seed_same_file_bits(capsys, tmp_path, rate_profile):
     for p in paths:
         assert run(capsys, "simulate", "--profile", str(rate_profile), "--out", str(p), "--seed", "1",
                    "--method", "envelope", "--quiet")[0] == 0
-    a, b = (io.read_columns(p)["gyro_dps"] for p in paths)
+    a, b = (io.read_table(p)["gyro_dps"] for p in paths)
     assert a.tobytes() == b.tobytes()
 
 
@@ -55,7 +55,7 @@ def test_csv_keeps_every_digit(capsys, tmp_path, rate_profile):
     for p in (csv, pq):
         run(capsys, "simulate", "--profile", str(rate_profile), "--out", str(p), "--noise", "off",
             "--method", "envelope", "--quiet")
-    assert np.array_equal(io.read_columns(csv)["gyro_dps"], io.read_columns(pq)["gyro_dps"])
+    assert np.array_equal(io.read_table(csv)["gyro_dps"], io.read_table(pq)["gyro_dps"])
 
 
 def test_interrupted_run_leaves_no_file(capsys, tmp_path, rate_profile, monkeypatch):

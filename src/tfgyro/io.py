@@ -86,16 +86,6 @@ def read_metadata(path: str | Path) -> dict:
     return json.loads(sidecar.read_text(encoding="utf-8")) if sidecar.exists() else {}
 
 
-def read_columns(path: str | Path) -> dict:
-    """All columns of a log written by `write_log`, as float64 numpy arrays."""
-    import pyarrow.csv as pacsv
-    import pyarrow.parquet as pq
-
-    path = Path(path)
-    table = pq.read_table(path) if log_format(path) == "parquet" else pacsv.read_csv(path)
-    return {name: table.column(name).to_numpy().astype(np.float64) for name in table.column_names}
-
-
 def _json_default(value):
     if isinstance(value, np.generic):
         return value.item()
