@@ -50,6 +50,48 @@ def worker(which: str, n: int, path: str | None) -> None:
                       "before_bytes": base * 1024, "taus": list(map(float, taus)), "dev": list(map(float, dev))}))
 
 
+def stream_worker(path: str) -> None:
+    """Peak memory of `tfgyro allan` on a Parquet log (streamed to a memory-mapped temporary)."""
+    import threading
+
+    from tfgyro.cli import main as cli_main
+
+    peak_anon = [0]
+    done = threading.Event()
+
+    def sample():  # anonymous memory: allocations, not the memory-mapped file's page cache
+        while not done.is_set():
+            for line in open("/proc/self/status"):
+                if line.startswith("RssAnon:"):
+                    peak_anon[0] = max(peak_anon[0], int(line.split()[1]) * 1024)
+            done.wait(0.02)
+    sampler = threading.Thread(target=sample, daemon=True)
+    sampler.start()
+    start = time.perf_counter()
+    code = cli_main(["allan", path, "--json"])
+    elapsed = time.perf_counter() - start
+    done.set()
+    sampler.join()
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    print(json.dumps({"code": code, "seconds": elapsed, "peak_bytes": peak, "peak_anon_bytes": peak_anon[0]}),
+          file=sys.stderr)
+
+
+def streamed(rows: int, folder: str) -> dict:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    path = os.path.join(folder, f"log{rows}.parquet")
+    rng = np.random.default_rng(3)
+    with pq.ParquetWriter(path, pa.schema([("time_s", pa.float64()), ("gyro_z", pa.float64())])) as writer:
+        for start in range(0, rows, 10_000_000):
+            n = min(10_000_000, rows - start)
+            writer.write_table(pa.table({"time_s": (start + np.arange(n)) / 100.0, "gyro_z": rng.standard_normal(n)}),
+                               row_group_size=1_000_000)
+    proc = subprocess.run([sys.executable, __file__, "--stream-worker", path], capture_output=True, text=True, check=True)
+    return json.loads(proc.stderr.strip().splitlines()[-1])
+
+
 def run(which, n, path=None):
     cmd = [sys.executable, __file__, "--worker", which, str(n)] + ([path] if path else [])
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
@@ -67,6 +109,12 @@ def main(huge: bool) -> None:
               f"({r['peak_bytes'] / (N_MAIN * 8):.2f}× the input)")
     print(f"  tfgyro is {theirs['seconds'] / ours['seconds']:.1f}× faster with "
           f"{ours['peak_bytes'] / theirs['peak_bytes']:.2f}× the peak memory; largest relative difference {diff:.1e}")
+    with tempfile.TemporaryDirectory(dir=os.environ.get("TFGYRO_BENCH_DIR")) as folder:
+        for rows in (10_000_000, 50_000_000):
+            r = streamed(rows, folder)
+            print(f"tfgyro allan on a {rows:.0e}-row Parquet log (streamed): {r['seconds']:.1f} s, peak anonymous "
+                  f"memory {r['peak_anon_bytes'] / 1e6:.0f} MB (resident incl. mapped file pages "
+                  f"{r['peak_bytes'] / 1e6:.0f} MB), against {rows * 16 / 1e6:.0f} MB of data in the two columns")
     if huge:
         n = 1_000_000_000
         with tempfile.TemporaryDirectory(dir=os.environ.get("TFGYRO_BENCH_DIR")) as folder:
@@ -84,7 +132,9 @@ def main(huge: bool) -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) > 1 and sys.argv[1] == "--worker":
+    if len(sys.argv) > 1 and sys.argv[1] == "--stream-worker":
+        stream_worker(sys.argv[2])
+    elif len(sys.argv) > 1 and sys.argv[1] == "--worker":
         worker(sys.argv[2], int(sys.argv[3]), sys.argv[4] if len(sys.argv) > 4 else None)
     else:
         main("--huge" in sys.argv)

@@ -262,3 +262,32 @@ def test_cli_npy_is_one_rate_column(capsys, tmp_path):
     assert main(["allan", str(path), "--fs", "100", "--deviation", "mdev", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["column"] == "data" and out["deviation_kind"] == "mdev" and out["noise"] == {}
+
+
+def test_streamed_csv_and_parquet_equal_the_in_memory_result(capsys, tmp_path):
+    import json
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from tfgyro.cli import main
+
+    rng = np.random.default_rng(9)
+    n = 300_000
+    t = np.arange(n) / 200.0
+    gyro = rng.standard_normal(n) * 0.1 + 0.01 * np.cumsum(rng.standard_normal(n)) / 300
+    csv, parquet, npy = tmp_path / "log.csv", tmp_path / "log.parquet", tmp_path / "log.npy"
+    table = pa.table({"time_s": t, "gyro_z": gyro, "temp_c": np.full(n, 25.0)})
+    pq.write_table(table, parquet)
+    import pyarrow.csv as pacsv
+
+    pacsv.write_csv(table, csv)
+    np.save(npy, gyro)
+    outputs = []
+    for path, extra in ((csv, []), (parquet, []), (npy, ["--fs", "200"])):
+        assert main(["allan", str(path), "--json", *extra]) == 0
+        outputs.append(json.loads(capsys.readouterr().out))
+    expected = allan_deviation(gyro, fs=200.0).deviation
+    for out in outputs:
+        assert out["fs_hz"] == pytest.approx(200.0)
+        assert np.array_equal(out["deviation"], expected)

@@ -224,15 +224,24 @@ def tau_list(n_points: int, tau0: float, taus="octave") -> np.ndarray:
     return np.unique(factors)
 
 
+CHECK_CHUNK = 1 << 22
+"""Samples per chunk of the finiteness check, so that a memory-mapped log is checked in bounded memory."""
+
+
 def _check(data: np.ndarray, what: str) -> np.ndarray:
     data = np.asarray(data)
     if data.ndim != 1:
         raise AllanError(f"{what}: expected one column of samples, got an array of shape {data.shape}")
     if not np.issubdtype(data.dtype, np.number):
         raise AllanError(f"{what}: the samples are not numbers (dtype {data.dtype})")
-    bad = np.flatnonzero(~np.isfinite(data))
-    if bad.size:
-        raise AllanError(f"{what}: sample {bad[0]} (0-based) is {data[bad[0]]}; {bad.size} samples are NaN or "
+    count, first = 0, None
+    for start in range(0, data.size, CHECK_CHUNK):
+        bad = np.flatnonzero(~np.isfinite(data[start:start + CHECK_CHUNK]))
+        if bad.size and first is None:
+            first = start + int(bad[0])
+        count += bad.size
+    if count:
+        raise AllanError(f"{what}: sample {first} (0-based) is {data[first]}; {count} samples are NaN or "
                          "infinite; remove or fill them (a gap changes the statistics, it is not skipped silently)")
     return data
 
@@ -293,6 +302,7 @@ def allan_deviation(data, fs: float | None = None, tau0: float | None = None, ki
             raise AllanError(f"{what}: {data.size} rate samples; at least 2 are needed")
         rate = data if data.dtype == np.float64 else data.astype(np.float64)
     n_rate = rate.size
+    mean = float(np.mean(rate))
     windows = {"adev": 2, "oadev": 2, "hdev": 3, "ohdev": 3, "mdev": 3, "tdev": 3, "totdev": 1}[kind]
     factors = tau_list(n_rate, tau0, taus)
     usable = factors[factors * windows <= n_rate]
@@ -303,7 +313,7 @@ def allan_deviation(data, fs: float | None = None, tau0: float | None = None, ki
     tau = usable * tau0
     if kind in ("adev", "oadev", "hdev", "ohdev"):
         over, over_n, non, non_n = _difference_sums(np.ascontiguousarray(rate), usable.astype(np.int64), windows,
-                                                    float(np.mean(rate)), kind in ("adev", "hdev"))
+                                                    mean, kind in ("adev", "hdev"))
         norm = 2.0 if windows == 2 else 6.0
         if kind.startswith("o"):
             var, terms = over / (norm * usable**2 * over_n), over_n

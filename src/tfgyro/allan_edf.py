@@ -50,6 +50,8 @@ def _sz(t, f: float, alpha: int, d: int):
     return sum((-1) ** k * math.comb(2 * d, d + k) * _sx(t + k, f, alpha) for k in range(-d, d + 1))
 
 
+LAG_CHUNK = 1 << 20
+"""Lags per chunk of the edf sum."""
 J_MAX = 100
 """Greenhall–Riley's size above which an unmodified variance of noise α ≤ 0 uses the filter's limit
 F = ∞ (its second difference with step 1/m would lose digits to cancellation at large m)."""
@@ -72,10 +74,16 @@ def edf_greenhall(alpha: int, d: int, m: int, n: int, overlapping: bool = True, 
     if not modified and alpha <= 0 and m * (d + 1) > J_MAX:
         f = math.inf  # the paper's case 2; for α = 1, 2 it keeps F = m
     z0 = float(_sz(0.0, f, alpha, d))
-    lags = np.arange(1, j)
     total = z0 * z0 + (1.0 - j / terms) * float(_sz(j / s, f, alpha, d)) ** 2
-    total += float(np.sum(2.0 * (1.0 - lags / terms) * _sz(lags / s, f, alpha, d) ** 2))
+    for first in range(1, j, LAG_CHUNK):  # J reaches N/2 at long τ: bounded memory
+        lags = np.arange(first, min(j, first + LAG_CHUNK), dtype=float)
+        total += float(np.sum(2.0 * (1.0 - lags / terms) * _sz(lags / s, f, alpha, d) ** 2))
     return terms * z0 * z0 / total
+
+
+MAX_POINTS_LAG1 = 1 << 20
+"""At most this many decimated (or averaged) points, from the start of the log, enter the lag-1
+estimate: plenty for its statistics, and bounded memory on a 1e9-sample log."""
 
 
 def noise_type_lag1(x: np.ndarray, m: int, phase: bool = True, d_max: int = 2) -> int:
@@ -85,12 +93,12 @@ def noise_type_lag1(x: np.ndarray, m: int, phase: bool = True, d_max: int = 2) -
     differenced until δ = r1/(1 + r1) < 0.25 (or d_max differences); then p = −round(2δ) − 2d and
     α = p + 2 for phase data, α = p for frequency data (Riley & Greenhall 2004).
     """
-    z = np.asarray(x, dtype=float)
+    z = np.asarray(x)
+    points = min(z.size // m, MAX_POINTS_LAG1)  # bounded memory on long logs
     if phase:
-        z = z[::m]
+        z = np.asarray(z[: points * m : m], dtype=float)
     else:
-        usable = (z.size // m) * m
-        z = z[:usable].reshape(-1, m).mean(axis=1)
+        z = np.asarray(z[: points * m], dtype=float).reshape(-1, m).mean(axis=1)
     d = 0
     while True:
         if z.size < 3:

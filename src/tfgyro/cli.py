@@ -271,17 +271,23 @@ def _sample_rate(columns: dict, fs: float | None, path: str) -> float:
         if fs is None:
             raise click.UsageError(f"{path}: the log has no time column ({', '.join(TIME_COLUMNS)}); give --fs HZ")
         return fs
-    t = np.asarray(columns[time_name], dtype=float)
+    t = columns[time_name]
     if t.size < 2:
         raise click.UsageError(f"{path}: fewer than 2 samples")
-    step = np.diff(t)
-    nominal = float(np.median(step))
-    irregular = np.flatnonzero(np.abs(step - nominal) > 1e-6 * abs(nominal) + 1e-12)
-    if nominal <= 0 or irregular.size:
-        row = int(irregular[0]) + 1 if irregular.size else 1
+    chunk = 1 << 22  # in chunks: the column may be a memory-mapped 1e9-sample log
+    nominal = float(np.median(np.diff(np.asarray(t[:chunk + 1], dtype=float))))
+    irregular, first_row, first_step = 0, None, 0.0
+    for start in range(0, t.size - 1, chunk):
+        step = np.diff(np.asarray(t[start:start + chunk + 1], dtype=float))
+        bad = np.flatnonzero(np.abs(step - nominal) > 1e-6 * abs(nominal) + 1e-12)
+        if bad.size and first_row is None:
+            first_row, first_step = start + int(bad[0]) + 1, float(step[bad[0]])
+        irregular += bad.size
+    if nominal <= 0 or irregular:
+        row = first_row or 1
         raise click.UsageError(
-            f"{path}: column '{time_name}' is not regular: row {row} steps by {step[row - 1]:g} s against "
-            f"{nominal:g} s ({irregular.size} such steps); an Allan deviation needs evenly spaced samples "
+            f"{path}: column '{time_name}' is not regular: row {row} steps by {first_step:g} s against "
+            f"{nominal:g} s ({irregular} such steps); an Allan deviation needs evenly spaced samples "
             "without gaps (split the log at the gaps)")
     if fs is not None and abs(fs * nominal - 1.0) > 1e-6:
         raise click.UsageError(f"{path}: --fs {fs:g} Hz disagrees with the timestamps ({1 / nominal:g} Hz)")
@@ -303,12 +309,28 @@ def _sample_rate(columns: dict, fs: float | None, path: str) -> float:
 @click.option("--json", "as_json", is_flag=True, help="print JSON")
 def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json):
     """Allan-family deviation of a gyro log, and its noise terms (IEEE Std 952 Annex C)."""
+    import tempfile
+
+    from .io import column_names, stream_to_memmap
+
+    names = column_names(log)
+    name = _pick_rate_column(dict.fromkeys(names), column, log)
+    time_name = next((c for c in TIME_COLUMNS if c in names), None)
+    with tempfile.TemporaryDirectory(prefix="tfgyro-allan-") as folder:
+        if log.lower().endswith((".csv", ".csv.gz", ".txt", ".parquet", ".pq")):
+            # streamed into memory-mapped files: bounded memory for logs of any length
+            columns = stream_to_memmap(log, [name] + ([time_name] if time_name else []), folder)
+        else:
+            from .io import read_table
+
+            columns = read_table(log)
+        _allan_report(log, columns, name, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json)
+
+
+def _allan_report(log, columns, name, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json):
     from .allan import AllanError, allan_deviation, allan_minimum, fit_noise, noise_in_field_units
     from .allan_edf import intervals
-    from .io import read_table
 
-    columns = read_table(log)
-    name = _pick_rate_column(columns, column, log)
     rate_hz = _sample_rate(columns, fs, log)
     data = columns[name]
     if not np.issubdtype(np.asarray(data).dtype, np.number):

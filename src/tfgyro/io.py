@@ -163,3 +163,77 @@ def read_table(path: str | Path) -> dict:
     except (OSError, ValueError, KeyError) as exc:
         raise LogError(f"{path}: cannot read it as {kind} ({str(exc).splitlines()[0]})") from None
     raise LogError(f"{path}: unknown log format; use one of {', '.join(READ_FORMATS)}")
+
+
+STREAM_ROWS = 1 << 20
+"""Rows per batch when a log is streamed (CSV blocks of about this size, Parquet row batches)."""
+
+
+def column_names(path: str | Path) -> list[str]:
+    """The column names of a log, without reading its data (CSV header, Parquet schema; else all)."""
+    path = Path(path)
+    kind = _suffix(path)
+    if kind in (".csv", ".csv.gz", ".txt"):
+        import gzip
+
+        opener = gzip.open if path.name.lower().endswith(".gz") else open
+        with opener(path, "rt", encoding="utf-8", errors="replace") as handle:
+            for line in handle:
+                if not line.startswith("#"):
+                    return [name.strip().strip('"') for name in line.rstrip("\n").split(",")]
+        raise LogError(f"{path}: no header row")
+    if kind in (".parquet", ".pq"):
+        import pyarrow.parquet as pq
+
+        return list(pq.read_schema(path).names)
+    return list(read_table(path))
+
+
+def stream_to_memmap(path: str | Path, names: list[str], folder: str | Path) -> dict:
+    """Stream columns of a CSV or Parquet log into float64 files in ``folder``; return them memory-mapped.
+
+    Memory stays bounded whatever the log's length: one CSV block of about `STREAM_ROWS` rows, or
+    one Parquet row group (a property of the file; writers use about 1e6 rows), at a time. Rows keep
+    their order and none is dropped. Non-numeric values are a `LogError` naming the column.
+    """
+    import pyarrow.compute as pc
+
+    path = Path(path)
+    kind = _suffix(path)
+    files = {name: open(Path(folder) / f"{index}.f64", "wb") for index, name in enumerate(names)}
+    rows = 0
+    try:
+        if kind in (".csv", ".csv.gz", ".txt"):
+            import pyarrow.csv as pacsv
+
+            reader = pacsv.open_csv(path, read_options=pacsv.ReadOptions(skip_rows=_comment_lines(path),
+                                                                           block_size=STREAM_ROWS * 16),
+                                    convert_options=pacsv.ConvertOptions(include_columns=names))
+            batches = iter(reader)
+        elif kind in (".parquet", ".pq"):
+            import pyarrow.parquet as pq
+
+            parquet = pq.ParquetFile(path, pre_buffer=False)
+            # one row group at a time: iter_batches reads ahead and its memory grows with the file
+            batches = (batch for group in range(parquet.num_row_groups)
+                       for batch in parquet.read_row_group(group, columns=names, use_threads=False).to_batches())
+        else:
+            raise LogError(f"{path}: only CSV and Parquet logs are streamed")
+        for batch in batches:
+            for name in names:
+                column = batch.column(batch.schema.get_field_index(name))
+                try:
+                    values = pc.cast(column, "float64").to_numpy(zero_copy_only=False)
+                except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
+                    raise LogError(f"{path}: column '{name}' is not numeric near row {rows + 1}") from None
+                files[name].write(np.ascontiguousarray(values).tobytes())
+            rows += batch.num_rows
+    except (pa.ArrowInvalid, OSError) as exc:
+        raise LogError(f"{path}: cannot stream it ({str(exc).splitlines()[0]})") from None
+    finally:
+        for handle in files.values():
+            handle.close()
+    if rows == 0:
+        raise LogError(f"{path}: the log has no rows")
+    return {name: np.memmap(Path(folder) / f"{index}.f64", dtype=np.float64, mode="r", shape=(rows,))
+            for index, name in enumerate(names)}
