@@ -1,13 +1,14 @@
 """The error model of one gyro in its own frame (PHYSICS §6; the paper's conclusion: eqs. 9 + 12 + 23).
 
     Ω_out = Ω·K + B + noise
-    K = 1 + sf_error + sf_temp·ΔT + sf_temp2·ΔT² + sf_fz·f_z + sf_rate2·Ω²      (multiplicative)
+    K = 1 + sf_error + sf_temp·ΔT + sf_temp2·ΔT² + sf_fz·f_z + sf_rate2·Ω²
+        + sf_asym·sign(Ω)/2                                                     (multiplicative)
     B = bias + bias_temp·ΔT + bias_temp2·ΔT² + bias_temp_rate·dT/dt
         + bias_fx·f_x + bias_fz·f_z + bias_fxfz·f_x·f_z                        (additive)
 
 Holds `TERMS`, the name, field unit and IEEE Std 1431-2004 meaning of every coefficient (the same
-names everywhere in tfgyro: predict, calibrate, calibration files, reports), and `evaluate`, the
-forward model in SI. Ω, B in rad/s; ΔT in K; f in m/s²; dT/dt in K/s; coefficients in SI
+names everywhere in tfgyro: predict, calibrate, calibration files, reports); `regressors`, the column
+of each term in a linear fit; `evaluate`, the forward model; `invert`, its exact inverse. All SI. Ω, B in rad/s; ΔT in K; f in m/s²; dT/dt in K/s; coefficients in SI
 (`units.to_si` turns a field-unit value into SI).
 """
 
@@ -46,6 +47,8 @@ TERMS: dict[str, Term] = {t.name: t for t in (
     Term("sf_fz", "ppm/g", "scale factor acceleration sensitivity", "relative scale-factor change per g along Z (eq. 21)"),
     Term("sf_rate2", "ppm/(deg/s)^2", "scale factor nonlinearity (cubic in rate)",
          "relative scale-factor change per (deg/s)² of input rate (eq. 22)"),
+    Term("sf_asym", "ppm", "scale factor asymmetry",
+         "scale factor for positive minus that for negative rates, relative to the mean"),
 )}
 """Every coefficient of PHYSICS §6, in the order reports list them."""
 
@@ -73,7 +76,40 @@ def evaluate(coefficients: dict[str, float], rate, dT=0.0, fx=0.0, fz=0.0, dTdt=
     c = {name: coefficients.get(name, 0.0) for name in TERMS}
     rate, dT, fx, fz, dTdt = (np.asarray(v, dtype=float) for v in (rate, dT, fx, fz, dTdt))
     scale = (1.0 + c["sf_error"] + c["sf_temp"] * dT + c["sf_temp2"] * dT**2 + c["sf_fz"] * fz
-             + c["sf_rate2"] * rate**2)
+             + c["sf_rate2"] * rate**2 + 0.5 * c["sf_asym"] * np.sign(rate))
     bias = (c["bias"] + c["bias_temp"] * dT + c["bias_temp2"] * dT**2 + c["bias_temp_rate"] * dTdt
             + c["bias_fx"] * fx + c["bias_fz"] * fz + c["bias_fxfz"] * fx * fz)
     return rate * scale + bias
+
+
+def regressors(rate, dT=0.0, fx=0.0, fz=0.0, dTdt=0.0) -> dict:
+    """The column of each term: Ω_out − Ω = Σ coefficient·column (SI), the model of `evaluate`."""
+    rate, dT, fx, fz, dTdt = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (rate, dT, fx, fz, dTdt)))
+    one = np.ones_like(rate)
+    return {
+        "bias": one, "bias_temp": dT, "bias_temp2": dT**2, "bias_temp_rate": dTdt,
+        "bias_fx": fx, "bias_fz": fz, "bias_fxfz": fx * fz,
+        "sf_error": rate, "sf_temp": rate * dT, "sf_temp2": rate * dT**2, "sf_fz": rate * fz,
+        "sf_rate2": rate**3, "sf_asym": 0.5 * np.abs(rate),
+    }
+
+
+def invert(coefficients: dict, output, dT=0.0, fx=0.0, fz=0.0, dTdt=0.0, iterations: int = 8):
+    """True rate from gyro output, rad/s: the exact inverse of `evaluate` (Newton to convergence).
+
+    Ω solves Ω·K(Ω) + B = Ω_out; K depends on Ω only through sf_rate2·Ω² and sf_asym·sign(Ω), both
+    small, so Newton from (Ω_out − B)/K0 converges to rounding in two or three steps.
+    """
+    c = {name: coefficients.get(name, 0.0) for name in TERMS}
+    output, dT, fx, fz, dTdt = (np.asarray(v, dtype=float) for v in (output, dT, fx, fz, dTdt))
+    base = 1.0 + c["sf_error"] + c["sf_temp"] * dT + c["sf_temp2"] * dT**2 + c["sf_fz"] * fz
+    bias = evaluate(c, 0.0, dT, fx, fz, dTdt)
+    rate = (output - bias) / base
+    for _ in range(iterations):
+        slope = base + 0.5 * c["sf_asym"] * np.sign(rate)
+        residual = rate * (slope + c["sf_rate2"] * rate**2) + bias - output
+        step = residual / (slope + 3.0 * c["sf_rate2"] * rate**2)
+        rate = rate - step
+        if np.all(np.abs(step) <= 4 * np.finfo(float).eps * (np.abs(rate) + 1e-300)):
+            break
+    return rate

@@ -53,7 +53,7 @@ def expm_small(a):
     return result
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
 def _biquads(c, y, z00, z01, z10, z11):
     """One sample through two second-order sections (transposed direct form II, scipy's sos
     layout); the state lives in scalars because the recursion is the kernels' critical path."""
@@ -215,7 +215,7 @@ def _free_start(jump, static_jump, phase, gamma, omega_d, omega):
     return 2.0 * complex(re, im) * rot.conjugate()
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"reassoc", "contract"})
 def envelope_run(state, params, counts, substeps, h, sos, zi, noise, out):
     """Slowly varying complex amplitudes of drive (a) and sense (b), exact per substep.
 
@@ -281,32 +281,48 @@ def envelope_run(state, params, counts, substeps, h, sos, zi, noise, out):
         cr, ci = const_to_sense.real, const_to_sense.imag
         kr, ki = torque_kick.real, torque_kick.imag
         volt_per_gain = volt_sigma / gain if gain != 0 else 0.0
+        settled = 1e-32 * (a_ss.real * a_ss.real + a_ss.imag * a_ss.imag)
+        fixed = False
+        gr = gi = tr = ti = y0 = 0.0
         for _block in range(counts[run]):
             # the reference follows the drive pick-off's phase, read once per block (it moves slowly);
-            # y = Re(g·(b + θ_s/l0·a)), g = gain·e^{−i(arg a + ψ)}, written out in real arithmetic
-            amp = abs(a)
-            g = gain * (a.conjugate() / amp if amp > 0 else 0.0) * ref
-            gt = g * tilt_pick
-            y0 = (gt * a_ss).real
-            gr, gi, tr, ti = g.real, g.imag, gt.real, gt.imag
+            # y = Re(g·(b + θ_s/l0·a)), g = gain·e^{−i(arg a + ψ)}, written out in real arithmetic.
+            # Once the drive has settled (a = a_ss to rounding) g no longer changes in this run.
             xr, xi = (a - a_ss).real, (a - a_ss).imag
+            if not fixed:
+                amp = abs(a)
+                g = gain * (a.conjugate() / amp if amp > 0 else 0.0) * ref
+                gt = g * tilt_pick
+                y0 = (gt * a_ss).real
+                gr, gi, tr, ti = g.real, g.imag, gt.real, gt.imag
+                fixed = xr * xr + xi * xi <= settled
             sr, si = bb.real, bb.imag
             y = 0.0
-            for _ in range(substeps):
-                nsr = br * sr - bi * si + dr * xr - di * xi + cr
-                nsi = br * si + bi * sr + dr * xi + di * xr + ci
-                nxr = er * xr - ei * xi
-                xi = er * xi + ei * xr
-                xr = nxr
-                sr, si = nsr, nsi
-                v = gr * sr - gi * si + tr * xr - ti * xi + y0
-                if use_noise:
+            if use_noise:
+                for _ in range(substeps):
+                    nsr = br * sr - bi * si + dr * xr - di * xi + cr
+                    nsi = br * si + bi * sr + dr * xi + di * xr + ci
+                    nxr = er * xr - ei * xi
+                    xi = er * xi + ei * xr
+                    xr = nxr
+                    sr, si = nsr, nsi
+                    v = gr * sr - gi * si + tr * xr - ti * xi + y0
                     n0, n1 = noise[k, 0], noise[k, 1]
                     sr += kr * n0 - ki * n1
                     si += kr * n1 + ki * n0
                     v += volt_per_gain * (gr * noise[k, 2] - gi * noise[k, 3])  # volts see only e^{−i…}
-                y, z00, z01, z10, z11 = _biquads(sos, v, z00, z01, z10, z11)
-                k += 1
+                    y, z00, z01, z10, z11 = _biquads(sos, v, z00, z01, z10, z11)
+                    k += 1
+            else:  # the same step without noise: a loop the compiler can keep in registers
+                for _ in range(substeps):
+                    nsr = br * sr - bi * si + dr * xr - di * xi + cr
+                    nsi = br * si + bi * sr + dr * xi + di * xr + ci
+                    nxr = er * xr - ei * xi
+                    xi = er * xi + ei * xr
+                    xr = nxr
+                    sr, si = nsr, nsi
+                    y, z00, z01, z10, z11 = _biquads(sos, gr * sr - gi * si + tr * xr - ti * xi + y0,
+                                                     z00, z01, z10, z11)
             a = a_ss + complex(xr, xi)
             bb = complex(sr, si)
             out[blk] = y

@@ -1,0 +1,173 @@
+"""Weighted least-squares identification of the error model (PHYSICS §6), with an honest verdict on
+what the data can identify (PHYSICS §7).
+
+Holds `identifiability(columns, names)`, which names every term or combination of terms that the
+design cannot separate and the test that would; and `fit_error_model(...)`, which fits the
+identifiable terms with standard errors, correlations, t-tests and optional term selection (BIC).
+
+The model is linear in its coefficients: y = Ω_out − Ω_true = Σ_j c_j·g_j(Ω, ΔT, f, dT/dt), with
+the columns g_j of `errormodel.regressors`. Everything is SI.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errormodel import TERMS
+
+EXCITED_BY = {
+    "bias": "any log",
+    "bias_temp": "soaks at two or more temperatures",
+    "bias_temp2": "soaks at three or more temperatures",
+    "bias_temp_rate": "a thermal ramp (dT/dt ≠ 0) beside the soaks",
+    "bias_fx": "positions with different f_x (a tumble about Y)",
+    "bias_fz": "positions with different f_z (a tumble, Z up and down)",
+    "bias_fxfz": "positions with both f_x and f_z non-zero (45° tumble positions) or a centrifuge",
+    "sf_error": "a rate-table run",
+    "sf_temp": "rate-table runs at two or more temperatures",
+    "sf_temp2": "rate-table runs at three or more temperatures",
+    "sf_fz": "rate-table runs with Z up and Z down (f_z = ±1 g)",
+    "sf_rate2": "rate-table rates up to several hundred deg/s",
+    "sf_asym": "rate-table runs in both directions (CW and CCW)",
+}
+"""The test that excites each term: what the identifiability verdict recommends."""
+
+_DPS, _G = math.radians(1.0), 9.80665
+SCALES = {"bias": 1.0, "bias_temp": 1.0, "bias_temp2": 1.0, "bias_temp_rate": 1.0 / 60.0, "bias_fx": _G,
+          "bias_fz": _G, "bias_fxfz": _G**2, "sf_error": _DPS, "sf_temp": _DPS, "sf_temp2": _DPS,
+          "sf_fz": _DPS * _G, "sf_rate2": (10 * _DPS) ** 3, "sf_asym": _DPS}
+"""A physical unit of each regressor (SI): 1 K, 1 K/min, 1 g, 1 g², 1 deg/s, (10 deg/s)³ …"""
+EXCITATION = 1e-6
+"""A column whose largest value stays below this fraction of its `SCALES` unit is not excited: in
+a 0/90/180/270° tumble f_x·f_z is 6e-16 g², rounding, not a signal."""
+
+RANK_TOLERANCE = 1e-9
+"""Singular values below this fraction of the largest (unit-norm columns) mark a combination the
+data cannot identify; a condition number over 1/`WEAK_TOLERANCE` marks it as weakly identified."""
+WEAK_TOLERANCE = 1e-5
+
+
+@dataclass
+class Unidentifiable:
+    """Terms the data cannot separate: the combination that is all the data see, and the remedy."""
+
+    terms: list
+    combination: dict
+    reason: str
+
+    def message(self) -> str:
+        if len(self.terms) == 1:
+            return f"{self.terms[0]}: {self.reason}; needs {EXCITED_BY[self.terms[0]]}"
+        combo = " + ".join(f"{w:.3g}·{n}" for n, w in self.combination.items())
+        needs = "; ".join(f"{n}: {EXCITED_BY[n]}" for n in self.terms)
+        return f"{', '.join(self.terms)} are seen only together ({combo} is constant over the data); needs {needs}"
+
+
+def identifiability(columns: dict, names: list[str]):
+    """Split ``names`` into (identifiable, [Unidentifiable …]) for the design ``columns``.
+
+    A term whose column is zero everywhere is never excited. Otherwise the unit-norm columns'
+    near-null singular vectors name the combinations the data cannot separate; of each, the lowest
+    term in `TERMS` order is kept (its estimate then absorbs the others) and the rest are refused.
+    """
+    refused, active = [], []
+    for name in names:
+        if np.max(np.abs(columns[name])) < EXCITATION * SCALES[name]:
+            refused.append(Unidentifiable([name], {name: 1.0}, "its column is zero in every sample"))
+        else:
+            active.append(name)
+    while active:
+        x = np.column_stack([columns[n] for n in active])
+        x = x / np.linalg.norm(x, axis=0)
+        _, sv, vt = np.linalg.svd(x, full_matrices=False)
+        small = np.flatnonzero(sv < RANK_TOLERANCE * sv[0])
+        if small.size == 0:
+            break
+        v = vt[small[-1]]
+        involved = [active[j] for j in np.flatnonzero(np.abs(v) > 0.05)]
+        order = sorted(involved, key=list(TERMS).index)
+        keep, drop = order[0], order[1:]
+        weights = {n: float(v[active.index(n)] / v[active.index(keep)]) for n in order}
+        refused.append(Unidentifiable(drop, weights, f"confounded with {keep}"))
+        active = [n for n in active if n not in drop]
+    return active, refused
+
+
+@dataclass
+class Fit:
+    """A fitted error model: SI values and standard errors of the identifiable terms, and the rest."""
+
+    values: dict
+    sigmas: dict
+    correlation: np.ndarray
+    names: list
+    t_values: dict
+    p_values: dict
+    residual_rms: float
+    samples: int
+    unidentifiable: list = field(default_factory=list)
+    weak: list = field(default_factory=list)
+    dropped: list = field(default_factory=list)
+    selection: str = "none"
+
+
+def _solve(columns, names, y, w):
+    x = np.column_stack([columns[n] for n in names]) * w[:, None]
+    scale = np.linalg.norm(x, axis=0)
+    xs = x / scale
+    coef, *_ = np.linalg.lstsq(xs, y * w, rcond=None)
+    resid = y * w - xs @ coef
+    dof = max(len(y) - len(names), 1)
+    s2 = float(resid @ resid) / dof
+    cov = np.linalg.pinv(xs.T @ xs) * s2
+    return coef / scale, cov / np.outer(scale, scale), float(resid @ resid), np.linalg.cond(xs)
+
+
+def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all") -> Fit:
+    """Fit the error model to y = Ω_out − Ω_true (rad/s) with the regressor ``columns``.
+
+    weights : per-sample 1/σ (e.g. from each log's noise), default equal.
+    terms : "all" (every term of `TERMS` the data identify), "auto" (then backward elimination by
+        BIC, stated in ``selection``), or a list of names.
+    """
+    from scipy import stats
+
+    y = np.asarray(y, dtype=float)
+    w = np.ones_like(y) if weights is None else np.asarray(weights, dtype=float)
+    requested = list(TERMS) if terms in ("all", "auto") else list(terms)
+    unknown = [t for t in requested if t not in TERMS]
+    if unknown:
+        raise ValueError(f"unknown term '{unknown[0]}'; terms are {', '.join(TERMS)}")
+    names, refused = identifiability(columns, requested)
+    if not names:
+        raise ValueError("the data identify no term of the error model")
+    dropped = []
+    if terms == "auto":
+        def bic(ns):
+            _, _, rss, _ = _solve(columns, ns, y, w)
+            return len(y) * math.log(max(rss, 1e-300) / len(y)) + len(ns) * math.log(len(y))
+        current = bic(names)
+        improved = True
+        while improved and len(names) > 1:
+            improved = False
+            trials = [(bic([n for n in names if n != cand]), cand) for cand in names if cand != "bias"]
+            if trials:
+                best, cand = min(trials)
+                if best < current:
+                    names = [n for n in names if n != cand]
+                    dropped.append(cand)
+                    current, improved = best, True
+    coef, cov, rss, cond = _solve(columns, names, y, w)
+    sig = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    corr = cov / np.outer(sig, sig) if np.all(sig > 0) else cov
+    dof = max(len(y) - len(names), 1)
+    tvals = {n: float(c / s) if s > 0 else math.inf for n, c, s in zip(names, coef, sig)}
+    pvals = {n: float(2 * stats.t.sf(abs(t), dof)) for n, t in tvals.items()}
+    weak = [n for n in names if cond > 1 / WEAK_TOLERANCE]
+    return Fit(values=dict(zip(names, map(float, coef))), sigmas=dict(zip(names, map(float, sig))),
+               correlation=corr, names=names, t_values=tvals, p_values=pvals,
+               residual_rms=math.sqrt(rss / len(y)), samples=len(y), unidentifiable=refused, weak=weak,
+               dropped=dropped, selection="BIC, backward elimination" if terms == "auto" else "none")

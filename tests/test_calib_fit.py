@@ -1,0 +1,101 @@
+"""The error-model fit and its identifiability verdict on designs with known answers."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tfgyro.calib import fit_error_model, identifiability
+from tfgyro.errormodel import TERMS, evaluate, invert, regressors
+from tfgyro.sim import labtests
+from tfgyro.units import G, to_si
+
+TRUE = {"bias": to_si(-310.0, "deg/h"), "bias_temp": to_si(-3.6, "deg/h/degC"), "bias_fx": to_si(0.5, "deg/h/g"),
+        "bias_fz": to_si(0.04, "deg/h/g"), "bias_fxfz": to_si(0.2, "deg/h/g^2"), "sf_error": 120e-6,
+        "sf_temp": 54e-6, "sf_fz": to_si(88.0, "ppm/g"), "sf_rate2": to_si(0.01, "ppm/(deg/s)^2"), "sf_asym": 50e-6}
+
+
+def design(profiles, temps=(25.0,)):
+    """Inputs of a set of lab tests, one sample per segment (SI)."""
+    rate, fx, fz, dT = [], [], [], []
+    for profile in profiles:
+        for t in temps:
+            rate.extend(profile.rate)
+            fx.extend(profile.force[:, 0])
+            fz.extend(profile.force[:, 2])
+            dT.extend([t - 25.0] * len(profile.rate))
+    return np.array(rate), np.array(fx), np.array(fz), np.array(dT)
+
+
+def observe(rate, fx, fz, dT, noise, seed=0):
+    out = evaluate(TRUE, rate, dT, fx, fz)
+    return out + np.random.default_rng(seed).standard_normal(out.size) * noise
+
+
+def full_campaign():
+    rates = labtests.rate_table((10, 50, 100, 200, 300), dwell=1, settle=0.1)
+    upside = labtests.rate_table((10, 100, 300), dwell=1, settle=0.1, specific_force=(0, 0, -1))
+    tumble = labtests.tumble(positions=8, axis="y", dwell=1, settle=0.1)
+    return design([rates, upside, tumble], temps=(-40.0, 25.0, 85.0))
+
+
+def test_inverse_is_exact():
+    rate = np.radians(np.linspace(-400, 400, 41))
+    out = evaluate(TRUE, rate, 17.0, 3.0, -9.0)
+    assert np.max(np.abs(invert(TRUE, out, 17.0, 3.0, -9.0) - rate)) < 1e-15
+
+
+def test_full_campaign_recovers_every_term_within_3_sigma():
+    rate, fx, fz, dT = full_campaign()
+    noise = to_si(0.02, "deg/h")  # low enough that even bias_fz = 0.04 deg/h/g is resolved
+    y = observe(rate, fx, fz, dT, noise) - rate
+    fit = fit_error_model(regressors(rate, dT, fx, fz), y, terms=list(TRUE))
+    assert not fit.unidentifiable
+    for name, value in TRUE.items():
+        assert abs(fit.values[name] - value) <= 3 * fit.sigmas[name], name
+        assert fit.sigmas[name] < max(abs(value), 1e-12)  # identified, not only consistent
+    assert fit.residual_rms == pytest.approx(noise, rel=0.2)
+
+
+def test_tumble_without_45_degree_positions_refuses_bias_fxfz():
+    tumble = labtests.tumble(positions=4, axis="y", dwell=1, settle=0.1)  # 0/90/180/270°
+    rate, fx, fz, dT = design([tumble])
+    y = observe(rate, fx, fz, dT, to_si(0.5, "deg/h")) - rate
+    fit = fit_error_model(regressors(rate, dT, fx, fz), y, terms=["bias", "bias_fx", "bias_fz", "bias_fxfz"])
+    refused = {t for u in fit.unidentifiable for t in u.terms}
+    assert "bias_fxfz" in refused and "bias_fxfz" not in fit.values
+    message = " ".join(u.message() for u in fit.unidentifiable)
+    assert "45° tumble positions" in message
+
+
+def test_single_temperature_refuses_temperature_terms_and_says_which_test():
+    rates = labtests.rate_table((10, 100), dwell=1, settle=0.1)
+    rate, fx, fz, dT = design([rates], temps=(40.0,))
+    y = observe(rate, fx, fz, dT, to_si(0.5, "deg/h")) - rate
+    fit = fit_error_model(regressors(rate, dT, fx, fz), y, terms=["bias", "bias_temp", "sf_error", "sf_temp"])
+    refused = {t for u in fit.unidentifiable for t in u.terms}
+    assert refused == {"bias_temp", "sf_temp"}
+    assert any("two or more temperatures" in u.message() for u in fit.unidentifiable)
+    # the kept terms absorb the confounded ones: bias + ΔT·bias_temp at 40 °C
+    assert fit.values["bias"] == pytest.approx(TRUE["bias"] + 15.0 * TRUE["bias_temp"], abs=3 * fit.sigmas["bias"])
+
+
+def test_zero_column_is_named_as_never_excited():
+    cols = {"bias": np.ones(5), "bias_fxfz": np.zeros(5)}
+    active, refused = identifiability(cols, ["bias", "bias_fxfz"])
+    assert active == ["bias"] and refused[0].terms == ["bias_fxfz"] and "zero in every sample" in refused[0].reason
+
+
+def test_auto_selection_drops_terms_the_data_do_not_support():
+    rate, fx, fz, dT = full_campaign()
+    truth = {"bias": TRUE["bias"], "sf_error": TRUE["sf_error"]}
+    noise = to_si(0.5, "deg/h")
+    y = evaluate(truth, rate, dT, fx, fz) - rate + np.random.default_rng(3).standard_normal(rate.size) * noise
+    fit = fit_error_model(regressors(rate, dT, fx, fz), y, terms="auto")
+    assert {"bias", "sf_error"} <= set(fit.values)
+    assert len(fit.dropped) >= 6 and fit.selection.startswith("BIC")
+
+
+def test_unknown_term():
+    with pytest.raises(ValueError, match="unknown term 'bias_fy'"):
+        fit_error_model({"bias": np.ones(3)}, np.zeros(3), terms=["bias", "bias_fy"])
