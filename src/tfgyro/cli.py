@@ -23,7 +23,9 @@ from .io import LogError
 from .sim.profile import ProfileError
 from .sim.simulator import SimulationError
 
-USER_ERRORS = (DeviceError, UnitError, ProfileError, SimulationError, LogError, OSError)
+from .calib.compensation import CompensationError
+
+USER_ERRORS = (DeviceError, UnitError, ProfileError, SimulationError, LogError, CompensationError, OSError)
 """Exceptions that mean the user's input is wrong; the message names the input and the fix."""
 
 DEVICE_HELP = f"shipped device name ({', '.join(shipped_devices())}) or a device .toml file"
@@ -381,6 +383,99 @@ def _allan_report(log, columns, name, fs, phase, kind, taus, unit, plot_path, fi
         click.echo(f"    (bias instability B = Allan floor/0.664; ARW N as rate noise density: "
                    f"{field['angle_random_walk']['rate_noise_density_one_sided']['value']:.3g} deg/s/√Hz one-sided, "
                    f"{field['angle_random_walk']['rate_noise_density_two_sided']['value']:.3g} two-sided)")
+
+
+def _mapping(text: str | None) -> dict:
+    if not text:
+        return {}
+    out = {}
+    for item in text.split(","):
+        if "=" not in item:
+            raise click.BadParameter(f"'{item}' is not NAME=COLUMN", param_hint="--map")
+        key, value = item.split("=", 1)
+        out[key.strip()] = value.strip()
+    return out
+
+
+@cli.command()
+@click.argument("logs", nargs=-1, required=True)
+@click.option("--terms", default="all", show_default=True, help="all | auto (BIC selection) | comma list of terms")
+@click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="calibration file (.json)")
+@click.option("--map", "mapping", default=None, help="NAME=COLUMN,… for logs with other column names")
+@click.option("--gyro-unit", type=click.Choice(["deg/s", "rad/s", "deg/h"]), default="deg/s", show_default=True)
+@click.option("--reference-temperature", type=float, default=None, help="°C that ΔT is counted from [from the logs]")
+@click.option("--json", "as_json", is_flag=True, help="print the calibration file")
+def calibrate(logs, terms, out_path, mapping, gyro_unit, reference_temperature, as_json):
+    """Identify the error model from lab logs (files or folders), with uncertainties and a verdict."""
+    from .calib.logs import CalibrationLogError
+    from .calib.procedure import calibrate as run_calibration
+    from .io import atomic_path
+
+    term_choice = terms if terms in ("all", "auto") else [t.strip() for t in terms.split(",")]
+    try:
+        fit, doc = run_calibration(logs, term_choice, _mapping(mapping), gyro_unit, reference_temperature)
+    except (CalibrationLogError, ValueError) as exc:
+        raise click.UsageError(str(exc)) from None
+    with atomic_path(Path(out_path)) as tmp:
+        tmp.write_text(json.dumps(doc, indent=1), encoding="utf-8")
+    if as_json:
+        click.echo(json.dumps(doc, indent=1))
+        return
+    click.echo(f"calibration of {doc['device']} from {len(doc['data'])} logs, {doc['fit']['windows']} windows "
+               f"of {doc['fit']['window_s']:g} s; residual {doc['fit']['residual_rms_deg_h']:.3g} deg/h rms")
+    click.echo(f"  {'term':12s} {'value':>13s} {'sigma':>11s} {'unit':14s} {'p':>8s}  IEEE 1431")
+    for name, entry in doc["coefficients"].items():
+        click.echo(f"  {name:12s} {entry['value']:13.5g} {entry['sigma']:11.3g} {entry['unit']:14s} "
+                   f"{fit.p_values[name]:8.2g}  {TERMS[name].ieee1431}")
+    for line in doc.get("not_identifiable", []):
+        click.echo(f"  not identifiable: {line}")
+    if fit.dropped:
+        click.echo(f"  left out by {fit.selection}: {', '.join(fit.dropped)}")
+    click.echo(f"wrote {out_path}", err=True)
+
+
+@cli.command()
+@click.option("--device", "device_name", default="default", show_default=True, help=DEVICE_HELP)
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--quick", is_flag=True, help="shorter dwells (tests)")
+@click.option("--noise", type=click.Choice(["on", "off"]), default="on", show_default=True)
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="folder for the logs")
+@click.option("--force", is_flag=True, help="write into a folder that is not empty")
+def campaign(device_name, seed, quick, noise, out_dir, force):
+    """Simulate a complete lab campaign: logs plus truth.json (the coefficients they embody)."""
+    from .calib.campaign import run_campaign
+
+    dev = load_device(device_name)
+    folder = Path(out_dir)
+    if folder.exists() and any(folder.iterdir()) and not force:
+        raise click.UsageError(f"{folder} exists and is not empty; choose another folder or add --force")
+    progress = Progress("campaign", quiet=False)
+    try:
+        paths = run_campaign(dev, folder, seed, quick, progress=progress, noise=(noise == "on"))
+    finally:
+        progress.close()
+    click.echo(f"wrote {len(paths)} logs and truth.json to {folder}", err=True)
+
+
+@cli.command()
+@click.argument("log", type=click.Path(dir_okay=False))
+@click.option("--cal", "cal_path", required=True, type=click.Path(dir_okay=False), help="calibration file")
+@click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="output log (.csv/.parquet)")
+@click.option("--refuse-out-of-range", is_flag=True, help="fail if a sample lies outside the calibrated ranges")
+def compensate(log, cal_path, out_path, refuse_out_of_range):
+    """Remove the calibrated error model from a log: adds gyro_comp_dps, every row kept in order."""
+    from .calib.calfile import CalibrationFileError, load_calibration
+    from .calib.compensation import compensate_log
+
+    try:
+        cal = load_calibration(cal_path)
+        report = compensate_log(log, cal, out_path, refuse_out_of_range)
+    except CalibrationFileError as exc:
+        raise click.UsageError(str(exc)) from None
+    if report["outside"]:
+        click.echo(f"tfgyro: warning: {report['outside']} of {report['rows']} samples lie outside the calibrated "
+                   f"ranges ({report['detail']})", err=True)
+    click.echo(f"wrote {report['rows']} rows to {out_path}", err=True)
 
 
 def main(argv=None) -> int:

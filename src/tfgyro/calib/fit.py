@@ -161,6 +161,7 @@ def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all") -
                     dropped.append(cand)
                     current, improved = best, True
     coef, cov, rss, cond = _solve(columns, names, y, w)
+    residual = y - np.column_stack([columns[n] for n in names]) @ coef  # unweighted, rad/s
     sig = np.sqrt(np.maximum(np.diag(cov), 0.0))
     corr = cov / np.outer(sig, sig) if np.all(sig > 0) else cov
     dof = max(len(y) - len(names), 1)
@@ -169,5 +170,5 @@ def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all") -
     weak = [n for n in names if cond > 1 / WEAK_TOLERANCE]
     return Fit(values=dict(zip(names, map(float, coef))), sigmas=dict(zip(names, map(float, sig))),
                correlation=corr, names=names, t_values=tvals, p_values=pvals,
-               residual_rms=math.sqrt(rss / len(y)), samples=len(y), unidentifiable=refused, weak=weak,
+               residual_rms=float(np.sqrt(np.mean(residual**2))), samples=len(y), unidentifiable=refused, weak=weak,
                dropped=dropped, selection="BIC, backward elimination" if terms == "auto" else "none")

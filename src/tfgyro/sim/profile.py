@@ -246,3 +246,10 @@ def check_temperatures(profile: Profile, low_k: float, high_k: float, device_nam
             raise ProfileError(
                 f"{_label(profile.source, i, profile.names[i])}: 'temperature' = {t - 273.15:g} °C is outside "
                 f"device '{device_name}''s operating range [{low_k - 273.15:g}, {high_k - 273.15:g}] °C")
+
+
+def concatenate(profiles: list[Profile], source: str = "concatenated") -> Profile:
+    """One profile running ``profiles`` one after the other (each segment keeps its own values)."""
+    raw = [segment for profile in profiles for segment in profile.to_segments()]
+    segments = [segment_from_dict(d, i, source) for i, d in enumerate(raw)]
+    return build_profile(segments, float(profiles[0].start_temperature) - 273.15, source)

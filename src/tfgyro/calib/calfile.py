@@ -1,0 +1,79 @@
+"""Calibration files: versioned JSON with a published schema (``tfgyro/schemas/calibration-1.schema.json``).
+
+A file holds the error model's coefficients in the field's units (the names and units of
+`errormodel.TERMS`, as `tfgyro predict` prints them) with their one-sigma uncertainties, the terms
+the data could not identify, the valid input ranges, the reference temperature ΔT is counted from,
+the device, and the data used. `load_calibration` checks the schema and the version.
+"""
+
+from __future__ import annotations
+
+import json
+from datetime import datetime, timezone
+from importlib import resources
+from pathlib import Path
+
+from .. import __version__
+from ..errormodel import TERMS
+from ..units import from_si, to_si
+
+FORMAT = "tfgyro-calibration"
+MODEL_VERSION = 1
+
+
+class CalibrationFileError(ValueError):
+    """A calibration file that cannot be used; the message names the file and what is wrong."""
+
+
+def schema() -> dict:
+    """The JSON Schema of model version 1."""
+    return json.loads((resources.files("tfgyro") / "schemas" / "calibration-1.schema.json").read_text("utf-8"))
+
+
+def calibration_document(device: str, coefficients: dict, ranges: dict | None, data: list[str],
+                         reference_temperature_c: float = 25.0, not_identifiable: list[str] | None = None,
+                         fit: dict | None = None) -> dict:
+    """The file's content; ``coefficients`` is {term: (SI value, SI sigma)}."""
+    doc = {
+        "format": FORMAT, "model_version": MODEL_VERSION, "tfgyro_version": __version__, "device": device,
+        "reference_temperature_c": reference_temperature_c,
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "data": list(data),
+        "coefficients": {name: {"value": from_si(value, TERMS[name].unit), "unit": TERMS[name].unit,
+                                "sigma": from_si(sigma, TERMS[name].unit)}
+                         for name, (value, sigma) in coefficients.items()},
+    }
+    if not_identifiable:
+        doc["not_identifiable"] = list(not_identifiable)
+    if ranges:
+        doc["valid_ranges"] = ranges
+    if fit:
+        doc["fit"] = fit
+    return doc
+
+
+def load_calibration(path: str | Path) -> dict:
+    """Read and check a calibration file; return it with ``coefficients_si`` ({term: SI value}) added."""
+    import jsonschema
+
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise CalibrationFileError(f"{path}: no such calibration file") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise CalibrationFileError(f"{path}: not a readable JSON file ({exc})") from None
+    if isinstance(doc, dict) and doc.get("format") == FORMAT and doc.get("model_version") != MODEL_VERSION:
+        raise CalibrationFileError(f"{path}: model version {doc.get('model_version')!r}; this tfgyro reads version "
+                                   f"{MODEL_VERSION} (convert the file or use the tfgyro that wrote it)")
+    try:
+        jsonschema.validate(doc, schema())
+    except jsonschema.ValidationError as exc:
+        where = "/".join(str(p) for p in exc.absolute_path) or "(top level)"
+        raise CalibrationFileError(f"{path}: does not follow the calibration schema at {where}: {exc.message}") from None
+    for name, entry in doc["coefficients"].items():
+        if entry["unit"] != TERMS[name].unit:
+            raise CalibrationFileError(f"{path}: coefficient '{name}' is in '{entry['unit']}', expected "
+                                       f"'{TERMS[name].unit}'")
+    doc["coefficients_si"] = {name: to_si(entry["value"], entry["unit"]) for name, entry in doc["coefficients"].items()}
+    return doc

@@ -1,0 +1,102 @@
+"""Compensation: remove a calibrated error model from a log, streaming, every row kept in order.
+
+`compensate_log(log, cal, out)` reads the log in batches (Parquet row groups, CSV blocks), adds
+``gyro_comp_dps`` = `errormodel.invert` of ``gyro_dps`` with the log's temperature and specific force,
+and writes the result under a temporary name, renamed only when complete. Rows in = rows out, checked.
+Samples outside the calibration's valid ranges are counted (one warning) or, on request, refused.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from ..errormodel import invert
+from ..io import LogError, _comment_lines, _suffix, atomic_path
+from ..units import G
+
+
+class CompensationError(ValueError):
+    """A log that cannot be compensated, or samples refused; names the file, column and fix."""
+
+
+NEEDED = ("gyro_dps", "fx_g", "fz_g", "temp_c")
+
+
+def _batches(path: Path):
+    kind = _suffix(path)
+    if kind in (".parquet", ".pq"):
+        import pyarrow.parquet as pq
+
+        parquet = pq.ParquetFile(path, pre_buffer=False)
+        for group in range(parquet.num_row_groups):
+            yield from parquet.read_row_group(group, use_threads=False).to_batches()
+    elif kind in (".csv", ".csv.gz"):
+        import pyarrow.csv as pacsv
+
+        yield from pacsv.open_csv(path, read_options=pacsv.ReadOptions(skip_rows=_comment_lines(path)))
+    else:
+        raise CompensationError(f"{path}: compensate reads .parquet or .csv logs")
+
+
+def compensate_log(log, cal: dict, out, refuse_out_of_range: bool = False) -> dict:
+    """Write ``out`` = ``log`` plus ``gyro_comp_dps``; return {rows, outside, detail}."""
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    log, out = Path(log), Path(out)
+    if not log.exists():
+        raise CompensationError(f"{log}: no such file")
+    coefficients = cal["coefficients_si"]
+    t_ref = cal["reference_temperature_c"]
+    ranges = cal.get("valid_ranges", {})
+    counts = {"temperature_c": 0, "fx_g": 0, "fz_g": 0}
+    rows_in = rows_out = 0
+    writer = None
+    out_kind = _suffix(out)
+    if out_kind not in (".parquet", ".pq", ".csv"):
+        raise CompensationError(f"{out}: write .parquet or .csv")
+    with atomic_path(out) as tmp:
+        try:
+            for batch in _batches(log):
+                names = batch.schema.names
+                missing = [c for c in NEEDED if c not in names]
+                if missing:
+                    raise CompensationError(f"{log}: missing column '{missing[0]}' (compensation needs "
+                                            f"{', '.join(NEEDED)})")
+                col = {c: batch.column(names.index(c)).to_numpy(zero_copy_only=False).astype(float) for c in NEEDED}
+                for c, values in col.items():
+                    bad = np.flatnonzero(~np.isfinite(values))
+                    if bad.size:
+                        raise CompensationError(f"{log}: column '{c}' row {rows_in + bad[0] + 1} is not finite")
+                for key, column in (("temperature_c", "temp_c"), ("fx_g", "fx_g"), ("fz_g", "fz_g")):
+                    if key in ranges:
+                        low, high = ranges[key]
+                        outside = int(np.count_nonzero((col[column] < low - 1e-9) | (col[column] > high + 1e-9)))
+                        if outside and refuse_out_of_range:
+                            raise CompensationError(f"{log}: {outside} samples with {column} outside the calibrated "
+                                                    f"range [{low:g}, {high:g}] (near row {rows_in + 1}); "
+                                                    "calibrate over that range or drop --refuse-out-of-range")
+                        counts[key] += outside
+                dT = col["temp_c"] - t_ref
+                rate = invert(coefficients, np.radians(col["gyro_dps"]), dT, col["fx_g"] * G, col["fz_g"] * G)
+                table = pa.Table.from_batches([batch]).append_column("gyro_comp_dps", pa.array(np.degrees(rate)))
+                if writer is None:
+                    writer = (pq.ParquetWriter(tmp, table.schema) if out_kind in (".parquet", ".pq")
+                              else pacsv.CSVWriter(tmp, table.schema))
+                writer.write_table(table)
+                rows_in += batch.num_rows
+                rows_out += table.num_rows
+        except (pa.ArrowInvalid, OSError) as exc:
+            raise LogError(f"{log}: cannot read it ({str(exc).splitlines()[0]})") from None
+        finally:
+            if writer is not None:
+                writer.close()
+        if rows_in == 0:
+            raise CompensationError(f"{log}: the log has no rows")
+        if rows_in != rows_out:
+            raise CompensationError(f"{log}: {rows_in} rows read but {rows_out} written; nothing was kept")
+    detail = ", ".join(f"{k}: {v}" for k, v in counts.items() if v)
+    return {"rows": rows_out, "outside": max(counts.values()) if detail else 0, "detail": detail}

@@ -1,0 +1,128 @@
+"""Calibration logs: columns to SI, checks, and averaging into windows for the fit.
+
+A log has the columns of the simulator (``time_s, gyro_dps, rate_true_dps, fx_g, fy_g, fz_g,
+temp_c``) or others mapped onto them (``mapping``: canonical name → the log's column). `load_log`
+checks it: required columns, finite values, strictly increasing time without gaps; each problem is
+a `CalibrationLogError` naming the file, the column or row, and the fix. `windows` averages a log
+over fixed windows, leaving out windows in which the true inputs change and a settle time after each
+change.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..io import read_table
+from ..units import G, celsius_to_kelvin
+
+SIGMA_FLOOR = 1e-12
+"""rad/s (2e-7 deg/h): the least standard error a window is given, so that the windows of a noise-free
+log, whose scatter is rounding (1e-16), still weigh alike instead of over 20 decades."""
+REQUIRED = ("time_s", "gyro_dps", "rate_true_dps", "fx_g", "fz_g", "temp_c")
+GYRO_UNITS = {"deg/s": np.pi / 180.0, "rad/s": 1.0, "deg/h": np.pi / 180.0 / 3600.0}
+
+
+class CalibrationLogError(ValueError):
+    """A log that cannot be calibrated from; the message names the file, column or row, and the fix."""
+
+
+@dataclass
+class Log:
+    """One log in SI: time (s), measured and true rate (rad/s), f_x, f_z (m/s²), temperature (K)."""
+
+    name: str
+    time: np.ndarray
+    output: np.ndarray
+    rate: np.ndarray
+    fx: np.ndarray
+    fz: np.ndarray
+    temperature: np.ndarray
+
+
+def load_log(path: str | Path, mapping: dict | None = None, gyro_unit: str = "deg/s") -> Log:
+    """Read and check a calibration log (see the module docstring)."""
+    path = Path(path)
+    table = read_table(path)
+    mapping = dict(mapping or {})
+    rows = len(next(iter(table.values()))) if table else 0
+    if rows < 2:
+        raise CalibrationLogError(f"{path}: the log has {rows} rows; a calibration needs data")
+    columns = {}
+    for name in REQUIRED:
+        source = mapping.get(name, name)
+        if source not in table:
+            raise CalibrationLogError(f"{path}: missing column '{source}' ({name}); the log has "
+                                      f"{', '.join(table)}; map it with --map {name}=COLUMN")
+        values = np.asarray(table[source])
+        if not np.issubdtype(values.dtype, np.number):
+            raise CalibrationLogError(f"{path}: column '{source}' is not numeric")
+        values = values.astype(float)
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise CalibrationLogError(f"{path}: column '{source}' row {bad[0] + 1} is {values[bad[0]]}; "
+                                      f"{bad.size} rows are NaN or infinite; remove or fill them")
+        columns[name] = values
+    n = columns["time_s"].size
+    if n < 2:
+        raise CalibrationLogError(f"{path}: the log has {n} rows; a calibration needs data")
+    step = np.diff(columns["time_s"])
+    if np.any(step <= 0):
+        row = int(np.flatnonzero(step <= 0)[0]) + 2
+        what = "repeats" if step[row - 2] == 0 else "goes back"
+        raise CalibrationLogError(f"{path}: time {what} at row {row} (t = {columns['time_s'][row - 1]:g} s); "
+                                  "rows must be in time order, each once")
+    nominal = float(np.median(step))
+    gaps = np.flatnonzero(step > 1.5 * nominal)
+    if gaps.size:
+        row = int(gaps[0]) + 2
+        raise CalibrationLogError(f"{path}: a gap of {step[gaps[0]]:g} s before row {row} (the sample interval is "
+                                  f"{nominal:g} s); {gaps.size} gaps; split the log at gaps")
+    if gyro_unit not in GYRO_UNITS:
+        raise CalibrationLogError(f"gyro unit '{gyro_unit}' unknown; use one of {', '.join(GYRO_UNITS)}")
+    k = GYRO_UNITS[gyro_unit]
+    return Log(path.name, columns["time_s"], columns["gyro_dps"] * k, columns["rate_true_dps"] * k,
+               columns["fx_g"] * G, columns["fz_g"] * G, celsius_to_kelvin(columns["temp_c"]))
+
+
+@dataclass
+class Windows:
+    """Window means of a log (SI), the standard error of each window's mean output, and dT/dt (K/s)."""
+
+    output: np.ndarray
+    rate: np.ndarray
+    fx: np.ndarray
+    fz: np.ndarray
+    temperature: np.ndarray
+    dtdt: np.ndarray
+    sigma: np.ndarray
+    source: list
+
+
+def windows(log: Log, seconds: float = 1.0, settle: float = 1.0) -> Windows:
+    """Average ``log`` over windows of ``seconds``, leaving out windows where the true rate or
+    specific force change, and those within ``settle`` s after a change (the sense mode rings)."""
+    dt = float(np.median(np.diff(log.time)))
+    per = max(2, int(round(seconds / dt)))
+    count = log.time.size // per
+    shape = (count, per)
+
+    def view(a):
+        return a[: count * per].reshape(shape)
+
+    rate, fx, fz = view(log.rate), view(log.fx), view(log.fz)
+    steady = (np.ptp(rate, axis=1) <= 1e-12) & (np.ptp(fx, axis=1) <= 1e-9) & (np.ptp(fz, axis=1) <= 1e-9)
+    change_times = log.time[1:][(np.diff(log.rate) != 0) | (np.diff(log.fx) != 0) | (np.diff(log.fz) != 0)]
+    starts = view(log.time)[:, 0]
+    if change_times.size:
+        last_change = np.concatenate([[-np.inf], change_times])[np.searchsorted(change_times, starts, side="right")]
+        steady &= starts - last_change >= settle
+    temperature = view(log.temperature).mean(axis=1)
+    dtdt = np.gradient(temperature, per * dt) if count > 1 else np.zeros(count)
+    out = view(log.output)
+    keep = np.flatnonzero(steady)
+    sigma = out[keep].std(axis=1, ddof=1) / np.sqrt(per)
+    return Windows(out[keep].mean(axis=1), rate[keep].mean(axis=1), fx[keep].mean(axis=1), fz[keep].mean(axis=1),
+                   temperature[keep], dtdt[keep], np.maximum(sigma, SIGMA_FLOOR), [log.name] * keep.size)

@@ -1,0 +1,120 @@
+"""campaign → calibrate → compensate, on the simulator, and the files' bad input."""
+
+import json
+
+import numpy as np
+import pytest
+
+from tfgyro.calib.calfile import CalibrationFileError, load_calibration
+from tfgyro.cli import main
+from tfgyro.io import read_table
+
+FIT_LOGS = ("rate_table_-40C", "rate_table_+25C", "rate_table_+85C", "tumble", "thermal_ramp", "centrifuge")
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("campaign")
+    assert main(["campaign", "--seed", "1", "--quick", "--noise", "off", "--out", str(folder)]) == 0
+    cal = folder / "cal.json"
+    assert main(["calibrate", *[str(folder / f"{n}.parquet") for n in FIT_LOGS], "--out", str(cal)]) == 0
+    return folder, cal
+
+
+def test_noise_free_campaign_recovers_the_analytic_truth(campaign):
+    folder, cal = campaign
+    fitted = load_calibration(cal)["coefficients"]
+    truth = json.loads((folder / "truth.json").read_text())["coefficients"]
+    # 2 % of each coefficient, or, for those that are about zero, a resolution in the term's unit
+    floor = {"deg/h": 0.01, "deg/h/degC": 1e-3, "deg/h/degC^2": 1e-5, "deg/h/g": 1e-3, "deg/h/g^2": 1e-3,
+             "ppm": 0.01, "ppm/degC": 1e-3, "ppm/degC^2": 1e-5, "ppm/g": 0.05, "ppm/(deg/s)^2": 1e-7}
+    for name, entry in truth.items():
+        tolerance = 0.02 * abs(entry["value"]) + floor[entry["unit"]]
+        assert abs(fitted[name]["value"] - entry["value"]) <= tolerance, name
+    assert abs(fitted["bias_temp_rate"]["value"]) < 0.01  # no source of it in the physics
+
+
+def test_compensation_of_a_held_out_log(campaign, tmp_path):
+    folder, cal = campaign
+    out = tmp_path / "heldout_comp.parquet"
+    assert main(["compensate", str(folder / "heldout.parquet"), "--cal", str(cal), "--out", str(out)]) == 0
+    before, after = read_table(folder / "heldout.parquet"), read_table(out)
+    assert len(after["time_s"]) == len(before["time_s"])          # row count in = row count out
+    assert np.array_equal(after["time_s"], before["time_s"])      # same order
+    # steady samples: at least 1 s after the true inputs last changed (a static model cannot remove
+    # the low-pass's few-millisecond lag behind a rate step, and should not try)
+    t, truth = before["time_s"], before["rate_true_dps"]
+    changes = t[1:][np.diff(truth) != 0]
+    last = np.concatenate([[-np.inf], changes])[np.searchsorted(changes, t, side="right")]
+    steady = t - last >= 1.0
+    raw = np.sqrt(np.mean((before["gyro_dps"] - truth)[steady] ** 2))
+    comp = np.sqrt(np.mean((after["gyro_comp_dps"] - truth)[steady] ** 2))
+    assert comp * 10 <= raw, (raw, comp)
+
+
+def test_tumble_without_45_degree_positions_says_bias_fxfz_is_not_identifiable(tmp_path, capsys):
+    from tfgyro.device import load_device
+    from tfgyro.io import write_log
+    from tfgyro.sim import labtests, simulate
+
+    run = simulate(load_device("default"), labtests.tumble(positions=4, dwell=4, settle=1), "envelope",
+                   output_rate=100.0, noise=False)
+    log = tmp_path / "tumble4.parquet"
+    write_log(log, run.columns, run.metadata)
+    cal = tmp_path / "cal.json"
+    assert main(["calibrate", str(log), "--terms", "bias,bias_fx,bias_fz,bias_fxfz", "--out", str(cal)]) == 0
+    out = capsys.readouterr().out
+    assert "not identifiable: bias_fxfz" in out and "45° tumble positions" in out
+    assert "bias_fxfz" not in load_calibration(cal)["coefficients"]
+
+
+@pytest.mark.parametrize("rows, message", [
+    ("time_s,gyro_dps,rate_true_dps,fx_g,fz_g,temp_c\n0,1,1,0,1,25\n0.01,1,1,0,1,25\n0.01,1,1,0,1,25\n", "time repeats at row 3"),
+    ("time_s,gyro_dps,rate_true_dps,fx_g,fz_g,temp_c\n0,1,1,0,1,25\n0.02,1,1,0,1,25\n0.01,1,1,0,1,25\n", "time goes back at row 3"),
+    ("time_s,gyro_dps,rate_true_dps,fx_g,fz_g,temp_c\n0,1,1,0,1,25\n0.01,1,1,0,1,25\n0.02,1,1,0,1,25\n0.5,1,1,0,1,25\n", "a gap of 0.48 s before row 4"),
+    ("time_s,gyro_dps,rate_true_dps,fx_g,fz_g,temp_c\n0,1,1,0,1,25\n0.01,nan,1,0,1,25\n", "column 'gyro_dps' row 2 is nan"),
+    ("time_s,gyro_dps,fx_g,fz_g,temp_c\n0,1,0,1,25\n0.01,1,0,1,25\n", "missing column 'rate_true_dps'"),
+    ("time_s,gyro_dps,rate_true_dps,fx_g,fz_g,temp_c\n", "has 0 rows"),
+])
+def test_bad_calibration_logs(tmp_path, capsys, rows, message):
+    log = tmp_path / "bad.csv"
+    log.write_text(rows)
+    code = main(["calibrate", str(log), "--out", str(tmp_path / "cal.json")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and message in err and str(log) in err
+    assert not (tmp_path / "cal.json").exists()
+
+
+def test_calibration_file_version_and_schema(campaign, tmp_path):
+    _, cal = campaign
+    doc = json.loads(cal.read_text())
+    future = tmp_path / "v2.json"
+    future.write_text(json.dumps(dict(doc, model_version=2)))
+    with pytest.raises(CalibrationFileError, match="model version 2; this tfgyro reads version 1"):
+        load_calibration(future)
+    broken = tmp_path / "broken.json"
+    broken.write_text(json.dumps(dict(doc, coefficients={"bias": {"value": "high", "unit": "deg/h", "sigma": 1}})))
+    with pytest.raises(CalibrationFileError, match="does not follow the calibration schema at coefficients/bias/value"):
+        load_calibration(broken)
+    unknown = tmp_path / "unknown.json"
+    unknown.write_text(json.dumps(dict(doc, coefficients={"bias_fy": {"value": 1, "unit": "deg/h", "sigma": 1}})))
+    with pytest.raises(CalibrationFileError, match="schema"):
+        load_calibration(unknown)
+
+
+def test_compensate_refuses_out_of_range_when_asked(campaign, tmp_path, capsys):
+    folder, cal = campaign
+    code = main(["compensate", str(folder / "heldout.parquet"), "--cal", str(cal), "--out",
+                 str(tmp_path / "x.parquet"), "--refuse-out-of-range"])
+    assert code == 0  # held-out at 50 °C, inside the calibrated −40…85 °C
+    doc = json.loads(cal.read_text())
+    doc["valid_ranges"]["temperature_c"] = [0.0, 30.0]
+    narrow = tmp_path / "narrow.json"
+    narrow.write_text(json.dumps(doc))
+    code = main(["compensate", str(folder / "heldout.parquet"), "--cal", str(narrow), "--out",
+                 str(tmp_path / "y.parquet"), "--refuse-out-of-range"])
+    err = capsys.readouterr().err
+    assert code == 2 and "outside the calibrated range [0, 30]" in err and not (tmp_path / "y.parquet").exists()
+    code = main(["compensate", str(folder / "heldout.parquet"), "--cal", str(narrow), "--out", str(tmp_path / "z.parquet")])
+    err = capsys.readouterr().err
+    assert code == 0 and "warning:" in err and "temperature_c" in err
