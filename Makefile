@@ -19,6 +19,9 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+	cmake -S c -B build/c -DTFGCOMP_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug > /dev/null
+	cmake --build build/c > /dev/null
+	ctest --test-dir build/c --output-on-failure
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py

@@ -99,3 +99,19 @@ def test_auto_selection_drops_terms_the_data_do_not_support():
 def test_unknown_term():
     with pytest.raises(ValueError, match="unknown term 'bias_fy'"):
         fit_error_model({"bias": np.ones(3)}, np.zeros(3), terms=["bias", "bias_fy"])
+
+
+def test_compiled_kernel_equals_the_numpy_inverse():
+    from tfgyro.calib.kernel import coefficient_vector, invert_kernel
+
+    rng = np.random.default_rng(2)
+    n = 10_000
+    rate = np.radians(rng.uniform(-400, 400, n))
+    dT, fx, fz, dtdt = rng.uniform(-60, 60, n), rng.uniform(-3, 3, n) * G, rng.uniform(-3, 3, n) * G, rng.uniform(-0.1, 0.1, n)
+    truth = dict(TRUE, bias_temp_rate=to_si(0.3, "deg/h/(degC/min)"), bias_temp2=to_si(1e-3, "deg/h/degC^2"))
+    out = evaluate(truth, rate, dT, fx, fz, dtdt)
+    kernel = np.empty(n)
+    invert_kernel(coefficient_vector(truth), out, dT, fx, fz, dtdt, kernel)
+    reference = invert(truth, out, dT, fx, fz, dtdt)
+    assert np.allclose(kernel, reference, rtol=1e-14, atol=1e-18)
+    assert np.allclose(kernel, rate, rtol=1e-13, atol=1e-18)

@@ -118,3 +118,28 @@ def test_compensate_refuses_out_of_range_when_asked(campaign, tmp_path, capsys):
     code = main(["compensate", str(folder / "heldout.parquet"), "--cal", str(narrow), "--out", str(tmp_path / "z.parquet")])
     err = capsys.readouterr().err
     assert code == 0 and "warning:" in err and "temperature_c" in err
+
+
+def test_export_c_header_compiles_and_compensates_like_python(campaign, tmp_path):
+    import shutil
+    import subprocess
+    from pathlib import Path
+
+    from tfgyro.errormodel import invert
+
+    folder, cal = campaign
+    assert main(["export-c", str(cal), "--out", str(tmp_path)]) == 0
+    gcc = shutil.which("gcc") or shutil.which("cc")
+    assert gcc, "a C compiler is needed (the C library's tests build with it too)"
+    root = Path(__file__).resolve().parents[1]
+    program = tmp_path / "use.c"
+    program.write_text('#include <stdio.h>\n#include "tfgcomp_coefficients.h"\n'
+                       "int main(void){tfg_comp_instance s; tfg_real g=0.5,t=40,x=2.0,z=-9.80665,r;"
+                       "tfg_comp_init(&s,TFG_COEFFICIENTS,TFG_REFERENCE_TEMPERATURE_C);"
+                       'tfg_comp_process(&s,&g,&t,&x,&z,0,&r,1);printf("%.17g\\n",r);return 0;}\n')
+    exe = tmp_path / "use"
+    subprocess.run([gcc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{root / 'c/include'}",
+                    f"-I{tmp_path}", str(program), str(root / "c/src/tfgcomp.c"), "-o", str(exe)], check=True)
+    c_value = float(subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout)
+    python = float(invert(load_calibration(cal)["coefficients_si"], 0.5, 40 - 25.0, 2.0, -9.80665))
+    assert c_value == pytest.approx(python, rel=1e-12)

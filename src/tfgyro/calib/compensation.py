@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from ..errormodel import invert
+from .kernel import coefficient_vector, invert_kernel
 from ..io import LogError, _comment_lines, _suffix, atomic_path
 from ..units import G
 
@@ -23,6 +23,7 @@ class CompensationError(ValueError):
 
 
 NEEDED = ("gyro_dps", "fx_g", "fz_g", "temp_c")
+
 
 
 def _batches(path: Path):
@@ -49,7 +50,8 @@ def compensate_log(log, cal: dict, out, refuse_out_of_range: bool = False) -> di
     log, out = Path(log), Path(out)
     if not log.exists():
         raise CompensationError(f"{log}: no such file")
-    coefficients = cal["coefficients_si"]
+    needs_rate = bool(cal["coefficients_si"].get("bias_temp_rate", 0.0))
+    vector = coefficient_vector(cal["coefficients_si"])
     t_ref = cal["reference_temperature_c"]
     ranges = cal.get("valid_ranges", {})
     counts = {"temperature_c": 0, "fx_g": 0, "fz_g": 0}
@@ -81,7 +83,16 @@ def compensate_log(log, cal: dict, out, refuse_out_of_range: bool = False) -> di
                                                     "calibrate over that range or drop --refuse-out-of-range")
                         counts[key] += outside
                 dT = col["temp_c"] - t_ref
-                rate = invert(coefficients, np.radians(col["gyro_dps"]), dT, col["fx_g"] * G, col["fz_g"] * G)
+                dtdt = np.zeros(batch.num_rows)
+                if needs_rate:  # dT/dt from the log's own time and temperature (per batch)
+                    if "time_s" not in names:
+                        raise CompensationError(f"{log}: the calibration has bias_temp_rate, which needs dT/dt: "
+                                                "add the time_s column or recalibrate without that term (--terms)")
+                    if batch.num_rows > 1:
+                        time = batch.column(names.index("time_s")).to_numpy(zero_copy_only=False).astype(float)
+                        dtdt = np.gradient(col["temp_c"], time)
+                rate = np.empty(batch.num_rows)
+                invert_kernel(vector, np.radians(col["gyro_dps"]), dT, col["fx_g"] * G, col["fz_g"] * G, dtdt, rate)
                 table = pa.Table.from_batches([batch]).append_column("gyro_comp_dps", pa.array(np.degrees(rate)))
                 if writer is None:
                     writer = (pq.ParquetWriter(tmp, table.schema) if out_kind in (".parquet", ".pq")

@@ -1,0 +1,31 @@
+cmake_minimum_required(VERSION 3.16)
+project(tfgcomp C)
+
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+option(TFGCOMP_SANITIZE "build the tests with AddressSanitizer and UBSan" OFF)
+
+set(WARNINGS -Wall -Wextra -Werror -pedantic)
+if(TFGCOMP_SANITIZE)
+  set(SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+endif()
+
+set(VECTORS ${CMAKE_CURRENT_SOURCE_DIR}/../tests/vectors/compensation.txt)
+enable_testing()
+
+foreach(precision 64 32)
+  add_library(tfgcomp${precision} STATIC src/tfgcomp.c)
+  target_include_directories(tfgcomp${precision} PUBLIC include)
+  target_compile_options(tfgcomp${precision} PRIVATE ${WARNINGS} ${SANITIZE})
+  if(precision EQUAL 32)
+    target_compile_definitions(tfgcomp${precision} PUBLIC TFGCOMP_FLOAT32)
+  endif()
+  add_executable(test_vectors${precision} tests/test_vectors.c)
+  target_link_libraries(test_vectors${precision} PRIVATE tfgcomp${precision})
+  target_compile_options(test_vectors${precision} PRIVATE ${WARNINGS} ${SANITIZE})
+  target_link_options(test_vectors${precision} PRIVATE ${SANITIZE})
+endforeach()
+
+add_test(NAME vectors_float64 COMMAND test_vectors64 ${VECTORS} 1e-12)
+add_test(NAME vectors_float32 COMMAND test_vectors32 ${VECTORS} 1e-6)

@@ -1,0 +1,40 @@
+"""The compiled compensation kernel: `errormodel.invert` fused into one pass per sample, both cores.
+
+The coefficient order is `COEFFICIENTS`; the kernel does what `errormodel.invert` does (Newton on
+Ω·K(Ω) + B = Ω_out) without the temporary arrays of the numpy expression.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from ..errormodel import TERMS
+
+COEFFICIENTS = tuple(TERMS)
+"""Order of the coefficient vector: that of `errormodel.TERMS`."""
+
+
+def coefficient_vector(coefficients: dict) -> np.ndarray:
+    """{term: SI value} to the kernel's vector (absent terms 0)."""
+    return np.array([coefficients.get(name, 0.0) for name in COEFFICIENTS], dtype=np.float64)
+
+
+@njit(cache=True, parallel=True)
+def invert_kernel(c, output, dT, fx, fz, dtdt, rate):
+    """rate[i] = the true rate of sample i (rad/s); inputs SI, as in `errormodel.invert`."""
+    bias, b_t, b_t2, b_tr, b_fx, b_fz, b_fxfz, s_err, s_t, s_t2, s_fz, s_r2, s_asym = (
+        c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12])
+    eps = 4.0 * 2.220446049250313e-16
+    for i in prange(output.shape[0]):
+        t, x, z = dT[i], fx[i], fz[i]
+        base = 1.0 + s_err + s_t * t + s_t2 * t * t + s_fz * z
+        b = bias + b_t * t + b_t2 * t * t + b_tr * dtdt[i] + b_fx * x + b_fz * z + b_fxfz * x * z
+        w = (output[i] - b) / base
+        for _ in range(8):
+            slope = base + (0.5 * s_asym if w > 0 else (-0.5 * s_asym if w < 0 else 0.0))
+            step = (w * (slope + s_r2 * w * w) + b - output[i]) / (slope + 3.0 * s_r2 * w * w)
+            w -= step
+            if abs(step) <= eps * abs(w):
+                break
+        rate[i] = w
