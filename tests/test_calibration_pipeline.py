@@ -143,3 +143,32 @@ def test_export_c_header_compiles_and_compensates_like_python(campaign, tmp_path
     c_value = float(subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout)
     python = float(invert(load_calibration(cal)["coefficients_si"], 0.5, 40 - 25.0, 2.0, -9.80665))
     assert c_value == pytest.approx(python, rel=1e-12)
+
+
+def _log_with(tmp_path, gyro, truth):
+    n = len(gyro)
+    t = np.arange(n) * 0.01
+    rows = ["time_s,gyro_dps,rate_true_dps,fx_g,fz_g,temp_c"] + [f"{a},{g},{r},0,1,25" for a, g, r in zip(t, gyro, truth)]
+    path = tmp_path / "log.csv"
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_saturated_samples_are_refused(tmp_path, capsys):
+    truth = np.concatenate([np.zeros(50), np.full(50, 500.0)])
+    gyro = np.concatenate([np.random.default_rng(0).normal(0, 0.1, 50), np.full(50, 450.0)])
+    path = _log_with(tmp_path, gyro, truth)
+    assert main(["calibrate", str(path), "--out", str(tmp_path / "c.json")]) == 2
+    err = capsys.readouterr().err
+    assert "clipped at 450 from row 51 (50 samples)" in err
+
+
+def test_mixed_units_are_named(tmp_path, capsys):
+    truth = np.repeat([0.0, 50.0, 100.0], 300)  # three steady rates of 3 s
+    gyro = np.radians(truth) + np.random.default_rng(1).normal(0, 1e-4, truth.size)  # rad/s against deg/s truth
+    path = _log_with(tmp_path, gyro, truth)
+    assert main(["calibrate", str(path), "--out", str(tmp_path / "c.json")]) == 2
+    assert "the gyro column looks like rad/s: give --gyro-unit rad/s" in capsys.readouterr().err
+    # declared correctly, the same log calibrates
+    assert main(["calibrate", str(path), "--gyro-unit", "rad/s", "--terms", "bias,sf_error",
+                 "--out", str(tmp_path / "c.json")]) == 0

@@ -80,6 +80,8 @@ def load_log(path: str | Path, mapping: dict | None = None, gyro_unit: str = "de
         row = int(gaps[0]) + 2
         raise CalibrationLogError(f"{path}: a gap of {step[gaps[0]]:g} s before row {row} (the sample interval is "
                                   f"{nominal:g} s); {gaps.size} gaps; split the log at gaps")
+    _check_saturation(path, columns["gyro_dps"])
+    _check_units(path, columns["gyro_dps"], columns["rate_true_dps"], gyro_unit)
     if gyro_unit not in GYRO_UNITS:
         raise CalibrationLogError(f"gyro unit '{gyro_unit}' unknown; use one of {', '.join(GYRO_UNITS)}")
     k = GYRO_UNITS[gyro_unit]
@@ -126,3 +128,38 @@ def windows(log: Log, seconds: float = 1.0, settle: float = 1.0) -> Windows:
     sigma = out[keep].std(axis=1, ddof=1) / np.sqrt(per)
     return Windows(out[keep].mean(axis=1), rate[keep].mean(axis=1), fx[keep].mean(axis=1), fz[keep].mean(axis=1),
                    temperature[keep], dtdt[keep], np.maximum(sigma, SIGMA_FLOOR), [log.name] * keep.size)
+
+
+SATURATION_RUN = 10
+"""This many consecutive samples at the log's extreme gyro value mark it as clipped (saturated)."""
+
+
+def _check_saturation(path: Path, gyro: np.ndarray) -> None:
+    """A gyro stuck at its extreme value for SATURATION_RUN samples or more has clipped."""
+    for extreme in (gyro.max(), gyro.min()):
+        at = gyro == extreme
+        if at.sum() < SATURATION_RUN or np.ptp(gyro) == 0:
+            continue
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], at.astype(np.int8), [0]])))
+        runs = edges[1::2] - edges[::2]
+        if runs.max() >= SATURATION_RUN:
+            first = int(edges[::2][np.argmax(runs)]) + 1
+            raise CalibrationLogError(f"{path}: column 'gyro_dps' is clipped at {extreme:g} from row {first} "
+                                      f"({int(runs.max())} samples): the gyro's range was exceeded; remove those "
+                                      "segments or lower the test's rate")
+
+
+def _check_units(path: Path, gyro: np.ndarray, truth: np.ndarray, gyro_unit: str) -> None:
+    """Measured and true rate in the declared units must agree to a scale near 1; a ratio near 57.3
+    or 3600 means a column is in other units than declared."""
+    moving = np.abs(truth) > 1e-3 * max(np.abs(truth).max(), 1e-300)
+    if moving.sum() < 3 or gyro_unit not in GYRO_UNITS:
+        return
+    ratio = float(np.median(gyro[moving] * GYRO_UNITS[gyro_unit] / np.radians(truth[moving])))
+    for factor, hint in ((np.pi / 180, "the gyro column looks like rad/s: give --gyro-unit rad/s"),
+                         (1 / 3600.0, "the gyro column looks like deg/h: give --gyro-unit deg/h"),
+                         (180 / np.pi, "the truth column looks like rad/s: convert it to deg/s"),
+                         (3600.0, "the truth column looks like deg/h: convert it to deg/s")):
+        if abs(ratio / factor - 1) < 0.05:
+            raise CalibrationLogError(f"{path}: 'gyro_dps' ({gyro_unit}) is {ratio:.4g} times 'rate_true_dps' "
+                                      f"(deg/s): the columns are in different units; {hint}")
