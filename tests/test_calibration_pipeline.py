@@ -1,6 +1,7 @@
 """campaign → calibrate → compensate, on the simulator, and the files' bad input."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -32,6 +33,15 @@ def test_noise_free_campaign_recovers_the_analytic_truth(campaign):
         tolerance = 0.02 * abs(entry["value"]) + floor[entry["unit"]]
         assert abs(fitted[name]["value"] - entry["value"]) <= tolerance, name
     assert abs(fitted["bias_temp_rate"]["value"]) < 0.01  # no source of it in the physics
+
+
+def test_calibration_file_reports_correlations(campaign):
+    _, cal = campaign
+    doc = json.loads(cal.read_text())
+    corr = doc["fit"]["correlation"]
+    assert set(corr) == set(doc["coefficients"])
+    assert all(abs(corr[a][a] - 1.0) < 1e-9 for a in corr)
+    assert all(abs(corr[a][b] - corr[b][a]) < 1e-9 and abs(corr[a][b]) <= 1 + 1e-9 for a in corr for b in corr)
 
 
 def test_compensation_of_a_held_out_log(campaign, tmp_path):
@@ -172,3 +182,24 @@ def test_mixed_units_are_named(tmp_path, capsys):
     # declared correctly, the same log calibrates
     assert main(["calibrate", str(path), "--gyro-unit", "rad/s", "--terms", "bias,sf_error",
                  "--out", str(tmp_path / "c.json")]) == 0
+
+
+def test_noisy_campaigns_fall_within_their_stated_3_sigma():
+    # generalised least squares with the noise covariance (white + flicker + random walk); 3 seeds,
+    # the 20-seed coverage is benchmarks/bench_calibration.py
+    import tempfile
+
+    from tfgyro.calib.campaign import run_campaign
+    from tfgyro.calib.procedure import calibrate
+    from tfgyro.device import load_device
+
+    device, z = load_device("default"), []
+    for seed in range(3):
+        with tempfile.TemporaryDirectory() as folder:
+            run_campaign(device, folder, seed, quick=True)
+            _, doc = calibrate([f"{folder}/{n}.parquet" for n in FIT_LOGS])
+            truth = json.loads((Path(folder) / "truth.json").read_text())["coefficients"]
+            assert doc["fit"]["method"].startswith("generalised least squares")
+            z += [(v["value"] - truth.get(k, {"value": 0.0})["value"]) / v["sigma"] for k, v in doc["coefficients"].items()]
+    z = np.abs(np.array(z))
+    assert np.mean(z <= 3) >= 0.95 and np.mean(z <= 1) >= 0.4  # within 3σ, and the σ are not inflated

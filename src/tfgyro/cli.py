@@ -404,16 +404,26 @@ def _mapping(text: str | None) -> dict:
 @click.option("--map", "mapping", default=None, help="NAME=COLUMN,… for logs with other column names")
 @click.option("--gyro-unit", type=click.Choice(["deg/s", "rad/s", "deg/h"]), default="deg/s", show_default=True)
 @click.option("--reference-temperature", type=float, default=None, help="°C that ΔT is counted from [from the logs]")
+@click.option("--noise", "noise_text", default=None,
+              help="gyro noise N,B,K in deg/sqrt(h), deg/h, deg/h/sqrt(h) (from `tfgyro allan` on a static log) "
+                   "[from the logs' metadata; without it the fit assumes white noise]")
 @click.option("--json", "as_json", is_flag=True, help="print the calibration file")
-def calibrate(logs, terms, out_path, mapping, gyro_unit, reference_temperature, as_json):
+def calibrate(logs, terms, out_path, mapping, gyro_unit, reference_temperature, noise_text, as_json):
     """Identify the error model from lab logs (files or folders), with uncertainties and a verdict."""
     from .calib.logs import CalibrationLogError
     from .calib.procedure import calibrate as run_calibration
     from .io import atomic_path
 
     term_choice = terms if terms in ("all", "auto") else [t.strip() for t in terms.split(",")]
+    noise = None
+    if noise_text:
+        values = _floats(noise_text, "--noise")
+        if len(values) != 3 or min(values) < 0:
+            raise click.BadParameter("give three non-negative numbers N,B,K", param_hint="--noise")
+        noise = (to_si(values[0], "deg/sqrt(h)"), to_si(values[1], "deg/h"), to_si(values[2], "deg/h/sqrt(h)"))
     try:
-        fit, doc = run_calibration(logs, term_choice, _mapping(mapping), gyro_unit, reference_temperature)
+        fit, doc = run_calibration(logs, term_choice, _mapping(mapping), gyro_unit, reference_temperature,
+                                   noise_figures=noise)
     except (CalibrationLogError, ValueError) as exc:
         raise click.UsageError(str(exc)) from None
     with atomic_path(Path(out_path)) as tmp:
@@ -422,7 +432,8 @@ def calibrate(logs, terms, out_path, mapping, gyro_unit, reference_temperature, 
         click.echo(json.dumps(doc, indent=1))
         return
     click.echo(f"calibration of {doc['device']} from {len(doc['data'])} logs, {doc['fit']['windows']} windows "
-               f"of {doc['fit']['window_s']:g} s; residual {doc['fit']['residual_rms_deg_h']:.3g} deg/h rms")
+               f"of {doc['fit']['window_s']:g} s; residual {doc['fit']['residual_rms_deg_h']:.3g} deg/h rms; "
+               f"{doc['fit']['method']}")
     click.echo(f"  {'term':12s} {'value':>13s} {'sigma':>11s} {'unit':14s} {'p':>8s}  IEEE 1431")
     for name, entry in doc["coefficients"].items():
         click.echo(f"  {name:12s} {entry['value']:13.5g} {entry['sigma']:11.3g} {entry['unit']:14s} "

@@ -114,22 +114,25 @@ class Fit:
     selection: str = "none"
 
 
-def _solve(columns, names, y, w):
+def _solve(columns, names, y, w, known_covariance=False):
     x = np.column_stack([columns[n] for n in names]) * w[:, None]
     scale = np.linalg.norm(x, axis=0)
     xs = x / scale
     coef, *_ = np.linalg.lstsq(xs, y * w, rcond=None)
     resid = y * w - xs @ coef
     dof = max(len(y) - len(names), 1)
-    s2 = float(resid @ resid) / dof
+    s2 = 1.0 if known_covariance else float(resid @ resid) / dof
     cov = np.linalg.pinv(xs.T @ xs) * s2
     return coef / scale, cov / np.outer(scale, scale), float(resid @ resid), np.linalg.cond(xs)
 
 
-def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all") -> Fit:
+def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all", whiten=None) -> Fit:
     """Fit the error model to y = Ω_out − Ω_true (rad/s) with the regressor ``columns``.
 
     weights : per-sample 1/σ (e.g. from each log's noise), default equal.
+    whiten : optional function (n, p) design → whitened design (and y alike), for generalised least
+        squares with a known noise covariance (`noise_model`); identifiability is judged on the raw
+        design, and the standard errors then come from the covariance itself (no rescaling).
     terms : "all" (every term of `TERMS` the data identify), "auto" (then backward elimination by
         BIC, stated in ``selection``), or a list of names.
     """
@@ -144,6 +147,10 @@ def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all") -
     names, refused = identifiability(columns, requested)
     if not names:
         raise ValueError("the data identify no term of the error model")
+    if whiten is not None:  # GLS: solve in whitened coordinates, unit weights, known covariance
+        stacked = whiten(np.column_stack([columns[n] for n in names] + [y]))
+        columns = {n: stacked[:, j] for j, n in enumerate(names)}
+        y, w = stacked[:, -1], np.ones(stacked.shape[0])
     dropped = []
     if terms == "auto":
         def bic(ns):
@@ -160,7 +167,7 @@ def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all") -
                     names = [n for n in names if n != cand]
                     dropped.append(cand)
                     current, improved = best, True
-    coef, cov, rss, cond = _solve(columns, names, y, w)
+    coef, cov, rss, cond = _solve(columns, names, y, w, known_covariance=whiten is not None)
     residual = y - np.column_stack([columns[n] for n in names]) @ coef  # unweighted, rad/s
     sig = np.sqrt(np.maximum(np.diag(cov), 0.0))
     corr = cov / np.outer(sig, sig) if np.all(sig > 0) else cov

@@ -101,6 +101,8 @@ class Windows:
     dtdt: np.ndarray
     sigma: np.ndarray
     source: list
+    time: np.ndarray
+    duration: float
 
 
 def windows(log: Log, seconds: float = 1.0, settle: float = 1.0) -> Windows:
@@ -127,7 +129,8 @@ def windows(log: Log, seconds: float = 1.0, settle: float = 1.0) -> Windows:
     keep = np.flatnonzero(steady)
     sigma = out[keep].std(axis=1, ddof=1) / np.sqrt(per)
     return Windows(out[keep].mean(axis=1), rate[keep].mean(axis=1), fx[keep].mean(axis=1), fz[keep].mean(axis=1),
-                   temperature[keep], dtdt[keep], np.maximum(sigma, SIGMA_FLOOR), [log.name] * keep.size)
+                   temperature[keep], dtdt[keep], np.maximum(sigma, SIGMA_FLOOR), [log.name] * keep.size,
+                   view(log.time).mean(axis=1)[keep] - log.time[0], float(log.time[-1] - log.time[0]))
 
 
 SATURATION_RUN = 10
