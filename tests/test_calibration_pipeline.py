@@ -178,9 +178,9 @@ def test_mixed_units_are_named(tmp_path, capsys):
     gyro = np.radians(truth) + np.random.default_rng(1).normal(0, 1e-4, truth.size)  # rad/s against deg/s truth
     path = _log_with(tmp_path, gyro, truth)
     assert main(["calibrate", str(path), "--out", str(tmp_path / "c.json")]) == 2
-    assert "the gyro column looks like rad/s: give --gyro-unit rad/s" in capsys.readouterr().err
+    assert "the gyro column looks like rad/s: give --units gyro=rad/s" in capsys.readouterr().err
     # declared correctly, the same log calibrates
-    assert main(["calibrate", str(path), "--gyro-unit", "rad/s", "--terms", "bias,sf_error",
+    assert main(["calibrate", str(path), "--units", "gyro=rad/s", "--terms", "bias,sf_error",
                  "--out", str(tmp_path / "c.json")]) == 0
 
 
@@ -203,3 +203,28 @@ def test_noisy_campaigns_fall_within_their_stated_3_sigma():
             z += [(v["value"] - truth.get(k, {"value": 0.0})["value"]) / v["sigma"] for k, v in doc["coefficients"].items()]
     z = np.abs(np.array(z))
     assert np.mean(z <= 3) >= 0.95 and np.mean(z <= 1) >= 0.4  # within 3σ, and the σ are not inflated
+
+
+def test_counts_and_a_users_tumble_log_without_truth(tmp_path, capsys):
+    # a user's tumble log: raw counts (16.4 per deg/s), a position column, no truth, no f columns
+    from tfgyro.calib.logs import tumble_truth
+    from tfgyro.errormodel import evaluate
+    from tfgyro.units import G, to_si
+
+    angles = np.repeat(np.arange(0, 360, 45.0), 500)  # 8 positions of 5 s at 100 Hz
+    truth = tumble_truth({"pos": angles}, "pos", "y", 52.0, 10.0)
+    c = {"bias": to_si(50.0, "deg/h"), "bias_fx": to_si(30.0, "deg/h/g"), "bias_fz": to_si(-20.0, "deg/h/g"),
+         "bias_fxfz": to_si(10.0, "deg/h/g^2")}
+    out = evaluate(c, np.radians(truth["rate_true_dps"]), 0.0, truth["fx_g"] * G, truth["fz_g"] * G)
+    counts = np.degrees(out) * 16.4
+    t = np.arange(angles.size) * 0.01
+    path = tmp_path / "tumble.csv"
+    path.write_text("time_s,gyro_dps,pos,temp_c\n" + "\n".join(f"{a},{g:.17g},{p},25" for a, g, p in zip(t, counts, angles)))
+    cal = tmp_path / "cal.json"
+    code = main(["calibrate", str(path), "--units", "gyro=counts:16.4", "--tumble", "pos", "--latitude", "52",
+                 "--heading", "10", "--terms", "bias,bias_fx,bias_fz,bias_fxfz", "--out", str(cal)])
+    assert code == 0, capsys.readouterr().err
+    fitted = load_calibration(cal)["coefficients"]
+    for name, unit in (("bias", "deg/h"), ("bias_fx", "deg/h/g"), ("bias_fz", "deg/h/g"), ("bias_fxfz", "deg/h/g^2")):
+        assert fitted[name]["value"] == pytest.approx(
+            {"bias": 50.0, "bias_fx": 30.0, "bias_fz": -20.0, "bias_fxfz": 10.0}[name], abs=1e-6), name

@@ -402,13 +402,20 @@ def _mapping(text: str | None) -> dict:
 @click.option("--terms", default="all", show_default=True, help="all | auto (BIC selection) | comma list of terms")
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="calibration file (.json)")
 @click.option("--map", "mapping", default=None, help="NAME=COLUMN,… for logs with other column names")
-@click.option("--gyro-unit", type=click.Choice(["deg/s", "rad/s", "deg/h"]), default="deg/s", show_default=True)
+@click.option("--units", "units", default=None,
+              help="the log's units: gyro=deg/s|rad/s|deg/h|counts:SCALE (counts per deg/s),f=g|m/s2 [deg/s, g]")
+@click.option("--tumble", "tumble_column", default=None,
+              help="a tumble log without truth: the column of position angles (deg); with --axis, --latitude, --heading")
+@click.option("--axis", default="y", show_default=True, help="--tumble: the gyro axis it turns about")
+@click.option("--latitude", type=float, default=None, help="--tumble: latitude, deg (Earth rate)")
+@click.option("--heading", type=float, default=0.0, show_default=True, help="--tumble: heading of Y at 0°, deg")
 @click.option("--reference-temperature", type=float, default=None, help="°C that ΔT is counted from [from the logs]")
 @click.option("--noise", "noise_text", default=None,
               help="gyro noise N,B,K in deg/sqrt(h), deg/h, deg/h/sqrt(h) (from `tfgyro allan` on a static log) "
                    "[from the logs' metadata; without it the fit assumes white noise]")
 @click.option("--json", "as_json", is_flag=True, help="print the calibration file")
-def calibrate(logs, terms, out_path, mapping, gyro_unit, reference_temperature, noise_text, as_json):
+def calibrate(logs, terms, out_path, mapping, units, tumble_column, axis, latitude, heading, reference_temperature,
+              noise_text, as_json):
     """Identify the error model from lab logs (files or folders), with uncertainties and a verdict."""
     from .calib.logs import CalibrationLogError
     from .calib.procedure import calibrate as run_calibration
@@ -421,9 +428,14 @@ def calibrate(logs, terms, out_path, mapping, gyro_unit, reference_temperature, 
         if len(values) != 3 or min(values) < 0:
             raise click.BadParameter("give three non-negative numbers N,B,K", param_hint="--noise")
         noise = (to_si(values[0], "deg/sqrt(h)"), to_si(values[1], "deg/h"), to_si(values[2], "deg/h/sqrt(h)"))
+    tumble = None
+    if tumble_column:
+        if latitude is None:
+            raise click.UsageError("--tumble needs --latitude (the Earth rate seen in each position)")
+        tumble = {"column": tumble_column, "axis": axis, "latitude_deg": latitude, "heading_deg": heading}
     try:
-        fit, doc = run_calibration(logs, term_choice, _mapping(mapping), gyro_unit, reference_temperature,
-                                   noise_figures=noise)
+        fit, doc = run_calibration(logs, term_choice, _mapping(mapping), units, reference_temperature,
+                                   noise_figures=noise, tumble=tumble)
     except (CalibrationLogError, ValueError) as exc:
         raise click.UsageError(str(exc)) from None
     with atomic_path(Path(out_path)) as tmp:

@@ -42,10 +42,69 @@ class Log:
     temperature: np.ndarray
 
 
-def load_log(path: str | Path, mapping: dict | None = None, gyro_unit: str = "deg/s") -> Log:
-    """Read and check a calibration log (see the module docstring)."""
+def parse_units(text: str | None) -> tuple[float, float, str]:
+    """``gyro=deg/s|rad/s|deg/h|counts:SCALE,f=g|m/s2`` → (gyro factor to rad/s, f factor to m/s², gyro name).
+
+    SCALE is counts per deg/s. Defaults: deg/s and g, the simulator's columns.
+    """
+    gyro, force, name = GYRO_UNITS["deg/s"], G, "deg/s"
+    for item in (text or "").split(","):
+        if not item.strip():
+            continue
+        key, _, value = item.partition("=")
+        key, value = key.strip(), value.strip()
+        if key == "gyro" and value in GYRO_UNITS:
+            gyro, name = GYRO_UNITS[value], value
+        elif key == "gyro" and value.startswith("counts:"):
+            try:
+                scale = float(value[7:])
+            except ValueError:
+                scale = 0.0
+            if not scale > 0:
+                raise CalibrationLogError(f"--units: '{value}' needs a positive counts per deg/s, e.g. counts:16.4")
+            gyro, name = GYRO_UNITS["deg/s"] / scale, value
+        elif key == "f" and value in ("g", "m/s2", "m/s^2"):
+            force = G if value == "g" else 1.0
+        else:
+            raise CalibrationLogError(f"--units: cannot read '{item}'; use gyro=deg/s|rad/s|deg/h|counts:SCALE,f=g|m/s2")
+    return gyro, force, name
+
+
+def tumble_truth(columns: dict, position_column: str, axis: str, latitude_deg: float, heading_deg: float) -> dict:
+    """True rate (deg/s) and specific force (g) of a tumble log from its position angles (deg).
+
+    The geometry of `sim.labtests.tumble`: Z up and Y at ``heading`` at 0°, rotated about the gyro's
+    own ``axis`` by the position angle; Earth rate and +1 g up expressed in the gyro frame.
+    """
+    from ..sim.labtests import earth_rate_enu, tumble_orientations
+
+    angles = np.asarray(columns[position_column], dtype=float)
+    unique = np.unique(angles)
+    rotations = dict(zip(unique, tumble_orientations(len(unique), axis, heading_deg, angles_deg=unique)))
+    rate, fx, fz = (np.empty(angles.size) for _ in range(3))
+    earth = earth_rate_enu(latitude_deg)
+    for angle, rot in rotations.items():
+        sel = angles == angle
+        rate[sel] = (rot.T @ earth)[1]
+        force = rot.T @ np.array([0.0, 0.0, 1.0])
+        fx[sel], fz[sel] = force[0], force[2]
+    return {"rate_true_dps": rate, "fx_g": fx, "fz_g": fz}
+
+
+def load_log(path: str | Path, mapping: dict | None = None, units: str | None = None, tumble: dict | None = None) -> Log:
+    """Read and check a calibration log (see the module docstring).
+
+    tumble : {"column", "axis", "latitude_deg", "heading_deg"} to compute the true rate and specific
+        force of a tumble log from its position column (`tumble_truth`) instead of reading them.
+    """
     path = Path(path)
     table = read_table(path)
+    if tumble:
+        if tumble["column"] not in table:
+            raise CalibrationLogError(f"{path}: no position column '{tumble['column']}'; the log has {', '.join(table)}")
+        table = dict(table, **tumble_truth(table, tumble["column"], tumble["axis"], tumble["latitude_deg"],
+                                            tumble["heading_deg"]))
+    k, force_unit, gyro_unit = parse_units(units)
     mapping = dict(mapping or {})
     rows = len(next(iter(table.values()))) if table else 0
     if rows < 2:
@@ -81,12 +140,10 @@ def load_log(path: str | Path, mapping: dict | None = None, gyro_unit: str = "de
         raise CalibrationLogError(f"{path}: a gap of {step[gaps[0]]:g} s before row {row} (the sample interval is "
                                   f"{nominal:g} s); {gaps.size} gaps; split the log at gaps")
     _check_saturation(path, columns["gyro_dps"])
-    _check_units(path, columns["gyro_dps"], columns["rate_true_dps"], gyro_unit)
-    if gyro_unit not in GYRO_UNITS:
-        raise CalibrationLogError(f"gyro unit '{gyro_unit}' unknown; use one of {', '.join(GYRO_UNITS)}")
-    k = GYRO_UNITS[gyro_unit]
-    return Log(path.name, columns["time_s"], columns["gyro_dps"] * k, columns["rate_true_dps"] * k,
-               columns["fx_g"] * G, columns["fz_g"] * G, celsius_to_kelvin(columns["temp_c"]))
+    _check_units(path, columns["gyro_dps"], columns["rate_true_dps"], gyro_unit, k)
+    truth = GYRO_UNITS["deg/s"]
+    return Log(path.name, columns["time_s"], columns["gyro_dps"] * k, columns["rate_true_dps"] * truth,
+               columns["fx_g"] * force_unit, columns["fz_g"] * force_unit, celsius_to_kelvin(columns["temp_c"]))
 
 
 @dataclass
@@ -138,7 +195,11 @@ SATURATION_RUN = 10
 
 
 def _check_saturation(path: Path, gyro: np.ndarray) -> None:
-    """A gyro stuck at its extreme value for SATURATION_RUN samples or more has clipped."""
+    """A gyro stuck at its extreme value for SATURATION_RUN samples or more, while it is noisy
+    elsewhere, has clipped. (A noise-free log is flat everywhere: no clipping can be told.)"""
+    chunks = gyro[: (gyro.size // SATURATION_RUN) * SATURATION_RUN].reshape(-1, SATURATION_RUN)
+    if chunks.size == 0 or np.median(np.ptp(chunks, axis=1)) == 0:
+        return
     for extreme in (gyro.max(), gyro.min()):
         at = gyro == extreme
         if at.sum() < SATURATION_RUN or np.ptp(gyro) == 0:
@@ -152,17 +213,17 @@ def _check_saturation(path: Path, gyro: np.ndarray) -> None:
                                       "segments or lower the test's rate")
 
 
-def _check_units(path: Path, gyro: np.ndarray, truth: np.ndarray, gyro_unit: str) -> None:
+def _check_units(path: Path, gyro: np.ndarray, truth: np.ndarray, gyro_unit: str, factor: float) -> None:
     """Measured and true rate in the declared units must agree to a scale near 1; a ratio near 57.3
     or 3600 means a column is in other units than declared."""
     moving = np.abs(truth) > 1e-3 * max(np.abs(truth).max(), 1e-300)
-    if moving.sum() < 3 or gyro_unit not in GYRO_UNITS:
+    if moving.sum() < 3:
         return
-    ratio = float(np.median(gyro[moving] * GYRO_UNITS[gyro_unit] / np.radians(truth[moving])))
-    for factor, hint in ((np.pi / 180, "the gyro column looks like rad/s: give --gyro-unit rad/s"),
-                         (1 / 3600.0, "the gyro column looks like deg/h: give --gyro-unit deg/h"),
+    ratio = float(np.median(gyro[moving] * factor / np.radians(truth[moving])))
+    for expected, hint in ((np.pi / 180, "the gyro column looks like rad/s: give --units gyro=rad/s"),
+                         (1 / 3600.0, "the gyro column looks like deg/h: give --units gyro=deg/h"),
                          (180 / np.pi, "the truth column looks like rad/s: convert it to deg/s"),
                          (3600.0, "the truth column looks like deg/h: convert it to deg/s")):
-        if abs(ratio / factor - 1) < 0.05:
+        if abs(ratio / expected - 1) < 0.05:
             raise CalibrationLogError(f"{path}: 'gyro_dps' ({gyro_unit}) is {ratio:.4g} times 'rate_true_dps' "
                                       f"(deg/s): the columns are in different units; {hint}")

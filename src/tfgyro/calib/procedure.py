@@ -76,10 +76,12 @@ def _block_whitener(parts, window_seconds, n_arw, b_instability, k_rrw):
     return apply
 
 
-def calibrate(inputs, terms="all", mapping=None, gyro_unit="deg/s", reference_temperature_c=None,
-              window_seconds: float = 1.0, device: str | None = None, noise_figures=None) -> tuple[Fit, dict]:
+def calibrate(inputs, terms="all", mapping=None, units=None, reference_temperature_c=None,
+              window_seconds: float = 1.0, device: str | None = None, noise_figures=None,
+              tumble: dict | None = None) -> tuple[Fit, dict]:
     """Fit the error model to the logs ``inputs``; return the fit and the calibration document.
 
+    units : "gyro=…,f=…" (`logs.parse_units`); tumble: compute truth from a position column (`logs.load_log`).
     noise_figures : (N, B, K) in SI for the generalised least-squares fit (`noise_model`); by default
         those in the logs' metadata (simulated logs carry their device's); without any, weighted least
         squares with white noise between windows, whose sigmas are then lower bounds.
@@ -88,7 +90,7 @@ def calibrate(inputs, terms="all", mapping=None, gyro_unit="deg/s", reference_te
     if not paths:
         raise ValueError("no logs given (or the folders hold no .parquet/.csv logs)")
     t_ref = reference_temperature(paths) if reference_temperature_c is None else reference_temperature_c
-    parts = [windows(load_log(p, mapping, gyro_unit), window_seconds) for p in paths]
+    parts = [windows(load_log(p, mapping, units, tumble), window_seconds) for p in paths]
     cat = {k: np.concatenate([getattr(w, k) for w in parts]) for k in ("output", "rate", "fx", "fz", "temperature",
                                                                        "dtdt", "sigma")}
     if cat["output"].size == 0:
