@@ -10,12 +10,16 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e '.[test,bench]'
+	@command -v chromium > /dev/null || { if [ "$$(id -u)" = 0 ]; then \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) > /dev/null; \
+	  else echo "note: Debian's chromium is needed by the report test (apt-get install chromium)"; fi; }
 	touch $(STAMP)
 
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/tfgyro predict --device default
+	$(BIN)/tfgyro demo --device default --out demo-out --force
+	@echo "open demo-out/report.html"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

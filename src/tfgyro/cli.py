@@ -533,6 +533,74 @@ def export_c(cal_path, out_dir):
     click.echo(f"wrote {target}", err=True)
 
 
+def _prepare_folder(folder: Path, force: bool) -> None:
+    if folder.exists() and not folder.is_dir():
+        raise click.UsageError(f"{folder} exists and is not a folder")
+    if folder.exists() and any(folder.iterdir()) and not force:
+        raise click.UsageError(f"{folder} exists and is not empty; choose another folder or add --force")
+    folder.mkdir(parents=True, exist_ok=True)
+    stale = folder / "report.html"
+    if stale.exists():
+        stale.unlink()  # a report from an earlier run must not look like this run's
+
+
+@cli.command()
+@click.option("--device", "device_name", default="default", show_default=True, help=DEVICE_HELP)
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--quick", is_flag=True, help="shorter runs (under a minute)")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="output folder")
+@click.option("--force", is_flag=True, help="write into a folder that is not empty")
+def demo(device_name, seed, quick, out_dir, force):
+    """The whole job: simulate a lab campaign, calibrate, compensate, analyse noise, write report.html."""
+    import time
+
+    from .demo import run_demo
+
+    dev = load_device(device_name)
+    folder = Path(out_dir)
+    _prepare_folder(folder, force)
+    start = time.monotonic()
+    result = run_demo(dev, folder, seed, quick, say=lambda text: click.echo(f"[{time.monotonic() - start:5.1f} s] {text}",
+                                                                           err=True))
+    click.echo(f"wrote {result['report']} (calibration {result['calibration']}, logs in {result['logs']})", err=True)
+
+
+@cli.command()
+@click.option("--cal", "cal_path", required=True, type=click.Path(dir_okay=False), help="calibration file")
+@click.option("--logs", "logs", multiple=True, help="calibration logs to plot (repeat the option)")
+@click.option("--device", "device_name", default=None, help="device for the predicted column [none]")
+@click.option("--truth", "truth_path", default=None, help="truth.json of a simulated campaign [none]")
+@click.option("--static", "static_path", default=None, help="a static log for the noise section (.parquet/.csv)")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="output folder")
+@click.option("--force", is_flag=True, help="write into a folder that is not empty")
+def report(cal_path, logs, device_name, truth_path, static_path, out_dir, force):
+    """Build report.html from any calibration and logs (without truth, the truth column is left out)."""
+    from .calib.calfile import CalibrationFileError, load_calibration
+    from .calib.logs import CalibrationLogError
+    from .errormodel import invert
+    from .io import read_table
+    from .report.build import build_report
+
+    folder = Path(out_dir)
+    _prepare_folder(folder, force)
+    try:
+        cal = load_calibration(cal_path)
+        raw = comp = None
+        if static_path:
+            table = read_table(static_path)
+            truth = np.asarray(table.get("rate_true_dps", np.zeros(len(table["gyro_dps"]))), dtype=float)
+            dT = np.asarray(table["temp_c"], dtype=float) - cal["reference_temperature_c"]
+            rate = invert(cal["coefficients_si"], np.radians(table["gyro_dps"]), dT,
+                          np.asarray(table["fx_g"]) * 9.80665, np.asarray(table["fz_g"]) * 9.80665)
+            raw, comp = np.asarray(table["gyro_dps"]) - truth, np.degrees(rate) - truth
+        device = load_device(device_name) if device_name else None
+        build_report(folder / "report.html", cal_path, logs, device, truth_path, raw, comp,
+                     paper_figure=device is not None)
+    except (CalibrationFileError, CalibrationLogError, KeyError) as exc:
+        raise click.UsageError(str(exc)) from None
+    click.echo(f"wrote {folder / 'report.html'}", err=True)
+
+
 def main(argv=None) -> int:
     """Entry point: run the CLI, turning user errors into one line on stderr and exit 2."""
     try:

@@ -147,6 +147,8 @@ def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all", w
     names, refused = identifiability(columns, requested)
     if not names:
         raise ValueError("the data identify no term of the error model")
+    raw_names = list(names)
+    raw_design, raw_y = np.column_stack([columns[n] for n in names]), y
     if whiten is not None:  # GLS: solve in whitened coordinates, unit weights, known covariance
         stacked = whiten(np.column_stack([columns[n] for n in names] + [y]))
         columns = {n: stacked[:, j] for j, n in enumerate(names)}
@@ -168,7 +170,7 @@ def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all", w
                     dropped.append(cand)
                     current, improved = best, True
     coef, cov, rss, cond = _solve(columns, names, y, w, known_covariance=whiten is not None)
-    residual = y - np.column_stack([columns[n] for n in names]) @ coef  # unweighted, rad/s
+    residual = raw_y - raw_design[:, [list(raw_names).index(n) for n in names]] @ coef  # unweighted, rad/s
     sig = np.sqrt(np.maximum(np.diag(cov), 0.0))
     corr = cov / np.outer(sig, sig) if np.all(sig > 0) else cov
     dof = max(len(y) - len(names), 1)

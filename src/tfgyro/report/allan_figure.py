@@ -23,8 +23,16 @@ def plot_allan(result, low, high, fit, field, path, unit: str = "deg/s", title: 
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.5, 5.2), constrained_layout=True)
+    draw_allan(ax, result, low, high, fit, field, unit, title)
+    path = Path(path)
+    fig.savefig(path, dpi=120 if path.suffix.lower() == ".png" else None)
+    plt.close(fig)
+
+
+def draw_allan(ax, result, low, high, fit, field, unit: str = "deg/s", title: str = "", label: str = "") -> None:
+    """Draw an Allan deviation with its band and (optionally) the fitted noise lines on ``ax``."""
     ax.fill_between(result.tau, low, high, color="C0", alpha=0.25, lw=0, label="confidence interval (68.3 %)")
-    ax.loglog(result.tau, result.deviation, "o-", color="C0", ms=3.5, lw=1.2, label=f"{result.kind}")
+    ax.loglog(result.tau, result.deviation, "o-", color="C0", ms=3.5, lw=1.2, label=label or f"{result.kind}")
     if fit is not None:
         tau = np.geomspace(result.tau[0], result.tau[-1], 200)
         g = noise_model_columns(tau)
@@ -45,6 +53,3 @@ def plot_allan(result, low, high, fit, field, path, unit: str = "deg/s", title: 
     ax.grid(True, which="both", lw=0.3, alpha=0.6)
     ax.set_title(title or "Allan deviation")
     ax.legend(fontsize=7.5, loc="lower left")
-    path = Path(path)
-    fig.savefig(path, dpi=120 if path.suffix.lower() == ".png" else None)
-    plt.close(fig)
