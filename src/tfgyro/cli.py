@@ -601,6 +601,84 @@ def report(cal_path, logs, device_name, truth_path, static_path, out_dir, force)
     click.echo(f"wrote {folder / 'report.html'}", err=True)
 
 
+@cli.group()
+def triad():
+    """Calibrate an IMU triad (three gyros, three accelerometers) from real recordings."""
+
+
+@triad.command("ferraris")
+@click.argument("log", type=click.Path(dir_okay=False))
+@click.option("--fs", type=float, required=True, help="sample rate, Hz")
+@click.option("--sections", "sections", required=True,
+              help="a column of section labels (x_p … z_a, x_rot …) or a JSON file of {name: {start, end}}")
+@click.option("--angle", type=float, default=360.0, show_default=True, help="rotation angle of each rotation, deg")
+@click.option("--gravity", type=float, default=9.80665, show_default=True, help="local gravity, m/s²")
+@click.option("--acc-columns", default="acc_x,acc_y,acc_z", show_default=True)
+@click.option("--gyro-columns", default="gyr_x,gyr_y,gyr_z", show_default=True)
+@click.option("--out", "out_path", default=None, type=click.Path(dir_okay=False), help="calibration file (.json)")
+@click.option("--json", "as_json", is_flag=True)
+def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns, out_path, as_json):
+    """Six static faces and three rotations of a known angle (Ferraris et al. 1995)."""
+    from .io import atomic_path, read_table
+    from .triad.ferraris import FerrarisError, ferraris
+
+    table = read_table(log)
+
+    def columns(text, flag):
+        names = [c.strip() for c in text.split(",")]
+        missing = [c for c in names if c not in table]
+        if len(names) != 3 or missing:
+            raise click.UsageError(f"{log}: {flag} needs three columns of the log; missing {', '.join(missing) or '?'}"
+                                   f" (the log has {', '.join(table)})")
+        return np.column_stack([np.asarray(table[c], dtype=float) for c in names])
+    acc, gyro = columns(acc_columns, "--acc-columns"), columns(gyro_columns, "--gyro-columns")
+    bad = np.flatnonzero(~np.isfinite(acc).all(axis=1) | ~np.isfinite(gyro).all(axis=1))
+    if bad.size:
+        raise click.UsageError(f"{log}: row {bad[0] + 1} has a NaN or infinite sample")
+    if sections in table:
+        labels = np.asarray(table[sections]).astype(str)
+        parts = {name: np.flatnonzero(labels == name) for name in np.unique(labels)}
+    else:
+        try:
+            ranges = json.loads(Path(sections).read_text())
+            parts = {name: np.arange(int(r["start"]), int(r["end"])) for name, r in ranges.items()}
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise click.UsageError(f"--sections: '{sections}' is neither a column of {log} nor a JSON file of "
+                                   f"{{name: {{start, end}}}} ({exc})") from None
+    try:
+        cal = ferraris(acc, gyro, fs, parts, angle, gravity)
+    except FerrarisError as exc:
+        raise click.UsageError(f"{log}: {exc}") from None
+    out = {"gyro": {"scale_matrix": cal.gyro_scale.tolist(), "bias": cal.gyro_bias.tolist(),
+                    "g_sensitivity": cal.g_sensitivity.tolist(),
+                    "unit": "raw per rad/s (scale), raw (bias), raw per m/s² (g_sensitivity)"},
+           "acc": {"scale_matrix": cal.acc_scale.tolist(), "bias": cal.acc_bias.tolist(), "unit": "raw per m/s²"},
+           "sigmas": {k: v.tolist() for k, v in cal.sigmas.items()},
+           "residuals": cal.residuals, "not_identifiable": cal.not_identifiable,
+           "procedure": "ferraris", "data": str(log), "fs_hz": fs, "gravity_m_s2": gravity}
+    if out_path:
+        with atomic_path(Path(out_path)) as tmp:
+            tmp.write_text(json.dumps(out, indent=1), encoding="utf-8")
+    if as_json:
+        click.echo(json.dumps(out, indent=1))
+        return
+    click.echo(f"Ferraris calibration of {log} ({fs:g} Hz)")
+    click.echo("  gyro scale, raw per deg/s (rows: gyro axis, columns: rate axis):")
+    for row in cal.gyro_scale * math.pi / 180:
+        click.echo("    " + "  ".join(f"{v:9.4f}" for v in row))
+    click.echo("  gyro bias (raw): " + "  ".join(f"{v:.3f}" for v in cal.gyro_bias))
+    click.echo("  accelerometer scale, raw per m/s²:")
+    for row in cal.acc_scale:
+        click.echo("    " + "  ".join(f"{v:9.4f}" for v in row))
+    click.echo("  accelerometer bias (raw): " + "  ".join(f"{v:.3f}" for v in cal.acc_bias))
+    click.echo("  residuals per pose:")
+    for name, r in cal.residuals.items():
+        click.echo(f"    {name:6s} " + ", ".join(f"{k} {np.round(v, 4).tolist() if isinstance(v, list) else round(v, 4)}"
+                                            for k, v in r.items()))
+    for line in cal.not_identifiable:
+        click.echo(f"  not identifiable: {line}")
+
+
 def main(argv=None) -> int:
     """Entry point: run the CLI, turning user errors into one line on stderr and exit 2."""
     try:

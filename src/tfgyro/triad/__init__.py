@@ -1,0 +1,1 @@
+"""IMU triads: three gyros and three accelerometers, calibrated together from real recordings."""
