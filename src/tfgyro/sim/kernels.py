@@ -177,6 +177,13 @@ def carrier_run(state, params, counts, steps_per_block, omega0, h, sos, zi, nois
 N_ENVELOPE_PARAMS = 17
 
 
+@njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
+def _envelope_substep(sr, si, xr, xi, br, bi, dr, di, cr, ci, er, ei):
+    """One exact substep: sense b' = e_b·b + d2s·(a − a_ss) + c2s, drive deviation x' = e_a·x (real parts)."""
+    return (br * sr - bi * si + dr * xr - di * xi + cr, br * si + bi * sr + dr * xi + di * xr + ci,
+            er * xr - ei * xi, er * xi + ei * xr)
+
+
 @njit(cache=True)
 def _envelope_modes(p):
     """Exact rotating-frame eigenvalues and forced responses of one block's parameters.
@@ -300,12 +307,7 @@ def envelope_run(state, params, counts, substeps, h, sos, zi, noise, out):
             y = 0.0
             if use_noise:
                 for _ in range(substeps):
-                    nsr = br * sr - bi * si + dr * xr - di * xi + cr
-                    nsi = br * si + bi * sr + dr * xi + di * xr + ci
-                    nxr = er * xr - ei * xi
-                    xi = er * xi + ei * xr
-                    xr = nxr
-                    sr, si = nsr, nsi
+                    sr, si, xr, xi = _envelope_substep(sr, si, xr, xi, br, bi, dr, di, cr, ci, er, ei)
                     v = gr * sr - gi * si + tr * xr - ti * xi + y0
                     n0, n1 = noise[k, 0], noise[k, 1]
                     sr += kr * n0 - ki * n1
@@ -315,12 +317,7 @@ def envelope_run(state, params, counts, substeps, h, sos, zi, noise, out):
                     k += 1
             else:  # the same step without noise: a loop the compiler can keep in registers
                 for _ in range(substeps):
-                    nsr = br * sr - bi * si + dr * xr - di * xi + cr
-                    nsi = br * si + bi * sr + dr * xi + di * xr + ci
-                    nxr = er * xr - ei * xi
-                    xi = er * xi + ei * xr
-                    xr = nxr
-                    sr, si = nsr, nsi
+                    sr, si, xr, xi = _envelope_substep(sr, si, xr, xi, br, bi, dr, di, cr, ci, er, ei)
                     y, z00, z01, z10, z11 = _biquads(sos, gr * sr - gi * si + tr * xr - ti * xi + y0,
                                                      z00, z01, z10, z11)
             a = a_ss + complex(xr, xi)
