@@ -68,3 +68,31 @@ def test_a_rotation_section_that_is_a_static_face_is_named(tmp_path, capsys):
     code = main(["triad", "ferraris", str(path), "--fs", "204.8", "--sections", "part"])
     err = capsys.readouterr().err
     assert code == 2 and ("is not static" in err or "turns mostly about another axis" in err)
+
+
+def test_multi_position_on_the_imu_tk_recording(capsys):
+    folder = SHARED / "data" / "imu_tk"
+    code = main(["triad", "multi-position", "--acc", str(folder / "xsens_acc.txt"), "--gyro", str(folder / "xsens_gyro.txt"),
+                 "--static-init", "50", "--gravity", "9.81744", "--json"])
+    assert code == 0
+    result = json.loads(capsys.readouterr().out)
+    assert len(result["poses"]) >= 30
+    gravity_errors = [v["gravity_error_m_s2"] for k, v in result["residuals"].items() if k.startswith("pose")]
+    assert np.sqrt(np.mean(np.square(gravity_errors))) < 0.01          # |f| = g at every pose
+    turns = [v for k, v in result["residuals"].items() if k.startswith("rotation") and v["gravity_turn_deg"] > 30]
+    errors = np.array([abs(v["integrated_turn_deg"] / v["gravity_turn_deg"] - 1) for v in turns])
+    assert len(turns) >= 30
+    assert np.median(errors) < 0.005          # the 0.5 %: met at the median (0.34 %) …
+    assert np.max(errors) < 0.015             # … not for every turn (largest 1.1 %): stated in docs/triad.md
+    assert any("g_sensitivity" in line for line in result["not_identifiable"])
+
+
+def test_multi_position_without_enough_poses(tmp_path, capsys):
+    folder = SHARED / "data" / "imu_tk"
+    lines = (folder / "xsens_acc.txt").read_text().splitlines()[:9000]  # the static start and a few poses
+    glines = (folder / "xsens_gyro.txt").read_text().splitlines()[:9000]
+    (tmp_path / "a.txt").write_text("\n".join(lines) + "\n")
+    (tmp_path / "g.txt").write_text("\n".join(glines) + "\n")
+    code = main(["triad", "multi-position", "--acc", str(tmp_path / "a.txt"), "--gyro", str(tmp_path / "g.txt")])
+    err = capsys.readouterr().err
+    assert code == 2 and "static poses found" in err and "needs at least 9" in err

@@ -679,6 +679,66 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
         click.echo(f"  not identifiable: {line}")
 
 
+def _read_txyz(path: str) -> np.ndarray:
+    """A whitespace-separated `t x y z` file (imu_tk's format) as an (n, 4) array."""
+    try:
+        data = np.loadtxt(path, comments="#")
+    except (OSError, ValueError) as exc:
+        raise click.UsageError(f"{path}: not a whitespace-separated 't x y z' file ({exc})") from None
+    if data.ndim != 2 or data.shape[1] != 4:
+        raise click.UsageError(f"{path}: expected 4 columns 't x y z', found shape {data.shape}")
+    if not np.all(np.isfinite(data)):
+        raise click.UsageError(f"{path}: row {int(np.flatnonzero(~np.isfinite(data).all(axis=1))[0]) + 1} is not finite")
+    return data
+
+
+@triad.command("multi-position")
+@click.option("--acc", "acc_path", required=True, type=click.Path(dir_okay=False), help="accelerometer: t x y z")
+@click.option("--gyro", "gyro_path", required=True, type=click.Path(dir_okay=False), help="gyro: t x y z")
+@click.option("--fs", type=float, default=None, help="sample rate, Hz [from the timestamps]")
+@click.option("--static-init", type=float, default=50.0, show_default=True, help="initial static period, s")
+@click.option("--gravity", type=float, default=9.80665, show_default=True, help="local gravity, m/s²")
+@click.option("--out", "out_path", default=None, type=click.Path(dir_okay=False), help="calibration file (.json)")
+@click.option("--json", "as_json", is_flag=True)
+def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, out_path, as_json):
+    """Hand-placed static poses separated by rotations (Tedaldi, Pretto, Menegatti 2014)."""
+    from .io import atomic_path
+    from .triad.multiposition import MultiPositionError, multi_position
+
+    acc, gyro = _read_txyz(acc_path), _read_txyz(gyro_path)
+    if acc.shape != gyro.shape or not np.allclose(acc[:, 0], gyro[:, 0]):
+        raise click.UsageError(f"{acc_path} and {gyro_path} must have the same timestamps, row by row")
+    try:
+        cal = multi_position(acc[:, 0], acc[:, 1:], gyro[:, 1:], static_init, gravity, fs)
+    except MultiPositionError as exc:
+        raise click.UsageError(f"{acc_path}: {exc}") from None
+    out = {"gyro": {"scale_matrix": cal.gyro_scale.tolist(), "bias": cal.gyro_bias.tolist(),
+                    "g_sensitivity": None, "unit": "raw per rad/s (scale), raw (bias)"},
+           "acc": {"scale_matrix": cal.acc_scale.tolist(), "bias": cal.acc_bias.tolist(), "unit": "raw per m/s²"},
+           "poses": [list(p) for p in cal.poses], "residuals": cal.residuals,
+           "not_identifiable": cal.not_identifiable, "procedure": "multi-position",
+           "data": [str(acc_path), str(gyro_path)], "gravity_m_s2": gravity}
+    if out_path:
+        with atomic_path(Path(out_path)) as tmp:
+            tmp.write_text(json.dumps(out, indent=1), encoding="utf-8")
+    if as_json:
+        click.echo(json.dumps(out, indent=1))
+        return
+    turns = [v for k, v in cal.residuals.items() if k.startswith("rotation")]
+    click.echo(f"multi-position calibration: {len(cal.poses)} static poses, {len(turns)} rotations")
+    click.echo("  gyro scale, raw per deg/s:")
+    for row in cal.gyro_scale * math.pi / 180:
+        click.echo("    " + "  ".join(f"{v:10.4f}" for v in row))
+    click.echo("  accelerometer scale, raw per m/s²:")
+    for row in cal.acc_scale:
+        click.echo("    " + "  ".join(f"{v:10.4f}" for v in row))
+    errors = [abs(v["integrated_turn_deg"] / v["gravity_turn_deg"] - 1) for v in turns if v["gravity_turn_deg"] > 30]
+    click.echo(f"  turns over 30°: integrated against gravity-seen angle, median error {100 * np.median(errors):.2f} %, "
+               f"largest {100 * max(errors):.2f} %")
+    for line in cal.not_identifiable:
+        click.echo(f"  not identifiable: {line}")
+
+
 def main(argv=None) -> int:
     """Entry point: run the CLI, turning user errors into one line on stderr and exit 2."""
     try:
