@@ -419,7 +419,6 @@ def calibrate(logs, terms, out_path, mapping, units, tumble_column, axis, latitu
     """Identify the error model from lab logs (files or folders), with uncertainties and a verdict."""
     from .calib.logs import CalibrationLogError
     from .calib.procedure import calibrate as run_calibration
-    from .io import atomic_path
 
     term_choice = terms if terms in ("all", "auto") else [t.strip() for t in terms.split(",")]
     noise = None
@@ -438,10 +437,7 @@ def calibrate(logs, terms, out_path, mapping, units, tumble_column, axis, latitu
                                    noise_figures=noise, tumble=tumble)
     except (CalibrationLogError, ValueError) as exc:
         raise click.UsageError(str(exc)) from None
-    with atomic_path(Path(out_path)) as tmp:
-        tmp.write_text(json.dumps(doc, indent=1), encoding="utf-8")
-    if as_json:
-        click.echo(json.dumps(doc, indent=1))
+    if _emit_json(doc, out_path, as_json):
         return
     click.echo(f"calibration of {doc['device']} from {len(doc['data'])} logs, {doc['fit']['windows']} windows "
                f"of {doc['fit']['window_s']:g} s; residual {doc['fit']['residual_rms_deg_h']:.3g} deg/h rms; "
@@ -601,6 +597,18 @@ def report(cal_path, logs, device_name, truth_path, static_path, out_dir, force)
     click.echo(f"wrote {folder / 'report.html'}", err=True)
 
 
+def _emit_json(doc: dict, out_path: str | None, as_json: bool) -> bool:
+    """Write `doc` atomically to `out_path` (if given) and echo it when `as_json`; True when echoed."""
+    from .io import atomic_path
+
+    if out_path:
+        with atomic_path(Path(out_path)) as tmp:
+            tmp.write_text(json.dumps(doc, indent=1), encoding="utf-8")
+    if as_json:
+        click.echo(json.dumps(doc, indent=1))
+    return as_json
+
+
 @cli.group()
 def triad():
     """Calibrate an IMU triad (three gyros, three accelerometers) from real recordings."""
@@ -619,7 +627,7 @@ def triad():
 @click.option("--json", "as_json", is_flag=True)
 def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns, out_path, as_json):
     """Six static faces and three rotations of a known angle (Ferraris et al. 1995)."""
-    from .io import atomic_path, read_table
+    from .io import read_table
     from .triad.ferraris import FerrarisError, ferraris
 
     table = read_table(log)
@@ -656,11 +664,7 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
            "sigmas": {k: v.tolist() for k, v in cal.sigmas.items()},
            "residuals": cal.residuals, "not_identifiable": cal.not_identifiable,
            "procedure": "ferraris", "data": str(log), "fs_hz": fs, "gravity_m_s2": gravity}
-    if out_path:
-        with atomic_path(Path(out_path)) as tmp:
-            tmp.write_text(json.dumps(out, indent=1), encoding="utf-8")
-    if as_json:
-        click.echo(json.dumps(out, indent=1))
+    if _emit_json(out, out_path, as_json):
         return
     click.echo(f"Ferraris calibration of {log} ({fs:g} Hz)")
     click.echo("  gyro scale, raw per deg/s (rows: gyro axis, columns: rate axis):")
@@ -702,7 +706,6 @@ def _read_txyz(path: str) -> np.ndarray:
 @click.option("--json", "as_json", is_flag=True)
 def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, out_path, as_json):
     """Hand-placed static poses separated by rotations (Tedaldi, Pretto, Menegatti 2014)."""
-    from .io import atomic_path
     from .triad.multiposition import MultiPositionError, multi_position
 
     acc, gyro = _read_txyz(acc_path), _read_txyz(gyro_path)
@@ -718,11 +721,7 @@ def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, out_path
            "poses": [list(p) for p in cal.poses], "residuals": cal.residuals,
            "not_identifiable": cal.not_identifiable, "procedure": "multi-position",
            "data": [str(acc_path), str(gyro_path)], "gravity_m_s2": gravity}
-    if out_path:
-        with atomic_path(Path(out_path)) as tmp:
-            tmp.write_text(json.dumps(out, indent=1), encoding="utf-8")
-    if as_json:
-        click.echo(json.dumps(out, indent=1))
+    if _emit_json(out, out_path, as_json):
         return
     turns = [v for k, v in cal.residuals.items() if k.startswith("rotation")]
     click.echo(f"multi-position calibration: {len(cal.poses)} static poses, {len(turns)} rotations")
