@@ -13,6 +13,8 @@ IMUCAL = SHARED / "data" / "imucal"
 
 
 def test_ferraris_on_the_annotated_session(capsys, tmp_path):
+    """Real data. The own-axis 360° is what M_g is fitted to (so it holds by construction here); the
+    independent checks are the sensor's nominal scales, |f| = g and the simulated round trip below."""
     out = tmp_path / "triad.json"
     code = main(["triad", "ferraris", str(IMUCAL / "annotated_session.csv"), "--fs", "204.8", "--sections", "part",
                  "--out", str(out), "--json"])
@@ -25,7 +27,7 @@ def test_ferraris_on_the_annotated_session(capsys, tmp_path):
     for axis, name in enumerate(("x_rot", "y_rot", "z_rot")):
         turned = result["residuals"][name]["angle_deg"]
         assert abs(turned[axis]) == pytest.approx(360.0, rel=0.005)   # the issue: within 0.5 % of the known angle
-        assert result["residuals"][name]["off_axis_deg"] < 0.5   # independent: misalignment removed
+        assert result["residuals"][name]["off_axis_deg"] < 0.5
     for face in ("x_p", "x_a", "y_p", "y_a", "z_p", "z_a"):
         assert abs(result["residuals"][face]["gravity_error_m_s2"]) < 0.1  # |f| = g at every face
     assert any("f_x·f_z" in line for line in result["not_identifiable"])
@@ -82,9 +84,24 @@ def test_multi_position_on_the_imu_tk_recording(capsys):
     turns = [v for k, v in result["residuals"].items() if k.startswith("rotation") and v["gravity_turn_deg"] > 30]
     errors = np.array([abs(v["integrated_turn_deg"] / v["gravity_turn_deg"] - 1) for v in turns])
     assert len(turns) >= 30
-    assert np.median(errors) < 0.005          # the issue's 0.5 %: met at the median (0.34 %) …
-    assert np.max(errors) < 0.015             # … not for every turn (largest 1.1 %): stated in docs/triad.md
-    assert any("g_sensitivity" in line for line in result["not_identifiable"])
+    assert np.max(errors) < 0.005             # the issue's 0.5 %, every turn (fitted turns; held out below)
+    # G from the static poses: the largest terms are many sigmas from zero (the Xsens has ~0.15 °/s/g)
+    g, sigma = np.array(result["gyro"]["g_sensitivity"]), np.array(result["sigmas"]["g_sensitivity"])
+    assert np.max(np.abs(g) / sigma) > 10
+    assert any("vertical Earth rate" in line for line in result["not_identifiable"])
+
+
+def test_multi_position_turns_it_has_not_seen(capsys):
+    """Cross-validation: every second rotation left out of the gyro fit is still within 0.5 %."""
+    folder = SHARED / "data" / "imu_tk"
+    code = main(["triad", "multi-position", "--acc", str(folder / "xsens_acc.txt"), "--gyro", str(folder / "xsens_gyro.txt"),
+                 "--static-init", "50", "--gravity", "9.81744", "--hold-out", "2", "--json"])
+    assert code == 0
+    result = json.loads(capsys.readouterr().out)
+    held = [v for k, v in result["residuals"].items() if k.startswith("rotation") and v["held_out"]
+            and v["gravity_turn_deg"] > 30]
+    assert len(held) >= 15
+    assert max(abs(v["integrated_turn_deg"] / v["gravity_turn_deg"] - 1) for v in held) < 0.005
 
 
 def test_multi_position_without_enough_poses(tmp_path, capsys):
@@ -96,3 +113,115 @@ def test_multi_position_without_enough_poses(tmp_path, capsys):
     code = main(["triad", "multi-position", "--acc", str(tmp_path / "a.txt"), "--gyro", str(tmp_path / "g.txt")])
     err = capsys.readouterr().err
     assert code == 2 and "static poses found" in err and "needs at least 9" in err
+
+
+def _clip_rotation(tmp_path, limit):
+    lines = (IMUCAL / "annotated_session.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    col = header.index("gyr_y")
+    rows = []
+    for line in lines[1:]:
+        cells = line.split(",")
+        if cells[0].strip('"') == "y_rot":
+            cells[col] = str(min(int(float(cells[col])), limit))
+        rows.append(",".join(cells))
+    path = tmp_path / "clipped.csv"
+    path.write_text("\n".join([lines[0]] + rows) + "\n")
+    return path
+
+
+def test_a_clipped_rotation_is_refused(tmp_path, capsys):
+    path = _clip_rotation(tmp_path, 4000)   # the y rotation peaks at 8871 counts
+    code = main(["triad", "ferraris", str(path), "--fs", "204.8", "--sections", "part"])
+    err = capsys.readouterr().err
+    assert code == 2 and "section 'y_rot'" in err and "gyro axis y sits at 4000" in err and "clipped" in err
+
+
+def test_triad_calibration_applied_by_compensate(tmp_path, capsys):
+    cal = tmp_path / "triad.json"
+    assert main(["triad", "ferraris", str(IMUCAL / "annotated_session.csv"), "--fs", "204.8", "--sections", "part",
+                 "--out", str(cal)]) == 0
+    out = tmp_path / "comp.parquet"
+    assert main(["compensate", str(IMUCAL / "annotated_session.csv"), "--cal", str(cal), "--out", str(out)]) == 0
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(out).to_pydict()
+    source = (IMUCAL / "annotated_session.csv").read_text().splitlines()
+    assert table["samples"] == [int(line.split(",")[1]) for line in source[1:]]   # every row, in order
+    labels = np.array(table["part"])
+    force = np.column_stack([table[f"acc_comp_{a}_g"] for a in "xyz"])
+    rate = np.column_stack([table[f"gyro_comp_{a}_dps"] for a in "xyz"])
+    for k, face in enumerate(("x_p", "y_p", "z_p")):
+        assert np.mean(force[labels == face], axis=0)[k] == pytest.approx(1.0, abs=0.01)   # +1 g up, in g
+    assert np.all(np.abs(np.mean(rate[labels == "z_p"], axis=0)) < 0.05)                  # at rest, deg/s
+    assert np.sum(rate[labels == "z_rot", 2]) / 204.8 == pytest.approx(360.0, rel=1e-6)   # the same model, applied
+
+
+def test_compensate_refuses_a_broken_triad_file(tmp_path, capsys):
+    cal = tmp_path / "triad.json"
+    assert main(["triad", "ferraris", str(IMUCAL / "annotated_session.csv"), "--fs", "204.8", "--sections", "part",
+                 "--out", str(cal)]) == 0
+    doc = json.loads(cal.read_text())
+    doc["gyro"]["scale_matrix"] = doc["gyro"]["scale_matrix"][:2]
+    cal.write_text(json.dumps(doc))
+    capsys.readouterr()
+    code = main(["compensate", str(IMUCAL / "annotated_session.csv"), "--cal", str(cal), "--out", str(tmp_path / "o.csv")])
+    err = capsys.readouterr().err
+    assert code == 2 and "gyro/scale_matrix" in err and not (tmp_path / "o.csv").exists()
+
+
+def _z(fitted, truth, sigma):
+    return (np.asarray(fitted) - np.asarray(truth)) / np.asarray(sigma)
+
+
+def test_simulated_triad_round_trip(tmp_path, capsys):
+    """Three TFGs of the simulator at known misalignments: the Ferraris fit lies within 3σ of the truth."""
+    session, truth_path = tmp_path / "session.csv", tmp_path / "truth.json"
+    assert main(["triad", "simulate", "--out", str(session), "--truth", str(truth_path), "--seed", "0"]) == 0
+    capsys.readouterr()
+    assert main(["triad", "ferraris", str(session), "--fs", "100", "--sections", "part", "--bias-instability", "5",
+                 "--json"]) == 0
+    fit, truth = json.loads(capsys.readouterr().out), json.loads(truth_path.read_text())
+    for group, name, key in (("gyro", "scale_matrix", "gyro_scale"), ("gyro", "bias", "gyro_bias"),
+                             ("gyro", "g_sensitivity", "g_sensitivity"), ("acc", "scale_matrix", "acc_scale"),
+                             ("acc", "bias", "acc_bias")):
+        z = _z(fit[group][name], truth[group][name], fit["sigmas"][key])
+        assert np.all(np.abs(z) < 3), (key, z)
+    m, sigma = np.array(truth["gyro"]["scale_matrix"]), np.array(fit["sigmas"]["gyro_scale"])
+    assert np.all(np.diag(sigma) / np.diag(m) < 1e-4)      # a test that could fail: 3σ is 0.03 % of the scale
+    assert np.max(np.abs(m - np.diag(np.diag(m)))) > 20 * sigma.max()   # the misalignment is resolved
+
+
+def test_simulated_triad_uncertainties_are_honest():
+    """Over 12 seeds the normalised errors have unit rms and almost none beyond 3σ (all noise on)."""
+    from tfgyro.device import load_device
+    from tfgyro.triad.ferraris import ferraris
+    from tfgyro.triad.simulate import ferraris_session
+
+    dev = load_device("default")
+    zs = {k: [] for k in ("gyro_scale", "gyro_bias", "g_sensitivity", "acc_scale", "acc_bias")}
+    for seed in range(12):
+        cols, truth = ferraris_session(dev, seed=seed + 100)
+        parts = {n: np.flatnonzero(cols["part"] == n) for n in np.unique(cols["part"]) if n != "settle"}
+        acc = np.column_stack([cols[f"acc_{a}"] for a in "xyz"])
+        gyro = np.column_stack([cols[f"gyr_{a}"] for a in "xyz"])
+        cal = ferraris(acc, gyro, 100.0, parts, bias_instability_dph=5.0)
+        for k in zs:
+            zs[k] += list(_z(getattr(cal, k), getattr(truth, k), cal.sigmas[k]).ravel())
+    for k, values in zs.items():
+        values = np.abs(values)
+        assert 0.6 < np.sqrt(np.mean(values ** 2)) < 1.4, k
+        assert np.mean(values > 3) < 0.03, k
+
+
+def test_a_rotation_cut_short_is_refused(tmp_path, capsys):
+    """The labels of x_rot end halfway through the turn: the section is refused, named."""
+    lines = (IMUCAL / "annotated_session.csv").read_text().splitlines()
+    rot = [i for i, line in enumerate(lines) if line.startswith("x_rot")]
+    for i in rot[len(rot) // 2:]:
+        lines[i] = lines[i].replace("x_rot", "moving", 1)
+    path = tmp_path / "cut.csv"
+    path.write_text("\n".join(lines) + "\n")
+    code = main(["triad", "ferraris", str(path), "--fs", "204.8", "--sections", "part"])
+    err = capsys.readouterr().err
+    assert code == 2 and "section 'x_rot'" in err and "not complete" in err

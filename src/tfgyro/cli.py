@@ -478,18 +478,34 @@ def campaign(device_name, seed, quick, noise, out_dir, force):
 
 @cli.command()
 @click.argument("log", type=click.Path(dir_okay=False))
-@click.option("--cal", "cal_path", required=True, type=click.Path(dir_okay=False), help="calibration file")
+@click.option("--cal", "cal_path", required=True, type=click.Path(dir_okay=False),
+              help="calibration file: a single gyro's (tfgyro calibrate) or a triad's (tfgyro triad …)")
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="output log (.csv/.parquet)")
 @click.option("--refuse-out-of-range", is_flag=True, help="fail if a sample lies outside the calibrated ranges")
-def compensate(log, cal_path, out_path, refuse_out_of_range):
-    """Remove the calibrated error model from a log: adds gyro_comp_dps, every row kept in order."""
+@click.option("--acc-columns", default=None, help="triad: raw accelerometer columns [those of the calibration]")
+@click.option("--gyro-columns", default=None, help="triad: raw gyro columns [those of the calibration]")
+def compensate(log, cal_path, out_path, refuse_out_of_range, acc_columns, gyro_columns):
+    """Remove the calibrated error model from a log, every row kept in order.
+
+    A single gyro's calibration adds gyro_comp_dps; a triad's adds gyro_comp_x_dps … (deg/s) and
+    acc_comp_x_g … (g).
+    """
     from .calib.calfile import CalibrationFileError, load_calibration
-    from .calib.compensation import compensate_log
+    from .calib.compensation import compensate_log, compensate_triad_log
+    from .triad.model import TriadError, from_document, is_triad_document
 
     try:
-        cal = load_calibration(cal_path)
-        report = compensate_log(log, cal, out_path, refuse_out_of_range)
-    except CalibrationFileError as exc:
+        doc = json.loads(Path(cal_path).read_text(encoding="utf-8")) if Path(cal_path).is_file() else None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        doc = None  # load_calibration gives the message
+    try:
+        if is_triad_document(doc):
+            split = (lambda text: [c.strip() for c in text.split(",")] if text else None)
+            report = compensate_triad_log(log, from_document(doc, cal_path), out_path, split(acc_columns),
+                                          split(gyro_columns))
+        else:
+            report = compensate_log(log, load_calibration(cal_path), out_path, refuse_out_of_range)
+    except (CalibrationFileError, TriadError) as exc:
         raise click.UsageError(str(exc)) from None
     if report["outside"]:
         click.echo(f"tfgyro: warning: {report['outside']} of {report['rows']} samples lie outside the calibrated "
@@ -609,6 +625,15 @@ def _emit_json(doc: dict, out_path: str | None, as_json: bool) -> bool:
     return as_json
 
 
+def _triad_plot(cal, plot_path: str | None, title: str) -> None:
+    if plot_path:
+        from .triad.residual_figure import residual_figure
+
+        if Path(plot_path).suffix.lower() not in (".png", ".svg"):
+            raise click.UsageError(f"--plot {plot_path}: write a .png or .svg file")
+        residual_figure(cal.residuals, plot_path, title)
+
+
 @cli.group()
 def triad():
     """Calibrate an IMU triad (three gyros, three accelerometers) from real recordings."""
@@ -623,12 +648,18 @@ def triad():
 @click.option("--gravity", type=float, default=9.80665, show_default=True, help="local gravity, m/s²")
 @click.option("--acc-columns", default="acc_x,acc_y,acc_z", show_default=True)
 @click.option("--gyro-columns", default="gyr_x,gyr_y,gyr_z", show_default=True)
+@click.option("--latitude", type=float, default=None, help="latitude, deg: removes the vertical Earth rate from G")
+@click.option("--bias-instability", type=click.FloatRange(min=0), default=None,
+              help="the gyros' bias instability B, deg/h (tfgyro allan): added to the bias uncertainty")
 @click.option("--out", "out_path", default=None, type=click.Path(dir_okay=False), help="calibration file (.json)")
+@click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False), help="residuals per pose (.png/.svg)")
 @click.option("--json", "as_json", is_flag=True)
-def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns, out_path, as_json):
+def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns, latitude, bias_instability, out_path,
+                   plot_path, as_json):
     """Six static faces and three rotations of a known angle (Ferraris et al. 1995)."""
     from .io import read_table
-    from .triad.ferraris import FerrarisError, ferraris
+    from .triad.ferraris import ferraris
+    from .triad.model import TriadError
 
     table = read_table(log)
 
@@ -654,16 +685,13 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
             raise click.UsageError(f"--sections: '{sections}' is neither a column of {log} nor a JSON file of "
                                    f"{{name: {{start, end}}}} ({exc})") from None
     try:
-        cal = ferraris(acc, gyro, fs, parts, angle, gravity)
-    except FerrarisError as exc:
+        cal = ferraris(acc, gyro, fs, parts, angle, gravity, latitude_deg=latitude,
+                       bias_instability_dph=bias_instability)
+    except TriadError as exc:
         raise click.UsageError(f"{log}: {exc}") from None
-    out = {"gyro": {"scale_matrix": cal.gyro_scale.tolist(), "bias": cal.gyro_bias.tolist(),
-                    "g_sensitivity": cal.g_sensitivity.tolist(),
-                    "unit": "raw per rad/s (scale), raw (bias), raw per m/s² (g_sensitivity)"},
-           "acc": {"scale_matrix": cal.acc_scale.tolist(), "bias": cal.acc_bias.tolist(), "unit": "raw per m/s²"},
-           "sigmas": {k: v.tolist() for k, v in cal.sigmas.items()},
-           "residuals": cal.residuals, "not_identifiable": cal.not_identifiable,
-           "procedure": "ferraris", "data": str(log), "fs_hz": fs, "gravity_m_s2": gravity}
+    cal.columns = {"acc": [c.strip() for c in acc_columns.split(",")], "gyro": [c.strip() for c in gyro_columns.split(",")]}
+    out = cal.document(data=[str(log)], fs_hz=fs, gravity_m_s2=gravity, latitude_deg=latitude)
+    _triad_plot(cal, plot_path, f"Ferraris, {Path(log).name}")
     if _emit_json(out, out_path, as_json):
         return
     click.echo(f"Ferraris calibration of {log} ({fs:g} Hz)")
@@ -681,6 +709,33 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
                                             for k, v in r.items()))
     for line in cal.not_identifiable:
         click.echo(f"  not identifiable: {line}")
+
+
+@triad.command("simulate")
+@click.option("--device", "device_name", default="default", show_default=True, help=DEVICE_HELP)
+@click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="session log (.csv/.parquet)")
+@click.option("--truth", "truth_path", default=None, type=click.Path(dir_okay=False),
+              help="write the true triad model here (the calibration file's shape)")
+@click.option("--fs", type=click.FloatRange(min=1.0), default=100.0, show_default=True, help="output rate, Hz")
+@click.option("--face-seconds", type=click.FloatRange(min=1.0), default=20.0, show_default=True)
+@click.option("--rate", "rate_dps", type=click.FloatRange(min=1.0, max=1000.0), default=45.0, show_default=True,
+              help="rotation rate, deg/s")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--noise", type=click.Choice(["on", "off"]), default="on", show_default=True)
+def triad_simulate(device_name, out_path, truth_path, fs, face_seconds, rate_dps, seed, noise):
+    """A Ferraris session of three simulated TFGs at known misalignments (labels in column 'part')."""
+    from .io import write_log
+    from .triad.simulate import ferraris_session
+
+    dev = load_device(device_name)
+    columns, truth = ferraris_session(dev, fs, face_seconds, rate_dps, seed=seed, noise=(noise == "on"))
+    meta = {"kind": "triad ferraris session", "device": dev.name, "fs_hz": fs, "seed": seed, "noise": noise,
+            "truth": truth.document()}
+    write_log(out_path, columns, meta)
+    if truth_path:
+        _emit_json(truth.document(device=dev.name, seed=seed), truth_path, False)
+    click.echo(f"wrote {len(columns['time_s'])} rows to {out_path}; calibrate with: tfgyro triad ferraris {out_path} "
+               f"--fs {fs:g} --sections part --bias-instability {math.degrees(dev.bias_instability) * 3600:g}", err=True)
 
 
 def _read_txyz(path: str) -> np.ndarray:
@@ -702,25 +757,28 @@ def _read_txyz(path: str) -> np.ndarray:
 @click.option("--fs", type=float, default=None, help="sample rate, Hz [from the timestamps]")
 @click.option("--static-init", type=float, default=50.0, show_default=True, help="initial static period, s")
 @click.option("--gravity", type=float, default=9.80665, show_default=True, help="local gravity, m/s²")
+@click.option("--latitude", type=float, default=None, help="latitude, deg: removes the vertical Earth rate from G")
+@click.option("--hold-out", type=click.IntRange(min=0), default=0, show_default=True,
+              help="leave every k-th rotation out of the gyro fit, to check the fit on turns it has not seen")
 @click.option("--out", "out_path", default=None, type=click.Path(dir_okay=False), help="calibration file (.json)")
+@click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False), help="residuals per pose (.png/.svg)")
 @click.option("--json", "as_json", is_flag=True)
-def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, out_path, as_json):
+def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, latitude, hold_out, out_path, plot_path,
+                         as_json):
     """Hand-placed static poses separated by rotations (Tedaldi, Pretto, Menegatti 2014)."""
-    from .triad.multiposition import MultiPositionError, multi_position
+    from .triad.model import TriadError
+    from .triad.multiposition import multi_position
 
     acc, gyro = _read_txyz(acc_path), _read_txyz(gyro_path)
     if acc.shape != gyro.shape or not np.allclose(acc[:, 0], gyro[:, 0]):
         raise click.UsageError(f"{acc_path} and {gyro_path} must have the same timestamps, row by row")
     try:
-        cal = multi_position(acc[:, 0], acc[:, 1:], gyro[:, 1:], static_init, gravity, fs)
-    except MultiPositionError as exc:
+        cal = multi_position(acc[:, 0], acc[:, 1:], gyro[:, 1:], static_init, gravity, fs, latitude_deg=latitude,
+                             hold_out=hold_out)
+    except TriadError as exc:
         raise click.UsageError(f"{acc_path}: {exc}") from None
-    out = {"gyro": {"scale_matrix": cal.gyro_scale.tolist(), "bias": cal.gyro_bias.tolist(),
-                    "g_sensitivity": None, "unit": "raw per rad/s (scale), raw (bias)"},
-           "acc": {"scale_matrix": cal.acc_scale.tolist(), "bias": cal.acc_bias.tolist(), "unit": "raw per m/s²"},
-           "poses": [list(p) for p in cal.poses], "residuals": cal.residuals,
-           "not_identifiable": cal.not_identifiable, "procedure": "multi-position",
-           "data": [str(acc_path), str(gyro_path)], "gravity_m_s2": gravity}
+    out = cal.document(data=[str(acc_path), str(gyro_path)], gravity_m_s2=gravity, latitude_deg=latitude)
+    _triad_plot(cal, plot_path, f"multi-position, {Path(acc_path).name}")
     if _emit_json(out, out_path, as_json):
         return
     turns = [v for k, v in cal.residuals.items() if k.startswith("rotation")]
@@ -731,9 +789,11 @@ def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, out_path
     click.echo("  accelerometer scale, raw per m/s²:")
     for row in cal.acc_scale:
         click.echo("    " + "  ".join(f"{v:10.4f}" for v in row))
-    errors = [abs(v["integrated_turn_deg"] / v["gravity_turn_deg"] - 1) for v in turns if v["gravity_turn_deg"] > 30]
-    click.echo(f"  turns over 30°: integrated against gravity-seen angle, median error {100 * np.median(errors):.2f} %, "
-               f"largest {100 * max(errors):.2f} %")
+    for label, chosen in (("fitted", [v for v in turns if not v["held_out"]]), ("held out", [v for v in turns if v["held_out"]])):
+        errors = [abs(v["integrated_turn_deg"] / v["gravity_turn_deg"] - 1) for v in chosen if v["gravity_turn_deg"] > 30]
+        if errors:
+            click.echo(f"  {label} turns over 30°: integrated against gravity-seen angle, median error "
+                       f"{100 * np.median(errors):.2f} %, largest {100 * max(errors):.2f} % ({len(errors)} turns)")
     for line in cal.not_identifiable:
         click.echo(f"  not identifiable: {line}")
 

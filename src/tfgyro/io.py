@@ -49,7 +49,9 @@ def log_format(path: str | Path) -> str:
 
 
 def _table(columns: dict) -> pa.Table:
-    return pa.table({name: pa.array(np.asarray(values, dtype=np.float64)) for name, values in columns.items()})
+    """Numeric columns as float64; text columns (labels) as strings."""
+    return pa.table({name: pa.array(values if np.asarray(values).dtype.kind in "UO" else np.asarray(values, dtype=np.float64))
+                     for name, values in columns.items()})
 
 
 def write_log(path: str | Path, columns: dict, metadata: dict) -> None:

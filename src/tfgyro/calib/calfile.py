@@ -25,9 +25,28 @@ class CalibrationFileError(ValueError):
     """A calibration file that cannot be used; the message names the file and what is wrong."""
 
 
-def schema() -> dict:
-    """The JSON Schema of model version 1."""
-    return json.loads((resources.files("tfgyro") / "schemas" / "calibration-1.schema.json").read_text("utf-8"))
+def schema(name: str = "calibration-1") -> dict:
+    """A shipped JSON Schema: the single-gyro calibration file, model version 1, by default."""
+    return json.loads((resources.files("tfgyro") / "schemas" / f"{name}.schema.json").read_text("utf-8"))
+
+
+def check_document(doc, schema_name: str, path, error: type[Exception], format_name: str) -> None:
+    """Raise ``error`` naming ``path``, the model version or the failing field, if ``doc`` breaks the schema.
+
+    A document of the right ``format_name`` but another model version gets a message about the version.
+    """
+    import jsonschema
+
+    version = int(schema_name.rsplit("-", 1)[1])
+    if isinstance(doc, dict) and doc.get("format") == format_name and doc.get("model_version") != version:
+        raise error(f"{path}: model version {doc.get('model_version')!r}; this tfgyro reads version "
+                    f"{version} (convert the file or use the tfgyro that wrote it)")
+    try:
+        jsonschema.validate(doc, schema(schema_name))
+    except jsonschema.ValidationError as exc:
+        where = "/".join(str(p) for p in exc.absolute_path) or "(top level)"
+        raise error(f"{path}: does not follow the {schema_name.rsplit('-', 1)[0]} schema at {where}: "
+                    f"{exc.message}") from None
 
 
 def calibration_document(device: str, coefficients: dict, ranges: dict | None, data: list[str],
@@ -54,8 +73,6 @@ def calibration_document(device: str, coefficients: dict, ranges: dict | None, d
 
 def load_calibration(path: str | Path) -> dict:
     """Read and check a calibration file; return it with ``coefficients_si`` ({term: SI value}) added."""
-    import jsonschema
-
     path = Path(path)
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
@@ -63,14 +80,7 @@ def load_calibration(path: str | Path) -> dict:
         raise CalibrationFileError(f"{path}: no such calibration file") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise CalibrationFileError(f"{path}: not a readable JSON file ({exc})") from None
-    if isinstance(doc, dict) and doc.get("format") == FORMAT and doc.get("model_version") != MODEL_VERSION:
-        raise CalibrationFileError(f"{path}: model version {doc.get('model_version')!r}; this tfgyro reads version "
-                                   f"{MODEL_VERSION} (convert the file or use the tfgyro that wrote it)")
-    try:
-        jsonschema.validate(doc, schema())
-    except jsonschema.ValidationError as exc:
-        where = "/".join(str(p) for p in exc.absolute_path) or "(top level)"
-        raise CalibrationFileError(f"{path}: does not follow the calibration schema at {where}: {exc.message}") from None
+    check_document(doc, f"calibration-{MODEL_VERSION}", path, CalibrationFileError, FORMAT)
     for name, entry in doc["coefficients"].items():
         if entry["unit"] != TERMS[name].unit:
             raise CalibrationFileError(f"{path}: coefficient '{name}' is in '{entry['unit']}', expected "

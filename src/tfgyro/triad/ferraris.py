@@ -6,48 +6,39 @@ Model, in the log's raw units (counts, or whatever it holds):
     gyro_raw = M_g·ω + b_g + G·f           ω: rate, rad/s
 Faces "x_p"/"x_a" … have the axis up (f = +g e_i) or down (−g e_i). Then b_a and b_g are the means
 over the six faces; M_a's and G's column i are the up-minus-down differences over 2g; M_g's column i
-is ∫(gyro_raw − b_g) dt over rotation i divided by the rotation angle (its sign taken so that M_g's
-diagonal is positive). Axis-aligned faces never have two specific-force components at once, so no
+is ∫(gyro_raw − b_g − G·f) dt over rotation i (f from the calibrated accelerometer) divided by the
+rotation angle (its sign taken so that M_g's diagonal is positive). A rotation in which a gyro sits at
+full scale is refused. Earth rate is not removed: it enters b_g (up to 15 °/h in rate units). Axis-aligned faces never have two specific-force components at once, so no
 f_x·f_z (anisoelastic) term can be identified from them: the result says so.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
+
+from .model import EARTH_NOTE, TriadCalibration, TriadError, check_not_clipped, earth_rate_in_g
 
 FACES = ("x_p", "x_a", "y_p", "y_a", "z_p", "z_a")
 ROTATIONS = ("x_rot", "y_rot", "z_rot")
 
 
-class FerrarisError(ValueError):
-    """Sections missing, too short or not static, a rotation not complete: names the section."""
-
-
-@dataclass
-class TriadCalibration:
-    """The fitted triad (raw units) with one-sigma uncertainties and per-pose residuals."""
-
-    acc_scale: np.ndarray
-    acc_bias: np.ndarray
-    gyro_scale: np.ndarray
-    gyro_bias: np.ndarray
-    g_sensitivity: np.ndarray
-    sigmas: dict
-    residuals: dict
-    not_identifiable: list = field(default_factory=list)
-
-    def rate(self, gyro_raw, acc_raw):
-        """Calibrated rate (rad/s) from raw gyro and accelerometer samples, (n, 3) each."""
-        f = np.linalg.solve(self.acc_scale, (np.asarray(acc_raw) - self.acc_bias).T)
-        return np.linalg.solve(self.gyro_scale, (np.asarray(gyro_raw) - self.gyro_bias).T - self.g_sensitivity @ f).T
+class FerrarisError(TriadError):
+    """Sections missing, too short or not static, a rotation not complete or clipped: names the section."""
 
 
 def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle_deg: float = 360.0,
-             gravity: float = 9.80665, static_limit: float | None = None) -> TriadCalibration:
-    """Calibrate from ``sections`` {name: sample indices} of raw (n, 3) accelerometer and gyro data."""
+             gravity: float = 9.80665, static_limit: float | None = None,
+             latitude_deg: float | None = None, bias_instability_dph: float | None = None) -> TriadCalibration:
+    """Calibrate from ``sections`` {name: sample indices} of raw (n, 3) accelerometer and gyro data.
+
+    With ``latitude_deg`` the vertical Earth rate, which the faces' up-minus-down differences find as
+    part of G, is removed from it (`model.earth_rate_in_g`); without it G includes it, and says so.
+    ``bias_instability_dph`` (B, deg/h, from an Allan analysis of a long static run) is added to b_g's
+    uncertainty: the whole session shares a bias that differs from the long-run one by about B
+    (measured on the simulated triad: 5.3 °/h for B = 5 °/h), which no statistic of the session sees.
+    """
     for name in FACES + ROTATIONS:
         if name not in sections:
             raise FerrarisError(f"section '{name}' is missing; the Ferraris procedure needs the six faces "
@@ -66,35 +57,53 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
         face_acc[name], face_gyro[name] = acc[idx], gyro[idx]
     mean = {n: face_acc[n].mean(axis=0) for n in FACES}
     gmean = {n: face_gyro[n].mean(axis=0) for n in FACES}
-    sem = {n: face_acc[n].std(axis=0, ddof=1) / math.sqrt(len(face_acc[n])) for n in FACES}
-    gsem = {n: face_gyro[n].std(axis=0, ddof=1) / math.sqrt(len(face_gyro[n])) for n in FACES}
+    sem = {n: _mean_sigma(face_acc[n], fs) for n in FACES}
+    gsem = {n: _mean_sigma(face_gyro[n], fs) for n in FACES}
     acc_scale = np.column_stack([(mean[f"{a}_p"] - mean[f"{a}_a"]) / (2 * gravity) for a in "xyz"])
     acc_bias = np.mean([mean[n] for n in FACES], axis=0)
     gyro_bias = np.mean([gmean[n] for n in FACES], axis=0)
     g_sens = np.column_stack([(gmean[f"{a}_p"] - gmean[f"{a}_a"]) / (2 * gravity) for a in "xyz"])
+    rest = sections["x_p"]
+    limit = static_limit if static_limit is not None else 20.0 * max(np.median(np.std(gyro[rest], axis=0)), 1e-12)
     angle = math.radians(angle_deg)
-    columns, complete = [], {}
+    f_of = TriadCalibration(acc_scale, acc_bias, np.eye(3), gyro_bias, g_sens).specific_force
+    columns = []
     for k, name in enumerate(ROTATIONS):
         idx = sections[name]
-        integral = np.sum(gyro[idx] - gyro_bias, axis=0) / fs
+        check_not_clipped(gyro, idx, rest, "gyro", name)
+        _check_complete(name, gyro[idx] - gyro_bias, f_of(acc[idx]), limit, fs)
+        # ∫(raw − b_g − G·f) dt: the g-sensitivity matters when the rotation axis is vertical
+        integral = (np.sum(gyro[idx] - gyro_bias, axis=0) - g_sens @ np.sum(f_of(acc[idx]), axis=0)) / fs
         if abs(integral[k]) < 0.5 * np.abs(integral).max():
             raise FerrarisError(f"section '{name}' turns mostly about another axis (integrated raw "
                                 f"{np.round(integral, 1).tolist()}); check the labels")
         columns.append(integral / (angle * np.sign(integral[k])))
     gyro_scale = np.column_stack(columns)
-    cal = TriadCalibration(acc_scale, acc_bias, gyro_scale, gyro_bias, g_sens, {}, {})
-    # uncertainties: means of the faces; the rotations' integrals carry the bias uncertainty × duration
-    bias_sem = np.sqrt(np.sum([gsem[n] ** 2 for n in FACES], axis=0)) / 6
+    g_sens = g_sens - earth_rate_in_g(gyro_scale, latitude_deg, gravity)
+    cal = TriadCalibration(acc_scale, acc_bias, gyro_scale, gyro_bias, g_sens, procedure="ferraris")
+    # Uncertainties. A face mean errs by its noise (white: gsem) and by the bias drift between faces
+    # (bias instability). The drift shows in the three up/down pair means, which all estimate b_g:
+    # their scatter, var(p) = σ_face²/2, gives the face error σ_face (never below the white part).
+    pairs = np.array([(gmean[f"{a}_p"] + gmean[f"{a}_a"]) / 2 for a in "xyz"])
+    white2 = np.mean([gsem[n] ** 2 for n in FACES], axis=0)
+    face2 = np.maximum(white2, 2 * pairs.var(axis=0, ddof=1))
+    face_s = np.mean([len(sections[n]) for n in FACES]) / fs
+    session2 = (np.linalg.norm(gyro_scale, axis=1) * math.radians((bias_instability_dph or 0.0) / 3600)) ** 2
+    bias_sigma = np.sqrt(face2 / 6 + session2)
+
+    def integral_sigma(n):
+        """A rotation's ∫ over n samples: b_g's error and the drift times the duration, plus the white noise's walk."""
+        duration = n / fs
+        return np.sqrt((bias_sigma ** 2 + face2 - white2) * duration ** 2 + white2 * face_s * duration)
     cal.sigmas = {
         "acc_scale": np.column_stack([np.hypot(sem[f"{a}_p"], sem[f"{a}_a"]) / (2 * gravity) for a in "xyz"]),
         "acc_bias": np.sqrt(np.sum([sem[n] ** 2 for n in FACES], axis=0)) / 6,
-        "gyro_bias": bias_sem,
-        "g_sensitivity": np.column_stack([np.hypot(gsem[f"{a}_p"], gsem[f"{a}_a"]) / (2 * gravity) for a in "xyz"]),
-        "gyro_scale": np.column_stack([bias_sem * len(sections[n]) / fs / angle for n in ROTATIONS]),
+        "gyro_bias": bias_sigma,
+        "g_sensitivity": np.column_stack([np.sqrt(2 * face2) / (2 * gravity)] * 3),
+        "gyro_scale": np.column_stack([integral_sigma(len(sections[n])) / angle for n in ROTATIONS]),
     }
     for name in FACES:
-        f = np.linalg.solve(acc_scale, (face_acc[name] - acc_bias).T)
-        norm = np.linalg.norm(f, axis=0)
+        norm = np.linalg.norm(cal.specific_force(face_acc[name]), axis=1)
         cal.residuals[name] = {"gravity_error_m_s2": float(np.mean(norm) - gravity),
                                "rate_rms_deg_s": float(np.degrees(np.sqrt(np.mean(cal.rate(face_gyro[name],
                                                                                         face_acc[name]) ** 2))))}
@@ -105,4 +114,41 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
                                "off_axis_deg": float(np.hypot(*np.delete(turned, k)))}
     cal.not_identifiable = ["f_x·f_z (and every product of two specific-force components): the six axis-aligned "
                             "faces never have two components at once; a tumble with 45° positions would separate it"]
+    if latitude_deg is None:
+        cal.not_identifiable.append(EARTH_NOTE)
+    if bias_instability_dph is None:
+        cal.not_identifiable.append("gyro bias b_g: its sigma covers the noise and the drift between faces, not the "
+                                    "bias instability the whole session shares; give --bias-instability (deg/h, "
+                                    "from tfgyro allan on a long static run) to include it")
     return cal
+
+
+def _mean_sigma(x: np.ndarray, fs: float) -> np.ndarray:
+    """One-sigma of the mean of ``x`` (n, 3) by batch means over 1 s blocks: an output filter correlates
+    neighbouring samples, so std/√n would understate it."""
+    block = max(1, int(round(fs)))
+    count = len(x) // block
+    if count < 5:
+        return x.std(axis=0, ddof=1) / math.sqrt(len(x))
+    means = x[:count * block].reshape(count, block, -1).mean(axis=1)
+    return means.std(axis=0, ddof=1) / math.sqrt(count)
+
+
+def _check_complete(name: str, rate_raw: np.ndarray, force: np.ndarray, limit: float, fs: float) -> None:
+    """A rotation section must start and end near rest, with gravity where it started (a full turn).
+
+    Near rest: below a quarter of the section's peak rate (hand-made sections often begin as the turn
+    starts slowly; a section cut in the middle of the turn does not)."""
+    edge = max(3, int(0.1 * fs))
+    peak = float(np.abs(rate_raw).max())
+    for where, part in (("starts", rate_raw[:edge]), ("ends", rate_raw[-edge:])):
+        level = float(np.abs(part.mean(axis=0)).max())
+        if level > max(limit, 0.25 * peak):
+            raise FerrarisError(f"section '{name}' {where} while the IMU is still turning (mean rate {level:.3g} raw, "
+                                f"{100 * level / peak:.0f} % of the peak): the rotation is not complete inside the "
+                                "section; widen it to include the rest before and after")
+    first, last = force[:edge].mean(axis=0), force[-edge:].mean(axis=0)
+    turned = math.degrees(math.acos(np.clip(first @ last / (np.linalg.norm(first) * np.linalg.norm(last)), -1, 1)))
+    if turned > 5.0:
+        raise FerrarisError(f"section '{name}': gravity ends {turned:.1f}° from where it started, so the rotation is "
+                            "not a complete turn; record a full turn or give its angle with --angle")

@@ -7,35 +7,28 @@ Model, the accelerometer frame as reference (raw units in, SI out):
 1. Static poses: where the accelerometer's moving variance (1 s windows) stays below a multiple of
    that of the initial static period; poses shorter than 1 s are dropped.
 2. The accelerometer: the 9 parameters such that |f| = g in every pose (scipy least_squares).
-3. The gyro bias b_g: the mean over the initial static period.
-4. The gyro: the 9 parameters such that the rotation integrated between two consecutive poses
+3. The gyro: the 9 parameters such that the rotation integrated between two consecutive poses
    carries the first pose's gravity direction onto the second's (scipy least_squares; the rotation
-   is integrated sample by sample, compiled).
+   is integrated sample by sample, compiled), first with the bias of the initial static period.
+4. b_g and the g-sensitivity G from the gyro means of all static periods (gyro = b + G·f, weighted
+   least squares, the unknown horizontal Earth rate of each pose counted as noise); then step 3
+   again with b + G·f removed from every rotation.
+A rotation in which a gyro sits at full scale is refused.
 Returned in the issue's convention: raw = M·(SI) + b, with M = (T K)⁻¹.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
 
-
-class MultiPositionError(ValueError):
-    """Too few poses, an initial period that is not static, …: says what is missing."""
+from .model import EARTH_NOTE, EARTH_RATE, TriadCalibration, TriadError, check_not_clipped, earth_rate_in_g
 
 
-@dataclass
-class MultiPositionCalibration:
-    acc_scale: np.ndarray
-    acc_bias: np.ndarray
-    gyro_scale: np.ndarray
-    gyro_bias: np.ndarray
-    poses: list
-    residuals: dict
-    not_identifiable: list = field(default_factory=list)
+class MultiPositionError(TriadError):
+    """Too few poses, an initial period that is not static, a clipped move: says what is missing."""
 
 
 def _acc_matrix(p):
@@ -62,7 +55,7 @@ def _rotate(rates, dt, vector):
                              [ky * kx * (1 - c) + kz * s, c + ky * ky * (1 - c), ky * kz * (1 - c) - kx * s],
                              [kz * kx * (1 - c) - ky * s, kz * ky * (1 - c) + kx * s, c + kz * kz * (1 - c)]])
             r = r @ step
-    return r.T @ vector
+    return vector @ r  # = rᵀ·vector
 
 
 def static_poses(acc: np.ndarray, fs: float, init_s: float, factor: float = 6.0, min_s: float = 1.0) -> list:
@@ -86,8 +79,13 @@ def static_poses(acc: np.ndarray, fs: float, init_s: float, factor: float = 6.0,
 
 
 def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: float = 50.0,
-                   gravity: float = 9.80665, fs: float | None = None) -> MultiPositionCalibration:
-    """Calibrate from raw (n, 3) accelerometer and gyro samples at times ``t`` (s)."""
+                   gravity: float = 9.80665, fs: float | None = None,
+                   latitude_deg: float | None = None, hold_out: int = 0) -> TriadCalibration:
+    """Calibrate from raw (n, 3) accelerometer and gyro samples at times ``t`` (s).
+
+    ``hold_out`` = k > 1 leaves every k-th rotation out of the gyro fit (cross-validation): those
+    rotations' residuals are marked ``"held_out": true`` and test the fit on turns it has not seen.
+    """
     from scipy.optimize import least_squares
 
     fs = fs or 1.0 / float(np.median(np.diff(t)))
@@ -107,34 +105,101 @@ def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: flo
         return np.linalg.norm(f, axis=1) - gravity
     acc_fit = least_squares(acc_residual, start, x_scale="jac")
     ka, ba = _acc_matrix(acc_fit.x[:6]), acc_fit.x[6:9]
-    gravity_dirs = [(ka @ (m - ba)) / np.linalg.norm(ka @ (m - ba)) for m in means]
+    forces = (ka @ (means - ba).T).T
+    gravity_dirs = [np.ascontiguousarray(f / np.linalg.norm(f)) for f in forces]
     edge = int(fs)  # a second at each end of the initial period is left out (settling, first move)
-    bg = gyro[edge:init - edge].mean(axis=0)
+    rest = np.arange(edge, init - edge)
     moves = [(poses[k][1], poses[k + 1][0], k) for k in range(len(poses) - 1)]
+    for a, b, k in moves:
+        check_not_clipped(gyro, np.arange(a, b), rest, "gyro", f"rotation {k + 1}→{k + 2}")
     dt = 1.0 / fs
+    move_forces = [(ka @ (acc[a:b] - ba).T).T for a, b, _ in moves]
+    held = {k for _, _, k in moves if hold_out > 1 and k % hold_out == hold_out - 1}
 
-    def gyro_residual(p):
-        m = _gyro_matrix(p)
-        out = []
-        for a, b, k in moves:
-            rates = (m @ (gyro[a:b] - bg).T).T
-            out.append(_rotate(np.ascontiguousarray(rates), dt, gravity_dirs[k]) - gravity_dirs[k + 1])
-        return np.concatenate(out)
+    def fit_gyro(bias, g_sens, p0):
+        raw = [np.ascontiguousarray(gyro[a:b] - bias - f @ g_sens.T) for (a, b, _), f in zip(moves, move_forces)]
+
+        def residual(p, which):
+            m = _gyro_matrix(p)
+            return np.concatenate([_rotate(np.ascontiguousarray((m @ r.T).T), dt, gravity_dirs[k]) - gravity_dirs[k + 1]
+                                   for r, (_, _, k) in zip(raw, moves) if which(k)])
+        fit = least_squares(residual, p0, x_scale="jac", args=(lambda k: k not in held,))
+        return fit, (lambda p: residual(p, lambda k: True))
+    # pass 1: bias from the initial period, no G; pass 2: b and G from every static period
     g0 = np.zeros(9)
-    g0[6:9] = _first_guess_gyro_scale(gyro, bg, moves, dt, gravity_dirs)
-    gyro_fit = least_squares(gyro_residual, g0, x_scale="jac")
+    g0[6:9] = _first_guess_gyro_scale(gyro, gyro[rest].mean(axis=0), moves, dt, gravity_dirs)
+    gyro_fit, _ = fit_gyro(gyro[rest].mean(axis=0), np.zeros((3, 3)), g0)
+    periods = [(edge, init - edge)] + poses
+    f_static = np.vstack([(ka @ (acc[rest].mean(axis=0) - ba)), forces])
+    bias, g_sens, bias_sigma, g_sigma = _static_gyro_fit(gyro, periods, f_static, np.linalg.inv(_gyro_matrix(gyro_fit.x)))
+    gyro_fit, gyro_residual = fit_gyro(bias, g_sens, gyro_fit.x)
     kg = _gyro_matrix(gyro_fit.x)
-    residuals = {f"pose {i + 1}": {"gravity_error_m_s2": float(r)} for i, r in enumerate(acc_residual(acc_fit.x))}
+    gyro_scale = np.linalg.inv(kg)
+    g_sens = g_sens - earth_rate_in_g(gyro_scale, latitude_deg, gravity)
+    cal = TriadCalibration(np.linalg.inv(ka), ba, gyro_scale, bias, g_sens, procedure="multi-position")
+    acc_cov = _covariance(acc_fit)
+    gyro_cov = _covariance(gyro_fit)
+    cal.sigmas = {"acc_scale": _propagated_sigma(lambda p: np.linalg.inv(_acc_matrix(p[:6])), acc_fit.x, acc_cov),
+                  "acc_bias": np.sqrt(np.diag(acc_cov)[6:9]),
+                  "gyro_scale": _propagated_sigma(lambda p: np.linalg.inv(_gyro_matrix(p)), gyro_fit.x, gyro_cov),
+                  "gyro_bias": bias_sigma, "g_sensitivity": g_sigma}
+    cal.residuals = {f"pose {i + 1}": {"gravity_error_m_s2": float(r)} for i, r in enumerate(acc_residual(acc_fit.x))}
     res = gyro_residual(gyro_fit.x).reshape(-1, 3)
     for (a, b, k), r in zip(moves, res):
         seen = math.degrees(math.acos(np.clip(gravity_dirs[k] @ gravity_dirs[k + 1], -1, 1)))
         predicted = r + gravity_dirs[k + 1]  # the gyro-integrated gravity direction at pose k + 1
         integrated = math.degrees(math.acos(np.clip(gravity_dirs[k] @ predicted / np.linalg.norm(predicted), -1, 1)))
-        residuals[f"rotation {k + 1}→{k + 2}"] = {"gravity_turn_deg": seen, "integrated_turn_deg": integrated,
-                                                   "direction_error_deg": math.degrees(float(np.linalg.norm(r)))}
-    return MultiPositionCalibration(np.linalg.inv(ka), ba, np.linalg.inv(kg), bg, poses, residuals,
-                                    ["g_sensitivity (G): hand-held poses give no rate reference under known f",
-                                     "the rotation about gravity between poses is unobservable to this method"])
+        cal.residuals[f"rotation {k + 1}→{k + 2}"] = {"gravity_turn_deg": seen, "integrated_turn_deg": integrated,
+                                                       "direction_error_deg": math.degrees(float(np.linalg.norm(r))),
+                                                       "held_out": k in held}
+    cal.not_identifiable = ["the rotation about gravity between poses is unobservable to this method: a scale error "
+                            "shows only through turns about horizontal axes"]
+    if latitude_deg is None:
+        cal.not_identifiable.append(EARTH_NOTE)
+    cal.poses = poses
+    return cal
+
+
+def _static_gyro_fit(gyro, periods, forces, scale):
+    """b_g and G from the static periods' gyro means: gyro = b + G·f, weighted least squares per axis.
+
+    Each period's mean has its own noise and an unknown horizontal Earth rate (the heading of a hand-
+    placed pose is not known): up to Ω_E in rate, taken as a random error of M_g·Ω_E/√3 per axis.
+    Sigmas are scaled by √(χ²/dof) when the scatter is larger than that.
+    """
+    means = np.array([gyro[a:b].mean(axis=0) for a, b in periods])
+    sems = np.array([gyro[a:b].std(axis=0, ddof=1) / math.sqrt(b - a) for a, b in periods])
+    earth = np.linalg.norm(scale, axis=1) * EARTH_RATE / math.sqrt(3)
+    design = np.column_stack([np.ones(len(periods)), forces])
+    bias, g_sens = np.empty(3), np.empty((3, 3))
+    bias_sigma, g_sigma = np.empty(3), np.empty((3, 3))
+    for i in range(3):
+        w = 1.0 / np.sqrt(sems[:, i] ** 2 + earth[i] ** 2)
+        coef, *_ = np.linalg.lstsq(design * w[:, None], means[:, i] * w, rcond=None)
+        chi2 = float(np.sum(((design @ coef - means[:, i]) * w) ** 2))
+        cov = np.linalg.inv((design * w[:, None]).T @ (design * w[:, None])) * max(1.0, chi2 / (len(periods) - 4))
+        bias[i], g_sens[i] = coef[0], coef[1:]
+        bias_sigma[i], g_sigma[i] = math.sqrt(cov[0, 0]), np.sqrt(np.diag(cov)[1:])
+    return bias, g_sens, bias_sigma, g_sigma
+
+
+def _covariance(fit) -> np.ndarray:
+    """Parameter covariance of a scipy least_squares fit: (JᵀJ)⁻¹ times the residual variance."""
+    dof = max(fit.fun.size - fit.x.size, 1)
+    return np.linalg.pinv(fit.jac.T @ fit.jac) * float(fit.fun @ fit.fun) / dof
+
+
+def _propagated_sigma(func, p, cov) -> np.ndarray:
+    """One-sigma of each entry of ``func(p)`` (first-order propagation, central differences)."""
+    base = func(p)
+    jac = np.empty((base.size, p.size))
+    for j in range(p.size):
+        step = 1e-6 * max(abs(p[j]), 1e-6)
+        up, down = p.copy(), p.copy()
+        up[j] += step
+        down[j] -= step
+        jac[:, j] = (func(up) - func(down)).ravel() / (2 * step)
+    return np.sqrt(np.einsum("ij,jk,ik->i", jac, cov, jac)).reshape(base.shape)
 
 
 def _first_guess_gyro_scale(gyro, bg, moves, dt, dirs):

@@ -1,0 +1,148 @@
+"""The triad model of an IMU (three gyros, three accelerometers) and its calibration file.
+
+    acc_raw  = M_a·f + b_a                f: specific force, m/s² (at rest: +g up)
+    gyro_raw = M_g·ω + b_g + G·f          ω: rate, rad/s
+in the log's raw units (counts, or whatever it holds): M_g in raw per rad/s, M_a and G in raw per
+m/s². Row i of M_g is gyro i's input axis times its scale factor (PHYSICS §6: each TFG's
+1 + sf_error), row i of G its bias_fx·X_i + bias_fz·Z_i. The inverse (`TriadCalibration.rate`) is
+what compensation applies. The file is the JSON of `tfgyro triad … --json` with a format marker,
+checked against ``schemas/triad-1.schema.json`` by `from_document`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+
+FORMAT = "tfgyro-triad-calibration"
+MODEL_VERSION = 1
+
+
+class TriadError(ValueError):
+    """A triad log or calibration that cannot be used: names the section, column or field, and the fix."""
+
+
+@dataclass
+class TriadCalibration:
+    """A fitted triad (raw units), one-sigma uncertainties (same shapes) and per-pose residuals."""
+
+    acc_scale: np.ndarray
+    acc_bias: np.ndarray
+    gyro_scale: np.ndarray
+    gyro_bias: np.ndarray
+    g_sensitivity: np.ndarray
+    sigmas: dict = field(default_factory=dict)
+    residuals: dict = field(default_factory=dict)
+    not_identifiable: list = field(default_factory=list)
+    procedure: str = ""
+    poses: list = field(default_factory=list)
+    columns: dict = field(default_factory=lambda: {"acc": ["acc_x", "acc_y", "acc_z"],
+                                                   "gyro": ["gyr_x", "gyr_y", "gyr_z"]})
+
+    def specific_force(self, acc_raw) -> np.ndarray:
+        """Calibrated specific force (n, 3), m/s², from raw accelerometer samples (n, 3)."""
+        return np.linalg.solve(self.acc_scale, (np.asarray(acc_raw, dtype=float) - self.acc_bias).T).T
+
+    def rate(self, gyro_raw, acc_raw) -> np.ndarray:
+        """Calibrated rate (n, 3), rad/s, from raw gyro and accelerometer samples (n, 3) each."""
+        f = self.specific_force(acc_raw)
+        raw = np.asarray(gyro_raw, dtype=float) - self.gyro_bias - f @ self.g_sensitivity.T
+        return np.linalg.solve(self.gyro_scale, raw.T).T
+
+    def document(self, **extra) -> dict:
+        """The calibration file's content (the issue's --json shape plus format, sigmas, residuals)."""
+        doc = {"format": FORMAT, "model_version": MODEL_VERSION, "tfgyro_version": __version__,
+               "procedure": self.procedure,
+               "gyro": {"scale_matrix": self.gyro_scale.tolist(), "bias": self.gyro_bias.tolist(),
+                        "g_sensitivity": self.g_sensitivity.tolist(),
+                        "unit": "raw per rad/s (scale), raw (bias), raw per m/s² (g_sensitivity)"},
+               "acc": {"scale_matrix": self.acc_scale.tolist(), "bias": self.acc_bias.tolist(),
+                       "unit": "raw per m/s² (scale), raw (bias)"},
+               "sigmas": {k: np.asarray(v).tolist() for k, v in self.sigmas.items()},
+               "residuals": self.residuals, "not_identifiable": list(self.not_identifiable),
+               "columns": self.columns}
+        if self.poses:
+            doc["poses"] = [list(p) for p in self.poses]
+        doc.update(extra)
+        return doc
+
+
+def is_triad_document(doc) -> bool:
+    return isinstance(doc, dict) and doc.get("format") == FORMAT
+
+
+def from_document(doc: dict, path: str | Path = "calibration") -> TriadCalibration:
+    """Check a triad calibration document (schema, invertible matrices) and return the model."""
+    from ..calib.calfile import check_document
+
+    check_document(doc, f"triad-{MODEL_VERSION}", path, TriadError, FORMAT)
+    cal = TriadCalibration(np.array(doc["acc"]["scale_matrix"], float), np.array(doc["acc"]["bias"], float),
+                           np.array(doc["gyro"]["scale_matrix"], float), np.array(doc["gyro"]["bias"], float),
+                           np.array(doc["gyro"]["g_sensitivity"], float), residuals=doc.get("residuals", {}),
+                           not_identifiable=doc.get("not_identifiable", []), procedure=doc["procedure"])
+    if "columns" in doc:
+        cal.columns = doc["columns"]
+    for name, matrix in (("acc/scale_matrix", cal.acc_scale), ("gyro/scale_matrix", cal.gyro_scale)):
+        if np.linalg.cond(matrix) > 1e8:
+            raise TriadError(f"{path}: {name} is singular (condition number {np.linalg.cond(matrix):.3g}); "
+                             "recalibrate")
+    return cal
+
+
+def clipped_run(values: np.ndarray, rest_level: float, rest_noise: float, min_run: int = 3):
+    """(first, last, value) of the longest run of ≥ ``min_run`` samples at the column's extreme, or None.
+
+    A sensor at full scale repeats its extreme value; a moving signal that is not clipped does not sit
+    at its extreme for several samples. Extremes within 10 noise sigmas of the rest level are not
+    counted: a quiet static signal repeats its values without being clipped.
+    """
+    best = None
+    for value in (values.max(), values.min()):
+        if abs(value - rest_level) <= 10.0 * rest_noise:
+            continue
+        at = np.concatenate([[0], (values == value).astype(np.int8), [0]])
+        edges = np.flatnonzero(np.diff(at))
+        lengths = edges[1::2] - edges[::2]
+        k = int(np.argmax(lengths))
+        if lengths[k] >= min_run and (best is None or lengths[k] > best[1] - best[0] + 1):
+            best = (int(edges[2 * k]), int(edges[2 * k + 1] - 1), float(value))
+    return best
+
+
+def check_not_clipped(data: np.ndarray, index: np.ndarray, rest: np.ndarray, what: str, section: str,
+                      names=("x", "y", "z")) -> None:
+    """Refuse a section in which an axis of ``data`` (n, 3) sits at its full-scale value (raises TriadError).
+
+    ``index`` are the section's sample numbers; ``rest`` the samples of a static period (level, noise).
+    """
+    for j in range(data.shape[1]):
+        column = data[:, j]
+        run = clipped_run(column[index], float(np.median(column[rest])), float(np.std(column[rest])))
+        if run is not None:
+            first, last, value = run
+            raise TriadError(f"section '{section}': {what} axis {names[j]} sits at {value:g} for {last - first + 1} "
+                             f"consecutive samples (rows {index[first] + 1}–{index[last] + 1}): clipped at full "
+                             "scale, so the section cannot be used; turn slower or set a larger range")
+
+
+EARTH_RATE = 7.292115e-5
+"""Earth's sidereal rotation rate, rad/s."""
+
+
+EARTH_NOTE = ("g_sensitivity (G) includes the vertical Earth rate, M_g·Ω_E·sin(latitude)/g on its diagonal "
+              "(up to 15 °/h per g in rate units): give --latitude to separate it")
+
+
+def earth_rate_in_g(gyro_scale: np.ndarray, latitude_deg: float | None, gravity: float) -> np.ndarray:
+    """The part of a static fit's G that is Earth rate, raw per m/s²: M_g·(Ω_E sin φ / g)·I.
+
+    At rest Earth rate has the component Ω_E sin φ along the local vertical, i.e. along f/g; every
+    static fit of gyro_raw = b + G·f therefore finds G + M_g·Ω_E sin φ/g. Zero when φ is not given.
+    """
+    if latitude_deg is None:
+        return np.zeros((3, 3))
+    return gyro_scale * (EARTH_RATE * np.sin(np.radians(latitude_deg)) / gravity)
