@@ -149,7 +149,7 @@ def fitted(result, data):
 OCTAVE = [("phasedat", "phase_dat_{}_octave.txt", True), ("ocxo", "{}_octave.txt", False)]
 
 
-@pytest.mark.parametrize("kind", ["adev", "oadev", "mdev", "tdev", "hdev", "ohdev"])
+@pytest.mark.parametrize("kind", ["adev", "oadev", "mdev", "tdev", "hdev", "ohdev", "totdev"])
 @pytest.mark.parametrize("folder, pattern, phase", OCTAVE)
 def test_confidence_intervals_match_stable32_octave_tables(phase_dat, ocxo, kind, folder, pattern, phase):
     rows = np.array([line.split() for line in (NIST / folder / pattern.format(kind)).read_text().splitlines()

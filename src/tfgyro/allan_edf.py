@@ -10,6 +10,8 @@ Holds
 - `noise_type_lag1(x, m, …)`: the dominant noise type at an averaging factor from the lag-1
   autocorrelation (W. J. Riley and C. A. Greenhall, "Power law noise identification using the lag 1
   autocorrelation", EFTF 2004).
+- `edf_totdev(alpha, m, n)`: the total variance's edf, b·T/τ − c for the FM noises (NIST SP 1065
+  §5.2.11, after Howe and Greenhall); for PM noise, the overlapping Allan variance's.
 - `confidence_interval(deviation, edf, confidence)`: χ² bounds, low ≤ deviation ≤ high.
 
 α is the exponent of the fractional-frequency (for a gyro: rate) spectrum; a gyro's angle random
@@ -86,6 +88,23 @@ MAX_POINTS_LAG1 = 1 << 20
 estimate: plenty for its statistics, and bounded memory on a 1e9-sample log."""
 
 
+TOTVAR_EDF = {0: (1.50, 0.0), -1: (1.17, 0.22), -2: (0.93, 0.36)}
+"""(b, c) of the total variance's edf = b·T/τ − c, white, flicker and random-walk FM (NIST SP 1065)."""
+
+
+def edf_totdev(alpha: int, m: int, n: int) -> float:
+    """Edf of the total variance at factor m from n phase points (record T = (n − 1)·τ0).
+
+    Stable32's octave tables of PHASE.DAT and the OCXO imply these values to 1–2 %
+    (`tests/test_allan.py` checks the bounds they give to 1 %). PM noise (α = 1, 2), for which the
+    formula is not given, gets the overlapping Allan variance's edf, a lower bound.
+    """
+    if alpha in TOTVAR_EDF:
+        b, c = TOTVAR_EDF[alpha]
+        return b * (n - 1) / m - c
+    return edf_greenhall(alpha, 2, m, n, overlapping=True, modified=False)
+
+
 def noise_type_lag1(x: np.ndarray, m: int, phase: bool = True, d_max: int = 2) -> int:
     """Dominant power-law noise exponent α at averaging factor m from the lag-1 autocorrelation.
 
@@ -149,8 +168,7 @@ def intervals(kind: str, factors, deviation, data, phase: bool, confidence: floa
 
     ``alphas`` overrides the identified noise types (e.g. to reproduce another tool's intervals).
 
-    Greenhall–Riley edf for adev/oadev/mdev/tdev/hdev/ohdev. For totdev the edf of the overlapping
-    Allan variance is used, a lower bound of the total variance's (its bounds come out wider).
+    Greenhall–Riley edf for adev/oadev/mdev/tdev/hdev/ohdev; `edf_totdev` for totdev.
     """
     d = 3 if kind in ("hdev", "ohdev") else 2
     n_phase = np.asarray(data).size + (0 if phase else 1)
@@ -158,7 +176,10 @@ def intervals(kind: str, factors, deviation, data, phase: bool, confidence: floa
         alphas = noise_types(data, factors, phase, d_max=d)
     overlapping = kind not in ("adev", "hdev")
     modified = kind in ("mdev", "tdev")
-    edf = np.array([edf_greenhall(int(a), d, int(m), n_phase, overlapping, modified)
-                    for a, m in zip(alphas, factors)])
+    if kind == "totdev":
+        edf = np.array([edf_totdev(int(a), int(m), n_phase) for a, m in zip(alphas, factors)])
+    else:
+        edf = np.array([edf_greenhall(int(a), d, int(m), n_phase, overlapping, modified)
+                        for a, m in zip(alphas, factors)])
     low, high = confidence_interval(deviation, edf, confidence)
     return alphas, edf, low, high
