@@ -17,7 +17,7 @@ import numpy as np
 from . import __version__
 from .device import DeviceError, load_device, shipped_devices
 from .errormodel import TERMS
-from .units import UnitError, celsius_to_kelvin, kelvin_to_celsius, to_si
+from .units import G, UnitError, celsius_to_kelvin, kelvin_to_celsius, to_si
 
 from .io import LogError
 from .sim.profile import ProfileError
@@ -625,6 +625,19 @@ def _emit_json(doc: dict, out_path: str | None, as_json: bool) -> bool:
     return as_json
 
 
+def _echo_triad(cal) -> None:
+    """The fitted triad in readable units: scales per deg/s and m/s², biases, G in (deg/s)/g."""
+    rows = (("gyro scale, raw per deg/s (rows: gyro axis, columns: rate axis)", cal.gyro_scale * math.pi / 180),
+            ("g-sensitivity, (deg/s)/g in rate units", np.degrees(np.linalg.solve(cal.gyro_scale, cal.g_sensitivity)) * G),
+            ("accelerometer scale, raw per m/s²", cal.acc_scale))
+    for title, matrix in rows:
+        click.echo(f"  {title}:")
+        for row in matrix:
+            click.echo("    " + "  ".join(f"{v:10.4f}" for v in row))
+    click.echo("  gyro bias (raw): " + "  ".join(f"{v:.3f}" for v in cal.gyro_bias))
+    click.echo("  accelerometer bias (raw): " + "  ".join(f"{v:.3f}" for v in cal.acc_bias))
+
+
 def _triad_plot(cal, plot_path: str | None, title: str) -> None:
     if plot_path:
         from .triad.residual_figure import residual_figure
@@ -695,14 +708,7 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
     if _emit_json(out, out_path, as_json):
         return
     click.echo(f"Ferraris calibration of {log} ({fs:g} Hz)")
-    click.echo("  gyro scale, raw per deg/s (rows: gyro axis, columns: rate axis):")
-    for row in cal.gyro_scale * math.pi / 180:
-        click.echo("    " + "  ".join(f"{v:9.4f}" for v in row))
-    click.echo("  gyro bias (raw): " + "  ".join(f"{v:.3f}" for v in cal.gyro_bias))
-    click.echo("  accelerometer scale, raw per m/s²:")
-    for row in cal.acc_scale:
-        click.echo("    " + "  ".join(f"{v:9.4f}" for v in row))
-    click.echo("  accelerometer bias (raw): " + "  ".join(f"{v:.3f}" for v in cal.acc_bias))
+    _echo_triad(cal)
     click.echo("  residuals per pose:")
     for name, r in cal.residuals.items():
         click.echo(f"    {name:6s} " + ", ".join(f"{k} {np.round(v, 4).tolist() if isinstance(v, list) else round(v, 4)}"
@@ -783,12 +789,7 @@ def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, latitude
         return
     turns = [v for k, v in cal.residuals.items() if k.startswith("rotation")]
     click.echo(f"multi-position calibration: {len(cal.poses)} static poses, {len(turns)} rotations")
-    click.echo("  gyro scale, raw per deg/s:")
-    for row in cal.gyro_scale * math.pi / 180:
-        click.echo("    " + "  ".join(f"{v:10.4f}" for v in row))
-    click.echo("  accelerometer scale, raw per m/s²:")
-    for row in cal.acc_scale:
-        click.echo("    " + "  ".join(f"{v:10.4f}" for v in row))
+    _echo_triad(cal)
     for label, chosen in (("fitted", [v for v in turns if not v["held_out"]]), ("held out", [v for v in turns if v["held_out"]])):
         errors = [abs(v["integrated_turn_deg"] / v["gravity_turn_deg"] - 1) for v in chosen if v["gravity_turn_deg"] > 30]
         if errors:
