@@ -47,10 +47,11 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
             raise FerrarisError(f"section '{name}' has {len(sections[name])} samples; at least 10 are needed")
     face_gyro = {}
     face_acc = {}
+    rest = sections["x_p"]
+    limit = static_limit if static_limit is not None else 20.0 * max(np.median(np.std(gyro[rest], axis=0)), 1e-12)
     for name in FACES:
         idx = sections[name]
         spread = np.std(gyro[idx], axis=0).max()
-        limit = static_limit if static_limit is not None else 20.0 * max(np.median(np.std(gyro[sections['x_p']], axis=0)), 1e-12)
         if spread > limit:
             raise FerrarisError(f"section '{name}' is not static: the gyro spread {spread:.3g} is above {limit:.3g} "
                                 "(raw units); trim the section to the time the IMU rested")
@@ -63,14 +64,13 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
     acc_bias = np.mean([mean[n] for n in FACES], axis=0)
     gyro_bias = np.mean([gmean[n] for n in FACES], axis=0)
     g_sens = np.column_stack([(gmean[f"{a}_p"] - gmean[f"{a}_a"]) / (2 * gravity) for a in "xyz"])
-    rest = sections["x_p"]
-    limit = static_limit if static_limit is not None else 20.0 * max(np.median(np.std(gyro[rest], axis=0)), 1e-12)
     angle = math.radians(angle_deg)
+    rest_level, rest_noise = np.median(gyro[rest], axis=0), np.std(gyro[rest], axis=0)
     f_of = TriadCalibration(acc_scale, acc_bias, np.eye(3), gyro_bias, g_sens).specific_force
     columns = []
     for k, name in enumerate(ROTATIONS):
         idx = sections[name]
-        check_not_clipped(gyro, idx, rest, "gyro", name)
+        check_not_clipped(gyro, idx, rest_level, rest_noise, "gyro", name)
         _check_complete(name, gyro[idx] - gyro_bias, f_of(acc[idx]), limit, fs)
         # ∫(raw − b_g − G·f) dt: the g-sensitivity matters when the rotation axis is vertical
         integral = (np.sum(gyro[idx] - gyro_bias, axis=0) - g_sens @ np.sum(f_of(acc[idx]), axis=0)) / fs

@@ -113,15 +113,15 @@ def clipped_run(values: np.ndarray, rest_level: float, rest_noise: float, min_ru
     return best
 
 
-def check_not_clipped(data: np.ndarray, index: np.ndarray, rest: np.ndarray, what: str, section: str,
+def check_not_clipped(data: np.ndarray, index: np.ndarray, rest_level, rest_noise, what: str, section: str,
                       names=("x", "y", "z")) -> None:
     """Refuse a section in which an axis of ``data`` (n, 3) sits at its full-scale value (raises TriadError).
 
-    ``index`` are the section's sample numbers; ``rest`` the samples of a static period (level, noise).
+    ``index`` are the section's sample numbers; ``rest_level``, ``rest_noise`` (3,) the median and
+    standard deviation of each axis over a static period.
     """
     for j in range(data.shape[1]):
-        column = data[:, j]
-        run = clipped_run(column[index], float(np.median(column[rest])), float(np.std(column[rest])))
+        run = clipped_run(data[index, j], float(rest_level[j]), float(rest_noise[j]))
         if run is not None:
             first, last, value = run
             raise TriadError(f"section '{section}': {what} axis {names[j]} sits at {value:g} for {last - first + 1} "

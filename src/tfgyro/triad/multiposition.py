@@ -110,8 +110,9 @@ def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: flo
     edge = int(fs)  # a second at each end of the initial period is left out (settling, first move)
     rest = np.arange(edge, init - edge)
     moves = [(poses[k][1], poses[k + 1][0], k) for k in range(len(poses) - 1)]
+    rest_level, rest_noise = np.median(gyro[rest], axis=0), np.std(gyro[rest], axis=0)
     for a, b, k in moves:
-        check_not_clipped(gyro, np.arange(a, b), rest, "gyro", f"rotation {k + 1}→{k + 2}")
+        check_not_clipped(gyro, np.arange(a, b), rest_level, rest_noise, "gyro", f"rotation {k + 1}→{k + 2}")
     dt = 1.0 / fs
     move_forces = [(ka @ (acc[a:b] - ba).T).T for a, b, _ in moves]
     held = {k for _, _, k in moves if hold_out > 1 and k % hold_out == hold_out - 1}
