@@ -4,8 +4,9 @@
     .venv/bin/python benchmarks/bench_allan.py --huge     (adds the 1e9-sample memory-mapped run: 8 GB on disk)
 
 Each measurement runs in a fresh process, so its peak resident memory (ru_maxrss) is its own:
-1. overlapping Allan deviation, octave τ, of 1e8 white-noise rate samples (800 MB): tfgyro and
-   allantools.oadev, wall time and peak memory, and the largest relative difference of the results;
+1. overlapping Allan deviation, octave τ, of 1e8 white-noise rate samples (800 MB): tfgyro (best of
+   5 runs) and allantools.oadev (best of 2), wall time and peak memory, and the largest relative
+   difference of the results;
 2. with --huge: 1e9 samples in a memory-mapped .npy, tfgyro only (allantools needs ~3× the data in
    memory, 24 GB here), time and peak memory.
 """
@@ -25,28 +26,41 @@ import numpy as np
 N_MAIN = 100_000_000
 
 
-def worker(which: str, n: int, path: str | None) -> None:
+def warm_up() -> None:
+    """Compile the kernels outside the timing, for writable and read-only (memory-mapped) arrays alike."""
+    from tfgyro.allan import allan_deviation
+
+    sample = np.random.default_rng(1).standard_normal(10_000)
+    allan_deviation(sample, tau0=1.0)
+    sample.setflags(write=False)
+    allan_deviation(sample, tau0=1.0)
+
+
+def worker(which: str, n: int, path: str | None, repeats: int) -> None:
     base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     if path:
         y = np.load(path, mmap_mode="r")
     else:
         y = np.random.default_rng(0).standard_normal(n)
+    times = []
     if which == "tfgyro":
         from tfgyro.allan import allan_deviation
 
-        allan_deviation(np.random.default_rng(1).standard_normal(1000), tau0=1.0)  # compile outside the timing
-        start = time.perf_counter()
-        r = allan_deviation(y, tau0=1.0, kind="oadev", taus="octave")
-        elapsed = time.perf_counter() - start
+        warm_up()
+        for _ in range(repeats):
+            start = time.perf_counter()
+            r = allan_deviation(y, tau0=1.0, kind="oadev", taus="octave")
+            times.append(time.perf_counter() - start)
         taus, dev = r.tau, r.deviation
     else:
         import allantools
 
-        start = time.perf_counter()
-        taus, dev, _, _ = allantools.oadev(np.asarray(y), rate=1.0, data_type="freq", taus="octave")
-        elapsed = time.perf_counter() - start
+        for _ in range(repeats):
+            start = time.perf_counter()
+            taus, dev, _, _ = allantools.oadev(np.asarray(y), rate=1.0, data_type="freq", taus="octave")
+            times.append(time.perf_counter() - start)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    print(json.dumps({"which": which, "n": len(y), "seconds": elapsed, "peak_bytes": peak,
+    print(json.dumps({"which": which, "n": len(y), "seconds": min(times), "times": times, "peak_bytes": peak,
                       "before_bytes": base * 1024, "taus": list(map(float, taus)), "dev": list(map(float, dev))}))
 
 
@@ -65,6 +79,7 @@ def stream_worker(path: str) -> None:
                 if line.startswith("RssAnon:"):
                     peak_anon[0] = max(peak_anon[0], int(line.split()[1]) * 1024)
             done.wait(0.02)
+    warm_up()
     sampler = threading.Thread(target=sample, daemon=True)
     sampler.start()
     start = time.perf_counter()
@@ -92,22 +107,23 @@ def streamed(rows: int, folder: str) -> dict:
     return json.loads(proc.stderr.strip().splitlines()[-1])
 
 
-def run(which, n, path=None):
-    cmd = [sys.executable, __file__, "--worker", which, str(n)] + ([path] if path else [])
+def run(which, n, path=None, repeats=1):
+    cmd = [sys.executable, __file__, "--worker", which, str(n), str(repeats)] + ([path] if path else [])
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
 def main(huge: bool) -> None:
     input_mb = N_MAIN * 8 / 1e6
-    ours, theirs = run("tfgyro", N_MAIN), run("allantools", N_MAIN)
+    ours, theirs = run("tfgyro", N_MAIN, repeats=5), run("allantools", N_MAIN, repeats=2)
     common = {t: d for t, d in zip(theirs["taus"], theirs["dev"])}
     diff = max(abs(d / common[t] - 1) for t, d in zip(ours["taus"], ours["dev"]) if t in common)
     print(f"oadev, octave τ, {N_MAIN:.0e} samples ({input_mb:.0f} MB):")
     for r in (ours, theirs):
-        print(f"  {r['which']:10s} {r['seconds']:7.2f} s   peak memory {r['peak_bytes'] / 1e6:6.0f} MB "
-              f"({r['peak_bytes'] / (N_MAIN * 8):.2f}× the input)")
-    print(f"  tfgyro is {theirs['seconds'] / ours['seconds']:.1f}× faster with "
+        print(f"  {r['which']:10s} {r['seconds']:7.2f} s (best of {' '.join(f'{t:.2f}' for t in r['times'])})   "
+              f"peak memory {r['peak_bytes'] / 1e6:6.0f} MB ({r['peak_bytes'] / (N_MAIN * 8):.2f}× the input)")
+    print(f"  tfgyro is {theirs['seconds'] / ours['seconds']:.1f}× faster (best against best; "
+          f"{max(theirs['times']) / max(ours['times']):.1f}× slowest against slowest) with "
           f"{ours['peak_bytes'] / theirs['peak_bytes']:.2f}× the peak memory; largest relative difference {diff:.1e}")
     with tempfile.TemporaryDirectory(dir=os.environ.get("TFGYRO_BENCH_DIR")) as folder:
         for rows in (10_000_000, 50_000_000):
@@ -125,8 +141,9 @@ def main(huge: bool) -> None:
                 data[start:start + 50_000_000] = rng.standard_normal(min(50_000_000, n - start))
             data.flush()
             del data
-            r = run("tfgyro", n, path)
-            print(f"oadev, octave τ, {n:.0e} samples memory-mapped ({n * 8 / 1e9:.0f} GB on disk): {r['seconds']:.1f} s, "
+            r = run("tfgyro", n, path, repeats=2)
+            print(f"oadev, octave τ, {n:.0e} samples memory-mapped ({n * 8 / 1e9:.0f} GB on disk): {r['seconds']:.1f} s "
+                  f"(runs: {' '.join(f'{t:.1f}' for t in r['times'])} s), "
                   f"peak resident memory {r['peak_bytes'] / 1e9:.2f} GB (mapped file pages count as resident; "
                   f"{len(r['taus'])} τ)")
 
@@ -135,6 +152,6 @@ if __name__ == "__main__":
     if len(sys.argv) > 1 and sys.argv[1] == "--stream-worker":
         stream_worker(sys.argv[2])
     elif len(sys.argv) > 1 and sys.argv[1] == "--worker":
-        worker(sys.argv[2], int(sys.argv[3]), sys.argv[4] if len(sys.argv) > 4 else None)
+        worker(sys.argv[2], int(sys.argv[3]), sys.argv[5] if len(sys.argv) > 5 else None, int(sys.argv[4]))
     else:
         main("--huge" in sys.argv)

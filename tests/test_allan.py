@@ -98,6 +98,97 @@ def test_rate_and_phase_input_agree(phase_dat):
         assert np.allclose(a.deviation, b.deviation, rtol=1e-12), kind
 
 
+def exact_sums(y, m, order, dtype=np.longdouble):
+    """Overlapping and non-overlapping sums of squared differences, from the phase in ``dtype``."""
+    x = np.concatenate([[0.0], np.cumsum((y - y.mean()).astype(dtype))])
+    coef = [1, -2, 1] if order == 2 else [-1, 3, -3, 1]
+    d = sum(c * x[j * m: y.size - order * m + 1 + j * m] for j, c in enumerate(coef))
+    return float(np.dot(d, d)), float(np.dot(d[::m], d[::m]))
+
+
+def kernel_factors(n, order):
+    """Octave and decade factors with some that neither block size divides (the stream kernel's)."""
+    f = np.unique(np.concatenate([tau_list(n, 1.0, "octave"), tau_list(n, 1.0, "decade"), [3, 2047, 2049, 3000, 6144]]))
+    return f[f * order <= n].astype(np.int64)
+
+
+# lengths around the block boundaries (the last complete block, the tail) and one long record
+@pytest.mark.parametrize("n", [4095, 4096, 4097, 6143, 6145, 20479, 300_001])
+@pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
+@pytest.mark.parametrize("order", [2, 3])
+@pytest.mark.parametrize("rest", ["phase array", "stream kernel"])
+def test_fused_sums_equal_the_exact_sums(n, noise, order, rest, monkeypatch):
+    from tfgyro import allan
+    from tfgyro.allan import _difference_sums
+
+    if rest == "stream kernel":  # the other factors' path for records longer than PHASE_SUMS_LIMIT
+        monkeypatch.setattr(allan, "PHASE_SUMS_LIMIT", 0)
+
+    rng = np.random.default_rng(n)
+    y = {"white": rng.standard_normal(n), "random walk": np.cumsum(rng.standard_normal(n)),
+         "ramp on an offset": 1e3 + 1e-4 * np.arange(n) + rng.standard_normal(n)}[noise]
+    f = kernel_factors(n, order)
+    over, over_n, non, non_n = _difference_sums(y, f, order, True)
+    exact = np.array([exact_sums(y, int(m), order) for m in f])
+    # within 1e-11 of the exact sums, or as close as the same sums from a double-precision phase
+    # (the ramp's phase is a parabola, so that is 1e-9 at the longest Hadamard τ)
+    double = np.array([exact_sums(y, int(m), order, np.float64) for m in f])
+    allowed = 1e-11 + 2 * np.abs(double / exact - 1)
+    assert np.all(np.abs(over / exact[:, 0] - 1) <= allowed[:, 0])
+    assert np.all(np.abs(non / exact[:, 1] - 1) <= allowed[:, 1])
+    assert over_n.tolist() == (n - order * f + 1).tolist()
+    assert non_n.tolist() == [len(range(0, n - order * m + 1, m)) for m in f]
+
+
+def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):
+    # a sine of period 4096 with 1e-6 of noise: at m a multiple of the period the differences are
+    # the noise, the blocks' phases are the sine, and the block decomposition cancels 1e15-fold
+    from tfgyro import allan
+    from tfgyro.allan import BLOCK, CONDITION_LIMIT, _aligned_sums, _block_pass, _difference_sums
+
+    monkeypatch.setattr(allan, "PHASE_SUMS_LIMIT", 0)  # the stream kernel, as for a long record
+    n, order = 200_000, 2
+    rng = np.random.default_rng(3)
+    y = np.sin(2 * np.pi * np.arange(n) / 4096) + 1e-6 * rng.standard_normal(n)
+    coef, aligned = np.array([1.0, -2.0, 1.0]), np.array([4096, 8192, 16384])
+    lags = np.unique(np.outer(aligned // BLOCK, [1, 2]))
+    centre = float(y.mean())
+    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False)
+    _, condition, _ = _aligned_sums(y, BLOCK, centre, aligned, coef, S, Q, U, H, lags, False)
+    assert np.all(condition > CONDITION_LIMIT)
+    over = _difference_sums(y, aligned, order, False)[0]
+    exact = np.array([exact_sums(y, int(m), order)[0] for m in aligned])
+    double = np.array([exact_sums(y, int(m), order, np.float64)[0] for m in aligned])
+    # as close as a double-precision phase gets (1e-8 here), where the decomposition would give 1e-2
+    assert np.all(np.abs(over / exact - 1) <= 2 * np.abs(double / exact - 1) + 1e-12)
+
+
+def test_fused_sums_are_the_same_bits_on_one_thread_and_two():
+    import numba
+
+    from tfgyro.allan import _difference_sums
+
+    y = np.random.default_rng(4).standard_normal(200_000)
+    f = kernel_factors(y.size, 2)
+    two = _difference_sums(y, f, 2, True)
+    numba.set_num_threads(1)
+    try:
+        one = _difference_sums(y, f, 2, True)
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert all(np.array_equal(a, b) for a, b in zip(one, two))
+
+
+@pytest.mark.parametrize("kind", ["oadev", "hdev"])
+def test_a_late_bad_sample_is_named_and_overflow_is_said(kind):
+    y = np.random.default_rng(5).standard_normal(50_000)
+    y[41_234] = np.inf
+    with pytest.raises(AllanError, match=r"sample 41234 \(0-based\) is inf"):
+        allan_deviation(y, tau0=1.0, kind=kind)
+    with pytest.raises(AllanError, match="overflow"):
+        allan_deviation(np.full(10_000, 1e306) * (-1.0) ** np.arange(10_000), tau0=1.0, kind=kind)
+
+
 def test_white_noise_slope_and_level():
     rng = np.random.default_rng(1)
     sigma, fs = 0.2, 100.0
