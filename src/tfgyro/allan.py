@@ -190,13 +190,12 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping):
                 if non_overlapping and m == 1:
                     non[task, k] = over[task, k]
                 elif non_overlapping:
-                    t = (m - start % m) % m
-                    while t < count:
-                        d = 0.0
-                        for j in range(order + 1):
-                            d += coef[j] * x[t + j * m]
-                        non[task, k] += d * d
-                        t += m
+                    t = (m - start % m) % m  # the positions i that are multiples of m
+                    if t < count:
+                        c = (count - t + m - 1) // m
+                        w = x[t:]
+                        v3 = w[3 * m::m] if order == 3 else w[::m]
+                        non[task, k] += _square_sum(w[::m], w[m::m], w[2 * m::m], v3, coef, c)
             if a < complete and lags.shape[0]:
                 u = x[0:block]
                 Q[a] = _centred_dot(u, u, 0.0)
