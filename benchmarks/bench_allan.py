@@ -6,7 +6,7 @@
 Each measurement runs in a fresh process, so its peak resident memory (ru_maxrss) is its own:
 1. overlapping Allan deviation, octave τ, of 1e8 white-noise rate samples (800 MB): tfgyro (best of
    5 runs) and allantools.oadev (best of 2), wall time and peak memory, and the largest relative
-   difference of the results;
+   difference of the results; the same for the modified Allan deviation (best of 3 and of 1);
 2. with --huge: 1e9 samples in a memory-mapped .npy, tfgyro only (allantools needs ~3× the data in
    memory, 24 GB here), time and peak memory.
 """
@@ -36,7 +36,7 @@ def warm_up() -> None:
     allan_deviation(sample, tau0=1.0)
 
 
-def worker(which: str, n: int, path: str | None, repeats: int) -> None:
+def worker(which: str, n: int, path: str | None, repeats: int, kind: str) -> None:
     base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     if path:
         y = np.load(path, mmap_mode="r")
@@ -49,7 +49,7 @@ def worker(which: str, n: int, path: str | None, repeats: int) -> None:
         warm_up()
         for _ in range(repeats):
             start = time.perf_counter()
-            r = allan_deviation(y, tau0=1.0, kind="oadev", taus="octave")
+            r = allan_deviation(y, tau0=1.0, kind=kind, taus="octave")
             times.append(time.perf_counter() - start)
         taus, dev = r.tau, r.deviation
     else:
@@ -57,7 +57,7 @@ def worker(which: str, n: int, path: str | None, repeats: int) -> None:
 
         for _ in range(repeats):
             start = time.perf_counter()
-            taus, dev, _, _ = allantools.oadev(np.asarray(y), rate=1.0, data_type="freq", taus="octave")
+            taus, dev, _, _ = getattr(allantools, kind)(np.asarray(y), rate=1.0, data_type="freq", taus="octave")
             times.append(time.perf_counter() - start)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     print(json.dumps({"which": which, "n": len(y), "seconds": min(times), "times": times, "peak_bytes": peak,
@@ -107,24 +107,26 @@ def streamed(rows: int, folder: str) -> dict:
     return json.loads(proc.stderr.strip().splitlines()[-1])
 
 
-def run(which, n, path=None, repeats=1):
-    cmd = [sys.executable, __file__, "--worker", which, str(n), str(repeats)] + ([path] if path else [])
+def run(which, n, path=None, repeats=1, kind="oadev"):
+    cmd = [sys.executable, __file__, "--worker", which, str(n), str(repeats), kind] + ([path] if path else [])
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
 def main(huge: bool) -> None:
     input_mb = N_MAIN * 8 / 1e6
-    ours, theirs = run("tfgyro", N_MAIN, repeats=5), run("allantools", N_MAIN, repeats=2)
-    common = {t: d for t, d in zip(theirs["taus"], theirs["dev"])}
-    diff = max(abs(d / common[t] - 1) for t, d in zip(ours["taus"], ours["dev"]) if t in common)
-    print(f"oadev, octave τ, {N_MAIN:.0e} samples ({input_mb:.0f} MB):")
-    for r in (ours, theirs):
-        print(f"  {r['which']:10s} {r['seconds']:7.2f} s (best of {' '.join(f'{t:.2f}' for t in r['times'])})   "
-              f"peak memory {r['peak_bytes'] / 1e6:6.0f} MB ({r['peak_bytes'] / (N_MAIN * 8):.2f}× the input)")
-    print(f"  tfgyro is {theirs['seconds'] / ours['seconds']:.1f}× faster (best against best; "
-          f"{max(theirs['times']) / max(ours['times']):.1f}× slowest against slowest) with "
-          f"{ours['peak_bytes'] / theirs['peak_bytes']:.2f}× the peak memory; largest relative difference {diff:.1e}")
+    for kind, repeats in (("oadev", (5, 2)), ("mdev", (3, 1))):
+        ours, theirs = run("tfgyro", N_MAIN, repeats=repeats[0], kind=kind), run("allantools", N_MAIN,
+                                                                                 repeats=repeats[1], kind=kind)
+        common = {t: d for t, d in zip(theirs["taus"], theirs["dev"])}
+        diff = max(abs(d / common[t] - 1) for t, d in zip(ours["taus"], ours["dev"]) if t in common)
+        print(f"{kind}, octave τ, {N_MAIN:.0e} samples ({input_mb:.0f} MB):")
+        for r in (ours, theirs):
+            print(f"  {r['which']:10s} {r['seconds']:7.2f} s (best of {' '.join(f'{t:.2f}' for t in r['times'])})   "
+                  f"peak memory {r['peak_bytes'] / 1e6:6.0f} MB ({r['peak_bytes'] / (N_MAIN * 8):.2f}× the input)")
+        print(f"  tfgyro is {theirs['seconds'] / ours['seconds']:.1f}× faster (best against best; "
+              f"{max(theirs['times']) / max(ours['times']):.1f}× slowest against slowest) with "
+              f"{ours['peak_bytes'] / theirs['peak_bytes']:.2f}× the peak memory; largest relative difference {diff:.1e}")
     with tempfile.TemporaryDirectory(dir=os.environ.get("TFGYRO_BENCH_DIR")) as folder:
         for rows in (10_000_000, 50_000_000):
             r = streamed(rows, folder)
@@ -152,6 +154,7 @@ if __name__ == "__main__":
     if len(sys.argv) > 1 and sys.argv[1] == "--stream-worker":
         stream_worker(sys.argv[2])
     elif len(sys.argv) > 1 and sys.argv[1] == "--worker":
-        worker(sys.argv[2], int(sys.argv[3]), sys.argv[5] if len(sys.argv) > 5 else None, int(sys.argv[4]))
+        worker(sys.argv[2], int(sys.argv[3]), sys.argv[6] if len(sys.argv) > 6 else None, int(sys.argv[4]),
+               sys.argv[5])
     else:
         main("--huge" in sys.argv)

@@ -140,6 +140,24 @@ def test_fused_sums_equal_the_exact_sums(n, noise, order, rest, monkeypatch):
     assert non_n.tolist() == [len(range(0, n - order * m + 1, m)) for m in f]
 
 
+@pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
+def test_modified_allan_through_the_block_pass_equals_the_exact_sum(noise):
+    # MVAR = Σ_j [Σ_{i=j}^{j+m−1} (x_{i+2m} − 2x_{i+m} + x_i)]² / (2 m² τ² (N − 3m + 1)), straight
+    # from its definition with the phase in extended precision
+    n, tau0 = 300_001, 0.01
+    rng = np.random.default_rng(7)
+    y = {"white": rng.standard_normal(n), "random walk": np.cumsum(rng.standard_normal(n)),
+         "ramp on an offset": 5 + 1e-3 * np.arange(n) + rng.standard_normal(n)}[noise]
+    result = allan_deviation(y, tau0=tau0, kind="mdev", taus="octave")
+    x = np.concatenate([[0.0], np.cumsum((y - y.mean()).astype(np.longdouble))]) * tau0
+    for m, dev in zip(result.factor, result.deviation):
+        s = x[2 * m:] - 2 * x[m:-m] + x[:-2 * m]
+        c = np.concatenate([[0.0], np.cumsum(s)])
+        v = c[m:] - c[:-m]
+        exact = float(np.sum(v * v) / (2 * m * m * (m * tau0) ** 2 * v.size))
+        assert dev**2 == pytest.approx(exact, rel=1e-10, abs=0), m
+
+
 def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):
     # a sine of period 4096 with 1e-6 of noise: at m a multiple of the period the differences are
     # the noise, the blocks' phases are the sine, and the block decomposition cancels 1e15-fold

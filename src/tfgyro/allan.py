@@ -28,13 +28,16 @@ memory is the input plus about 20 doubles per block. Every aligned sum carries i
 (the terms' magnitudes over the sum); one above `CONDITION_LIMIT` (a sine whose period divides m,
 say) and any factor neither below nor a multiple of the block size (the "all" list) are summed from
 the phase as a whole (`_phase_sums`, up to 2^20 samples) or by the stream kernel (`_segment_sums`,
-bounded memory). ``mdev``, ``tdev`` and ``totdev`` work on the phase and use up to four temporary
-arrays of the input's size.
+bounded memory). ``mdev`` and ``tdev`` are the Hadamard sums of the phase taken as samples (MVAR's
+inner sum of m second differences of x is a third difference of the running sum of x), so they
+take the same pass over one phase array of the input's size. ``totdev`` works on the phase
+reflected at both ends and uses up to four temporary arrays of the input's size.
 """
 
 from __future__ import annotations
 
 import math
+import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -83,8 +86,8 @@ STREAM_GROUP = 32
 
 
 @njit(cache=True)
-def _running_sum(src, centre, dst):
-    """dst[0] = 0 and dst[t + 1] = dst[t] + (src[t] − centre) for t < len(src).
+def _running_sum(src, centre, dst, slope=0.0):
+    """dst[0] = 0 and dst[t + 1] = dst[t] + (src[t] − centre − slope·t) for t < len(src).
 
     Four chains over the four quarters, then each quarter adds the totals before it: a single
     chain of additions waits on itself and runs at a third of the adder's speed.
@@ -93,12 +96,14 @@ def _running_sum(src, centre, dst):
     q = n // 4
     s0, s1, s2, s3 = src[0:q], src[q:2 * q], src[2 * q:3 * q], src[3 * q:4 * q]
     d0, d1, d2, d3 = dst[1:q + 1], dst[q + 1:2 * q + 1], dst[2 * q + 1:3 * q + 1], dst[3 * q + 1:4 * q + 1]
+    e0, e1, e2, e3 = centre, centre + slope * q, centre + slope * 2 * q, centre + slope * 3 * q
     a0 = a1 = a2 = a3 = 0.0
     for t in range(q):
-        a0 += s0[t] - centre
-        a1 += s1[t] - centre
-        a2 += s2[t] - centre
-        a3 += s3[t] - centre
+        ramp = slope * t
+        a0 += s0[t] - (e0 + ramp)
+        a1 += s1[t] - (e1 + ramp)
+        a2 += s2[t] - (e2 + ramp)
+        a3 += s3[t] - (e3 + ramp)
         d0[t] = a0
         d1[t] = a1
         d2[t] = a2
@@ -113,7 +118,7 @@ def _running_sum(src, centre, dst):
     total = c3 + a3
     dst[0] = 0.0
     for t in range(4 * q, n):
-        total += src[t] - centre
+        total += src[t] - (centre + slope * t)
         dst[t + 1] = total
 
 
@@ -148,7 +153,7 @@ def _centred_dot(z, y, centre):
 
 
 @njit(cache=True, parallel=True)
-def _block_pass(y, block, centre, near, coef, lags, non_overlapping):
+def _block_pass(y, block, centre, near, coef, lags, non_overlapping, local=False):
     """One pass over the rate samples in blocks of ``block`` positions, both cores, no carried state.
 
     For the near factors (m < block): the sums of squared differences, overlapping and (if asked)
@@ -157,6 +162,9 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping):
     phase within the block (u_a(0) = 0) and z_a(q) = Σ_{t>q} u_a(t):
         S[a] = Σ of the block's centred samples, Q[a] = Σ u_a², U[a] = Σ u_a = z_a(0),
         H[k, a] = u_a · u_{a+lags[k]} = z_a · (centred samples of block a + lags[k]).
+    With ``local`` (order 3 only, whose differences also cancel a ramp in the samples), the near
+    window is centred on the line through its first and last samples instead: the phase taken as
+    samples (MVAR) has a level and a slope that would otherwise cost it digits at small m.
     """
     n = y.shape[0]
     order = coef.shape[0] - 1
@@ -173,6 +181,7 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping):
     H = np.zeros((lags.shape[0], complete))
     for task in prange(n_tasks):
         x = np.empty(window + 1)
+        own = np.empty(block + 1 if local else 0)
         zs = np.empty((CHUNK, block + 1))
         first, stop = task * CHUNK, min((task + 1) * CHUNK, n_blocks)
         for a in range(first, stop):
@@ -180,6 +189,10 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping):
             length = max(0, min(window, n - start))
             _running_sum(y[start:start + length], centre, x)
             S[a] = x[min(block, length)]
+            if local and length > 1:
+                own[:] = x[0:block + 1]  # the block's own phase, centred as everywhere else
+                src = y[start:start + length]
+                _running_sum(src, src[0], x, (src[length - 1] - src[0]) / (length - 1))
             for k in range(k_near):
                 m = near[k]
                 count = min(block, n - order * m - start + 1)  # positions i with i + order·m ≤ n
@@ -197,7 +210,7 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping):
                         v3 = w[3 * m::m] if order == 3 else w[::m]
                         non[task, k] += _square_sum(w[::m], w[m::m], w[2 * m::m], v3, coef, c)
             if a < complete and lags.shape[0]:
-                u = x[0:block]
+                u = own[0:block] if local else x[0:block]
                 Q[a] = _centred_dot(u, u, 0.0)
                 suffix = zs[a - first]  # suffix[q] = Σ_{t≥q} u(t), suffix[block] = 0
                 _running_sum(u[::-1], 0.0, suffix[::-1])
@@ -414,7 +427,7 @@ class NotFinite(ArithmeticError):
     """The sums met a NaN or an infinity: a sample is not finite, or the data overflow."""
 
 
-def _difference_sums(y, factors, order, non_overlapping):
+def _difference_sums(y, factors, order, non_overlapping, local=False):
     """Overlapping and non-overlapping sums of squared phase differences of ``order`` (2: Allan,
     3: Hadamard) for every averaging factor (ascending), in one pass over the rate samples.
 
@@ -436,7 +449,7 @@ def _difference_sums(y, factors, order, non_overlapping):
     aligned = factors[(factors >= block) & (factors % block == 0)]
     lags = np.unique(np.outer(aligned // block, np.arange(1, order + 1))).astype(np.int64)
     near_over, near_non, S, Q, U, H = _block_pass(y, block, centre, near.astype(np.int64), coef, lags,
-                                                  non_overlapping)
+                                                  non_overlapping, local)
     if not np.all(np.isfinite(S)):
         raise NotFinite
     over, non = np.zeros(factors.size), np.zeros(factors.size)
@@ -515,11 +528,20 @@ def _phase(y: np.ndarray, tau0: float) -> np.ndarray:
     return x
 
 
-def _mvar(x, m, tau):
-    s = x[2 * m:] - 2.0 * x[m:-m] + x[:-2 * m]
-    c = np.concatenate([[0.0], np.cumsum(s)])
-    v = c[m:] - c[:-m]
-    return float(np.sum(v * v)) / (2.0 * m * m * tau * tau * v.size), v.size
+def _drift_free_phase(rate: np.ndarray, tau0: float) -> np.ndarray:
+    """Phase x_0 = 0, x_{p+1} = x_p + τ0 (y_p − ȳ) of the rate samples, its mean frequency removed
+    (MVAR does not see it, and its rounding would); one new array, a temporary file when the rate is
+    memory-mapped, so that memory stays bounded for a log larger than memory."""
+    n = rate.size
+    mean = float(np.mean(rate))
+    if isinstance(rate, np.memmap):
+        with tempfile.TemporaryFile(prefix="tfgyro-phase-") as handle:  # the map outlives the handle
+            x = np.memmap(handle, dtype=np.float64, mode="w+", shape=(n + 1,))
+    else:
+        x = np.empty(n + 1)
+    _running_sum(rate, mean, x)
+    x *= tau0
+    return x
 
 
 def _totvar(x, m, tau):
@@ -553,7 +575,7 @@ def allan_deviation(data, fs: float | None = None, tau0: float | None = None, ki
     tau0 = float(tau0) if tau0 is not None else 1.0 / float(fs)
     if not (tau0 > 0 and math.isfinite(tau0)):
         raise AllanError(f"sample interval {tau0:g} s must be a positive number")
-    fused = kind in ("adev", "oadev", "hdev", "ohdev")  # their kernel finds a sample that is not finite
+    fused = kind != "totdev"  # the block pass finds a sample that is not finite
     data = _check(data, what, finite=not fused)
     if phase:
         if data.size < 3:
@@ -573,26 +595,30 @@ def allan_deviation(data, fs: float | None = None, tau0: float | None = None, ki
                 for m in np.setdiff1d(factors, usable)]
     tau = usable * tau0
     if fused:
+        # MVAR's inner sum of m second differences of x is the third difference of the running sum
+        # of x: the Hadamard sums of the phase taken as samples, divided by 2 m² τ² instead of 6 m²
+        samples = np.ascontiguousarray(rate) if kind not in ("mdev", "tdev") else _drift_free_phase(rate, tau0)
         try:
-            over, over_n, non, non_n = _difference_sums(np.ascontiguousarray(rate), usable.astype(np.int64),
-                                                        windows, kind in ("adev", "hdev"))
+            over, over_n, non, non_n = _difference_sums(samples, usable.astype(np.int64), windows,
+                                                        kind in ("adev", "hdev"), kind in ("mdev", "tdev"))
         except NotFinite:
             _check(data, what)  # names the first sample that is NaN or infinite
             raise AllanError(f"{what}: the sums of the samples overflow (largest magnitude "
                              f"{float(np.max(np.abs(rate))):g}); give the data in a smaller unit") from None
-        norm = 2.0 if windows == 2 else 6.0
-        if kind.startswith("o"):
-            var, terms = over / (norm * usable**2 * over_n), over_n
+        if kind in ("mdev", "tdev"):
+            var, terms = over / (2.0 * usable**2 * tau**2 * over_n), over_n
+            if kind == "tdev":
+                var = var * tau**2 / 3.0
+        elif kind.startswith("o"):
+            var, terms = over / ((2.0 if windows == 2 else 6.0) * usable**2 * over_n), over_n
         else:
-            var, terms = non / (norm * usable**2 * non_n), non_n
+            var, terms = non / ((2.0 if windows == 2 else 6.0) * usable**2 * non_n), non_n
     else:
         x = data.astype(np.float64) if phase else _phase(rate, tau0)
         x = x - x[0]
-        pairs = [(_totvar if kind == "totdev" else _mvar)(x, int(m), m * tau0) for m in usable]
+        pairs = [_totvar(x, int(m), m * tau0) for m in usable]
         var = np.array([p[0] for p in pairs])
         terms = np.array([p[1] for p in pairs], dtype=np.int64)
-        if kind == "tdev":
-            var = var * tau**2 / 3.0
     return AllanResult(kind=kind, tau=tau, deviation=np.sqrt(np.maximum(var, 0.0)), factor=usable,
                        terms=np.asarray(terms), tau0=tau0, left_out=left_out)
 
