@@ -6,7 +6,8 @@
 Each measurement runs in a fresh process, so its peak resident memory (ru_maxrss) is its own:
 1. overlapping Allan deviation, octave τ, of 1e8 white-noise rate samples (800 MB): tfgyro (best of
    5 runs) and allantools.oadev (best of 2), wall time and peak memory, and the largest relative
-   difference of the results; the same for the modified Allan deviation (best of 3 and of 1);
+   difference of the results; the same for the modified Allan deviation (best of 3 and of 1) and,
+   on 1e7 samples, the total deviation (best of 3 and of 2);
 2. with --huge: 1e9 samples in a memory-mapped .npy, tfgyro only (allantools needs ~3× the data in
    memory, 24 GB here), time and peak memory.
 """
@@ -114,16 +115,16 @@ def run(which, n, path=None, repeats=1, kind="oadev"):
 
 
 def main(huge: bool) -> None:
-    input_mb = N_MAIN * 8 / 1e6
-    for kind, repeats in (("oadev", (5, 2)), ("mdev", (3, 1))):
-        ours, theirs = run("tfgyro", N_MAIN, repeats=repeats[0], kind=kind), run("allantools", N_MAIN,
-                                                                                 repeats=repeats[1], kind=kind)
+    # allantools.totdev holds about 14× its input, so it runs on 1e7 samples
+    for kind, n, repeats in (("oadev", N_MAIN, (5, 2)), ("mdev", N_MAIN, (3, 1)), ("totdev", N_MAIN // 10, (3, 2))):
+        ours, theirs = run("tfgyro", n, repeats=repeats[0], kind=kind), run("allantools", n, repeats=repeats[1],
+                                                                            kind=kind)
         common = {t: d for t, d in zip(theirs["taus"], theirs["dev"])}
         diff = max(abs(d / common[t] - 1) for t, d in zip(ours["taus"], ours["dev"]) if t in common)
-        print(f"{kind}, octave τ, {N_MAIN:.0e} samples ({input_mb:.0f} MB):")
+        print(f"{kind}, octave τ, {n:.0e} samples ({n * 8 / 1e6:.0f} MB):")
         for r in (ours, theirs):
             print(f"  {r['which']:10s} {r['seconds']:7.2f} s (best of {' '.join(f'{t:.2f}' for t in r['times'])})   "
-                  f"peak memory {r['peak_bytes'] / 1e6:6.0f} MB ({r['peak_bytes'] / (N_MAIN * 8):.2f}× the input)")
+                  f"peak memory {r['peak_bytes'] / 1e6:6.0f} MB ({r['peak_bytes'] / (n * 8):.2f}× the input)")
         print(f"  tfgyro is {theirs['seconds'] / ours['seconds']:.1f}× faster (best against best; "
               f"{max(theirs['times']) / max(ours['times']):.1f}× slowest against slowest) with "
               f"{ours['peak_bytes'] / theirs['peak_bytes']:.2f}× the peak memory; largest relative difference {diff:.1e}")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import SHARED
-from tfgyro.allan import DEVIATIONS, AllanError, allan_deviation, tau_list
+from tfgyro.allan import BLOCK, DEVIATIONS, AllanError, allan_deviation, tau_list
 
 NIST = SHARED / "data" / "nist"
 
@@ -108,12 +108,14 @@ def exact_sums(y, m, order, dtype=np.longdouble):
 
 def kernel_factors(n, order):
     """Octave and decade factors with some that neither block size divides (the stream kernel's)."""
-    f = np.unique(np.concatenate([tau_list(n, 1.0, "octave"), tau_list(n, 1.0, "decade"), [3, 2047, 2049, 3000, 6144]]))
+    f = np.unique(np.concatenate([tau_list(n, 1.0, "octave"), tau_list(n, 1.0, "decade"),
+                                  [3, BLOCK - 1, BLOCK + 1, 3000, 3 * BLOCK // 2, 3 * BLOCK]]))
     return f[f * order <= n].astype(np.int64)
 
 
 # lengths around the block boundaries (the last complete block, the tail) and one long record
-@pytest.mark.parametrize("n", [4095, 4096, 4097, 6143, 6145, 20479, 300_001])
+@pytest.mark.parametrize("n", [2 * BLOCK - 1, 2 * BLOCK, 2 * BLOCK + 1, 3 * BLOCK - 1, 3 * BLOCK + 1, 10 * BLOCK - 1,
+                               300_001])
 @pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
 @pytest.mark.parametrize("order", [2, 3])
 @pytest.mark.parametrize("rest", ["phase array", "stream kernel"])
@@ -130,14 +132,36 @@ def test_fused_sums_equal_the_exact_sums(n, noise, order, rest, monkeypatch):
     f = kernel_factors(n, order)
     over, over_n, non, non_n = _difference_sums(y, f, order, True)
     exact = np.array([exact_sums(y, int(m), order) for m in f])
-    # within 1e-11 of the exact sums, or as close as the same sums from a double-precision phase
-    # (the ramp's phase is a parabola, so that is 1e-9 at the longest Hadamard τ)
+    # within 1e-9 of the exact sums (CONDITION_LIMIT's promise), or as close as the same sums from a
+    # double-precision phase (the ramp's phase is a parabola: 1e-9 at the longest Hadamard τ); the
+    # error model behind the promise is tested in test_aligned_error_follows_the_condition_number
     double = np.array([exact_sums(y, int(m), order, np.float64) for m in f])
-    allowed = 1e-11 + 2 * np.abs(double / exact - 1)
+    allowed = 1e-9 + 2 * np.abs(double / exact - 1)
     assert np.all(np.abs(over / exact[:, 0] - 1) <= allowed[:, 0])
     assert np.all(np.abs(non / exact[:, 1] - 1) <= allowed[:, 1])
     assert over_n.tolist() == (n - order * f + 1).tolist()
     assert non_n.tolist() == [len(range(0, n - order * m + 1, m)) for m in f]
+
+
+@pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
+@pytest.mark.parametrize("order", [2, 3])
+def test_aligned_error_follows_the_condition_number(noise, order):
+    # CONDITION_LIMIT rests on this: an aligned factor's relative error stays below 1e-14·κ
+    from tfgyro.allan import _aligned_sums, _block_pass
+
+    n = 300_001
+    rng = np.random.default_rng(11)
+    y = {"white": rng.standard_normal(n), "random walk": np.cumsum(rng.standard_normal(n)),
+         "ramp on an offset": 1e3 + 1e-4 * np.arange(n) + rng.standard_normal(n)}[noise]
+    coef = np.array([1.0, -2.0, 1.0]) if order == 2 else np.array([-1.0, 3.0, -3.0, 1.0])
+    aligned = BLOCK * 2 ** np.arange(0, 6)
+    aligned = aligned[order * aligned <= n]
+    lags = np.unique(np.outer(aligned // BLOCK, np.arange(1, order + 1)))
+    centre = float(y.mean())
+    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False)
+    over, condition, _ = _aligned_sums(y, BLOCK, centre, aligned, coef, S, Q, U, H, lags, False)
+    exact = np.array([exact_sums(y, int(m), order)[0] for m in aligned])
+    assert np.all(np.abs(over / exact - 1) <= 1e-14 * condition + 1e-15)
 
 
 @pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
@@ -155,6 +179,25 @@ def test_modified_allan_through_the_block_pass_equals_the_exact_sum(noise):
         c = np.concatenate([[0.0], np.cumsum(s)])
         v = c[m:] - c[:-m]
         exact = float(np.sum(v * v) / (2 * m * m * (m * tau0) ** 2 * v.size))
+        assert dev**2 == pytest.approx(exact, rel=1e-10, abs=0), m
+
+
+@pytest.mark.parametrize("noise", ["white", "random walk"])
+def test_total_deviation_equals_its_definition_on_the_reflected_phase(noise):
+    # TOTVAR = Σ_{i=1}^{N−2} (x*_{i−m} − 2x*_i + x*_{i+m})² / (2 τ² (N − 2)), x* the phase reflected
+    # about both end points, built here in full (NIST SP 1065 §5.2.11)
+    n, tau0 = 100_001, 0.01
+    rng = np.random.default_rng(8)
+    y = rng.standard_normal(n) if noise == "white" else np.cumsum(rng.standard_normal(n))
+    result = allan_deviation(y, tau0=tau0, kind="totdev", taus="octave")
+    x = np.concatenate([[0.0], np.cumsum((y - y.mean()).astype(np.longdouble))]) * tau0
+    N = x.size
+    ext = np.concatenate([2 * x[0] - x[1:N - 1][::-1], x, 2 * x[-1] - x[1:N - 1][::-1]])
+    centre = np.arange(1, N - 1) + (N - 2)
+    assert result.factor[-1] > n // 2  # a factor whose every term sees a reflection
+    for m, dev in zip(result.factor, result.deviation):
+        d = ext[centre - m] - 2 * ext[centre] + ext[centre + m]
+        exact = float(np.sum(d * d) / (2 * (m * tau0) ** 2 * (N - 2)))
         assert dev**2 == pytest.approx(exact, rel=1e-10, abs=0), m
 
 
@@ -197,7 +240,7 @@ def test_fused_sums_are_the_same_bits_on_one_thread_and_two():
     assert all(np.array_equal(a, b) for a, b in zip(one, two))
 
 
-@pytest.mark.parametrize("kind", ["oadev", "hdev"])
+@pytest.mark.parametrize("kind", DEVIATIONS)
 def test_a_late_bad_sample_is_named_and_overflow_is_said(kind):
     y = np.random.default_rng(5).standard_normal(50_000)
     y[41_234] = np.inf

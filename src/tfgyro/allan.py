@@ -17,10 +17,10 @@ Definitions, with phase x_i (N points, spacing τ0), rate samples y_i = (x_{i+1}
              about both end points (x*_{−j} = 2x_0 − x_j, x*_{N−1+j} = 2x_{N−1} − x_{N−1−j})
 
 Speed and memory. ``adev``, ``oadev``, ``hdev`` and ``ohdev`` for all τ come from one pass over the
-rate samples in blocks of 2048 (`_block_pass`, compiled, both cores). A factor m below the block size
-is summed from the block's own window of phase. A factor that is a multiple of it, m = M·2048, is
+rate samples in blocks of 4096 (`_block_pass`, compiled, both cores). A factor m below the block size
+is summed from the block's own window of phase. A factor that is a multiple of it, m = M·4096, is
 summed from per-block numbers: with P_b the phase at block starts and u_b the phase within block b,
-D(b·2048 + t) = Σ_j c_j P_{b+jM} + Σ_j c_j u_{b+jM}(t), so Σ_t D² needs only Σ u_b, Σ u_b² and the
+D(b·4096 + t) = Σ_j c_j P_{b+jM} + Σ_j c_j u_{b+jM}(t), so Σ_t D² needs only Σ u_b, Σ u_b² and the
 products u_b · u_{b+L} for the lags L = M, 2M (3M): one dot product per lag and block, in which
 u_b · u_{b+L} = z_b · y_{b+L} with z_b the suffix sums of u_b, so the partner block's samples are read
 as they are. The data are read once per lag, not once per offset, and no phase array is stored: peak
@@ -30,8 +30,9 @@ say) and any factor neither below nor a multiple of the block size (the "all" li
 the phase as a whole (`_phase_sums`, up to 2^20 samples) or by the stream kernel (`_segment_sums`,
 bounded memory). ``mdev`` and ``tdev`` are the Hadamard sums of the phase taken as samples (MVAR's
 inner sum of m second differences of x is a third difference of the running sum of x), so they
-take the same pass over one phase array of the input's size. ``totdev`` works on the phase
-reflected at both ends and uses up to four temporary arrays of the input's size.
+take the same pass over one phase array of the input's size. ``totdev`` is the overlapping Allan sum
+away from the ends, from the same pass, plus the terms that reach into the reflected phase, summed
+from slices of that phase array in chunks.
 """
 
 from __future__ import annotations
@@ -68,9 +69,9 @@ class AllanResult:
     left_out: list = field(default_factory=list)
 
 
-BLOCK = 2048
+BLOCK = 4096
 """Positions per block of the stream kernel, and of the block pass unless 2000 serves more factors
-(the decade list); a block's buffers stay in L1/L2."""
+(the decade list). Measured faster than 2048 and 8192 (benchmarks/RESULTS.md)."""
 
 CHUNK = 32
 """Blocks per task of the block pass; fixed, so the sums are the same bits whatever the thread count."""
@@ -443,7 +444,8 @@ def _difference_sums(y, factors, order, non_overlapping, local=False):
     """
     coef = np.array([1.0, -2.0, 1.0]) if order == 2 else np.array([-1.0, 3.0, -3.0, 1.0])
     n = y.shape[0]
-    centre = float(np.mean([y[s:s + (1 << 16)].mean() for s in range(0, n, max(1, n // 16))]))
+    with np.errstate(over="ignore", invalid="ignore"):  # a sample that is not finite is found below
+        centre = float(np.mean([y[s:s + (1 << 16)].mean() for s in range(0, n, max(1, n // 16))]))
     block = max((BLOCK, 2000), key=lambda b: np.count_nonzero((factors < b) | (factors % b == 0)))
     near = factors[factors < block]
     aligned = factors[(factors >= block) & (factors % block == 0)]
@@ -520,37 +522,55 @@ def _check(data: np.ndarray, what: str, finite: bool = True) -> np.ndarray:
     return data
 
 
-def _phase(y: np.ndarray, tau0: float) -> np.ndarray:
-    x = np.empty(y.size + 1)
-    x[0] = 0.0
-    np.cumsum(y, out=x[1:])
-    x[1:] *= tau0
-    return x
-
-
 def _drift_free_phase(rate: np.ndarray, tau0: float) -> np.ndarray:
     """Phase x_0 = 0, x_{p+1} = x_p + τ0 (y_p − ȳ) of the rate samples, its mean frequency removed
     (MVAR does not see it, and its rounding would); one new array, a temporary file when the rate is
     memory-mapped, so that memory stays bounded for a log larger than memory."""
     n = rate.size
-    mean = float(np.mean(rate))
+    with np.errstate(over="ignore", invalid="ignore"):  # a sample that is not finite is found later
+        mean = float(np.mean(rate))
     if isinstance(rate, np.memmap):
         with tempfile.TemporaryFile(prefix="tfgyro-phase-") as handle:  # the map outlives the handle
             x = np.memmap(handle, dtype=np.float64, mode="w+", shape=(n + 1,))
     else:
         x = np.empty(n + 1)
     _running_sum(rate, mean, x)
-    x *= tau0
+    with np.errstate(over="ignore", invalid="ignore"):
+        x *= tau0
     return x
 
 
-def _totvar(x, m, tau):
+EDGE_CHUNK = 1 << 20
+"""Positions per chunk of the total deviation's reflected ends, so that their temporaries stay small."""
+
+
+def _reflected(x: np.ndarray, k0: int, k1: int) -> np.ndarray:
+    """x*(k) for k in [k0, k1): x reflected about both end points, x*(−j) = 2x_0 − x_j and
+    x*(N−1+j) = 2x_{N−1} − x_{N−1−j} (NIST SP 1065 §5.2.11), from slices (1 − N < k0, k1 ≤ 2N − 2)."""
     n = x.size
-    inner = x[1:n - 1]
-    ext = np.concatenate([2.0 * x[0] - inner[::-1], x, 2.0 * x[-1] - inner[::-1]])
-    centre = np.arange(1, n - 1) + (n - 2)
-    d = ext[centre - m] - 2.0 * ext[centre] + ext[centre + m]
-    return float(np.sum(d * d)) / (2.0 * tau * tau * (n - 2)), n - 2
+    parts = []
+    if k0 < 0:
+        parts.append(2.0 * x[0] - x[-k0:-min(k1, 0):-1])
+    if k0 < n and k1 > 0:
+        parts.append(x[max(k0, 0):min(k1, n)])
+    if k1 > n:
+        first = max(k0, n)
+        parts.append(2.0 * x[n - 1] - x[2 * (n - 1) - first:2 * (n - 1) - k1:-1])
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+
+def _total_edge_sum(x: np.ndarray, m: int) -> float:
+    """Σ (x*_{i−m} − 2x_i + x*_{i+m})² over the positions 1 ≤ i ≤ N−2 where a reflected point is
+    needed: i < m or i > N−1−m (all of them when 2m > N − 1)."""
+    n = x.size
+    ranges = [(1, m), (n - m, n - 1)] if 2 * m <= n - 1 else [(1, n - 1)]
+    total = 0.0
+    for lo, hi in ranges:
+        for c0 in range(lo, hi, EDGE_CHUNK):
+            c1 = min(c0 + EDGE_CHUNK, hi)
+            d = _reflected(x, c0 - m, c1 - m) - 2.0 * x[c0:c1] + _reflected(x, c0 + m, c1 + m)
+            total += float(np.dot(d, d))
+    return total
 
 
 def allan_deviation(data, fs: float | None = None, tau0: float | None = None, kind: str = "oadev",
@@ -575,8 +595,7 @@ def allan_deviation(data, fs: float | None = None, tau0: float | None = None, ki
     tau0 = float(tau0) if tau0 is not None else 1.0 / float(fs)
     if not (tau0 > 0 and math.isfinite(tau0)):
         raise AllanError(f"sample interval {tau0:g} s must be a positive number")
-    fused = kind != "totdev"  # the block pass finds a sample that is not finite
-    data = _check(data, what, finite=not fused)
+    data = _check(data, what, finite=False)  # the block pass finds a sample that is not finite
     if phase:
         if data.size < 3:
             raise AllanError(f"{what}: {data.size} phase samples; at least 3 are needed")
@@ -594,33 +613,46 @@ def allan_deviation(data, fs: float | None = None, tau0: float | None = None, ki
     left_out = [(float(m * tau0), f"needs {windows * m} samples, the data have {n_rate}")
                 for m in np.setdiff1d(factors, usable)]
     tau = usable * tau0
-    if fused:
-        # MVAR's inner sum of m second differences of x is the third difference of the running sum
-        # of x: the Hadamard sums of the phase taken as samples, divided by 2 m² τ² instead of 6 m²
-        samples = np.ascontiguousarray(rate) if kind not in ("mdev", "tdev") else _drift_free_phase(rate, tau0)
-        try:
-            over, over_n, non, non_n = _difference_sums(samples, usable.astype(np.int64), windows,
-                                                        kind in ("adev", "hdev"), kind in ("mdev", "tdev"))
-        except NotFinite:
-            _check(data, what)  # names the first sample that is NaN or infinite
-            raise AllanError(f"{what}: the sums of the samples overflow (largest magnitude "
-                             f"{float(np.max(np.abs(rate))):g}); give the data in a smaller unit") from None
-        if kind in ("mdev", "tdev"):
-            var, terms = over / (2.0 * usable**2 * tau**2 * over_n), over_n
-            if kind == "tdev":
-                var = var * tau**2 / 3.0
-        elif kind.startswith("o"):
-            var, terms = over / ((2.0 if windows == 2 else 6.0) * usable**2 * over_n), over_n
-        else:
-            var, terms = non / ((2.0 if windows == 2 else 6.0) * usable**2 * non_n), non_n
+    # MVAR's inner sum of m second differences of x is the third difference of the running sum
+    # of x: the Hadamard sums of the phase taken as samples, divided by 2 m² τ² instead of 6 m²
+    samples = np.ascontiguousarray(rate) if kind not in ("mdev", "tdev") else _drift_free_phase(rate, tau0)
+    # TOTVAR away from the ends is the overlapping Allan sum; only the ends see the reflection
+    summed = usable[2 * usable <= n_rate] if kind == "totdev" else usable
+    try:
+        over, over_n, non, non_n = _difference_sums(samples, summed.astype(np.int64), 2 if kind == "totdev"
+                                                    else windows, kind in ("adev", "hdev"),
+                                                    kind in ("mdev", "tdev"))
+    except NotFinite:
+        _check(data, what)  # names the first sample that is NaN or infinite
+        var = np.full(usable.size, np.inf)  # finite samples whose squares overflow: said below
     else:
-        x = data.astype(np.float64) if phase else _phase(rate, tau0)
-        x = x - x[0]
-        pairs = [_totvar(x, int(m), m * tau0) for m in usable]
-        var = np.array([p[0] for p in pairs])
-        terms = np.array([p[1] for p in pairs], dtype=np.int64)
+        var, terms = _variances(kind, rate, tau0, usable, summed, windows, over, over_n, non, non_n)
+    if not np.all(np.isfinite(var)):
+        raise AllanError(f"{what}: the sums of the samples overflow (largest magnitude "
+                         f"{float(np.max(np.abs(rate))):g}); give the data in a smaller unit")
     return AllanResult(kind=kind, tau=tau, deviation=np.sqrt(np.maximum(var, 0.0)), factor=usable,
                        terms=np.asarray(terms), tau0=tau0, left_out=left_out)
+
+
+def _variances(kind, rate, tau0, usable, summed, windows, over, over_n, non, non_n):
+    """Each variance of ``kind`` and the number of terms it averages, from the block pass's sums."""
+    tau, n_rate = usable * tau0, rate.size
+    if kind == "totdev":
+        x = _drift_free_phase(rate, tau0)  # a frequency offset, like the centre, cancels in x*
+        middle = np.zeros(usable.size)
+        middle[:summed.size] = over * tau0**2
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is said by the caller
+            edges = np.array([_total_edge_sum(x, int(m)) for m in usable])
+        var, terms = (middle + edges) / (2.0 * tau**2 * (n_rate - 1)), np.full(usable.size, n_rate - 1)
+    elif kind in ("mdev", "tdev"):
+        var, terms = over / (2.0 * usable**2 * tau**2 * over_n), over_n
+        if kind == "tdev":
+            var = var * tau**2 / 3.0
+    elif kind.startswith("o"):
+        var, terms = over / ((2.0 if windows == 2 else 6.0) * usable**2 * over_n), over_n
+    else:
+        var, terms = non / ((2.0 if windows == 2 else 6.0) * usable**2 * non_n), non_n
+    return var, terms
 
 
 # --- noise identification (five-term model) --------------------------------------------------
