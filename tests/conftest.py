@@ -1,14 +1,27 @@
-"""Shared fixtures: the shipped devices, and where the shared data lives."""
+"""Shared fixtures: the shipped devices, the vendored reference data, and the ADIS16405 log."""
 
 import os
 from pathlib import Path
 
 import pytest
 
-from tfgyro.device import load_device
+from tfgyro import load_device
 
-# The project's shared data sit beside the repository (as CI lays them out); TFGYRO_SHARED overrides.
+DATA = Path(__file__).resolve().parent / "data"
+"""Reference data vendored with their licences (tests/data/README.md)."""
+
+# The ADIS16405 log (CC BY-NC-SA) is not vendored: it sits in the project's shared data beside the
+# repository (as CI lays them out); TFGYRO_SHARED overrides where that is.
 SHARED = Path(os.environ.get("TFGYRO_SHARED", Path(__file__).resolve().parents[2] / "shared"))
+ADIS16405 = SHARED / "data" / "adis16405" / "adis_16405_imu1.csv.gz"
+
+
+def adis16405_log() -> Path:
+    """The ADIS16405 log's path, or skip the test saying where the file belongs."""
+    if not ADIS16405.is_file():
+        pytest.skip(f"the ADIS16405 log (CC BY-NC-SA, not vendored) is absent: put adis_16405_imu1.csv.gz in "
+                    f"{ADIS16405.parent} or point TFGYRO_SHARED at the folder holding data/adis16405/")
+    return ADIS16405
 
 
 @pytest.fixture(scope="session")

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from conftest import SHARED
+from conftest import DATA, adis16405_log
 from tfgyro.allan import BLOCK, DEVIATIONS, AllanError, allan_deviation, tau_list
 
-NIST = SHARED / "data" / "nist"
+NIST = DATA / "nist"
 
 
 def stable32(path):
@@ -340,8 +340,8 @@ def test_fit_recovers_the_simulated_devices_noise(default_device):
     from tfgyro.sim import labtests, simulate
 
     run = simulate(default_device, labtests.static(20000.0), "envelope", output_rate=100.0, noise=True, seed=1)
-    result = allan_deviation(run.gyro_dps, fs=100.0)
-    field = fitted(result, run.gyro_dps)
+    result = allan_deviation(run["gyro_dps"], fs=100.0)
+    field = fitted(result, run["gyro_dps"])
     assert field["angle_random_walk"]["value"] == pytest.approx(math.degrees(default_device.angle_random_walk) * 60,
                                                                 rel=0.05)
     assert field["bias_instability"]["value"] == pytest.approx(math.degrees(default_device.bias_instability) * 3600,
@@ -372,7 +372,7 @@ def test_cli_on_the_real_adis16405_log(capsys, tmp_path):
 
     from tfgyro.cli import main
 
-    log = SHARED / "data" / "adis16405" / "adis_16405_imu1.csv.gz"
+    log = adis16405_log()
     plot = tmp_path / "adis.svg"
     code = main(["allan", str(log), "--fs", "100", "--column", "gyro_x", "--json", "--plot", str(plot)])
     out = json.loads(capsys.readouterr().out)
@@ -388,11 +388,11 @@ def test_cli_on_the_real_adis16405_log(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("content, args, message", [
-    ("time_s,gyro\n0,1\n0.01,2\n0.03,3\n0.04,1\n", [], "is not regular: row 2"),
+    ("time_s,gyro\n0,1\n0.01,2\n0.03,3\n0.04,1\n", [], "is not regular: a gap of 0.02 s before row 3"),
     ("time_s,gyro\n0,1\n0.01,nan\n0.02,3\n", [], "sample 1 (0-based) is nan"),
     ("time_s,gyro\n0,a\n0.01,b\n0.02,c\n", [], "is not numeric"),
-    ("gyro_x,gyro_y\n1,2\n3,4\n", ["--fs", "10"], "choose the rate column with --column"),
-    ("gyro\n1\n2\n3\n", [], "give --fs HZ"),
+    ("gyro_x,gyro_y\n1,2\n3,4\n", ["--fs", "10"], "choose the rate column; candidates: gyro_x, gyro_y; see --column"),
+    ("gyro\n1\n2\n3\n", [], "give its sample rate; see --fs"),
 ])
 def test_cli_bad_logs(capsys, tmp_path, content, args, message):
     from tfgyro.cli import main

@@ -97,7 +97,9 @@ def test_auto_selection_drops_terms_the_data_do_not_support():
 
 
 def test_unknown_term():
-    with pytest.raises(ValueError, match="unknown term 'bias_fy'"):
+    from tfgyro.calib import FitError
+
+    with pytest.raises(FitError, match="unknown term 'bias_fy'"):
         fit_error_model({"bias": np.ones(3)}, np.zeros(3), terms=["bias", "bias_fy"])
 
 

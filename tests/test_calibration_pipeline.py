@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tfgyro.calib.calfile import CalibrationFileError, load_calibration
+from tfgyro import Calibration, CalibrationFileError
 from tfgyro.cli import main
 from tfgyro.io import read_table
 
@@ -24,7 +24,7 @@ def campaign(tmp_path_factory):
 
 def test_noise_free_campaign_recovers_the_analytic_truth(campaign):
     folder, cal = campaign
-    fitted = load_calibration(cal)["coefficients"]
+    fitted = Calibration.from_file(cal).to_document()["coefficients"]
     truth = json.loads((folder / "truth.json").read_text())["coefficients"]
     # 2 % of each coefficient, or, for those that are about zero, a resolution in the term's unit
     floor = {"deg/h": 0.01, "deg/h/degC": 1e-3, "deg/h/degC^2": 1e-5, "deg/h/g": 1e-3, "deg/h/g^2": 1e-3,
@@ -75,7 +75,7 @@ def test_tumble_without_45_degree_positions_says_bias_fxfz_is_not_identifiable(t
     assert main(["calibrate", str(log), "--terms", "bias,bias_fx,bias_fz,bias_fxfz", "--out", str(cal)]) == 0
     out = capsys.readouterr().out
     assert "not identifiable: bias_fxfz" in out and "45° tumble positions" in out
-    assert "bias_fxfz" not in load_calibration(cal)["coefficients"]
+    assert "bias_fxfz" not in Calibration.from_file(cal).to_document()["coefficients"]
 
 
 @pytest.mark.parametrize("rows, message", [
@@ -101,15 +101,15 @@ def test_calibration_file_version_and_schema(campaign, tmp_path):
     future = tmp_path / "v2.json"
     future.write_text(json.dumps(dict(doc, model_version=2)))
     with pytest.raises(CalibrationFileError, match="model version 2; this tfgyro reads version 1"):
-        load_calibration(future)
+        Calibration.from_file(future)
     broken = tmp_path / "broken.json"
     broken.write_text(json.dumps(dict(doc, coefficients={"bias": {"value": "high", "unit": "deg/h", "sigma": 1}})))
     with pytest.raises(CalibrationFileError, match="does not follow the calibration schema at coefficients/bias/value"):
-        load_calibration(broken)
+        Calibration.from_file(broken)
     unknown = tmp_path / "unknown.json"
     unknown.write_text(json.dumps(dict(doc, coefficients={"bias_fy": {"value": 1, "unit": "deg/h", "sigma": 1}})))
     with pytest.raises(CalibrationFileError, match="schema"):
-        load_calibration(unknown)
+        Calibration.from_file(unknown)
 
 
 def test_compensate_refuses_out_of_range_when_asked(campaign, tmp_path, capsys):
@@ -144,14 +144,15 @@ def test_export_c_header_compiles_and_compensates_like_python(campaign, tmp_path
     root = Path(__file__).resolve().parents[1]
     program = tmp_path / "use.c"
     program.write_text('#include <stdio.h>\n#include "tfgcomp_coefficients.h"\n'
-                       "int main(void){tfg_comp_instance s; tfg_real g=0.5,t=40,x=2.0,z=-9.80665,r;"
-                       "tfg_comp_init(&s,TFG_COEFFICIENTS,TFG_REFERENCE_TEMPERATURE_C);"
-                       'tfg_comp_process(&s,&g,&t,&x,&z,0,&r,1);printf("%.17g\\n",r);return 0;}\n')
+                       "int main(void){tfg_comp_instance_f64 s; double g=0.5,t=40,x=2.0,z=-9.80665,r;"
+                       "if(tfg_comp_init_f64(&s,TFG_COEFFICIENTS,TFG_REFERENCE_TEMPERATURE_C)!=TFG_OK)return 1;"
+                       "if(tfg_comp_process_f64(&s,&g,&t,&x,&z,0,&r,1)!=TFG_OK)return 1;"
+                       'printf("%.17g\\n",r);return 0;}\n')
     exe = tmp_path / "use"
     subprocess.run([gcc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{root / 'c/include'}",
                     f"-I{tmp_path}", str(program), str(root / "c/src/tfgcomp.c"), "-o", str(exe)], check=True)
     c_value = float(subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout)
-    python = float(invert(load_calibration(cal)["coefficients_si"], 0.5, 40 - 25.0, 2.0, -9.80665))
+    python = float(invert(Calibration.from_file(cal).coefficients_si, 0.5, 40 - 25.0, 2.0, -9.80665))
     assert c_value == pytest.approx(python, rel=1e-12)
 
 
@@ -178,7 +179,7 @@ def test_mixed_units_are_named(tmp_path, capsys):
     gyro = np.radians(truth) + np.random.default_rng(1).normal(0, 1e-4, truth.size)  # rad/s against deg/s truth
     path = _log_with(tmp_path, gyro, truth)
     assert main(["calibrate", str(path), "--out", str(tmp_path / "c.json")]) == 2
-    assert "the gyro column looks like rad/s: give --units gyro=rad/s" in capsys.readouterr().err
+    assert "the gyro column looks like rad/s: declare its units as gyro=rad/s; give --units gyro=rad/s" in capsys.readouterr().err
     # declared correctly, the same log calibrates
     assert main(["calibrate", str(path), "--units", "gyro=rad/s", "--terms", "bias,sf_error",
                  "--out", str(tmp_path / "c.json")]) == 0
@@ -187,20 +188,15 @@ def test_mixed_units_are_named(tmp_path, capsys):
 def test_noisy_campaigns_fall_within_their_stated_3_sigma():
     # generalised least squares with the noise covariance (white + flicker + random walk); 3 seeds,
     # the 20-seed coverage is benchmarks/bench_calibration.py
-    import tempfile
-
-    from tfgyro.calib.campaign import run_campaign
-    from tfgyro.calib.procedure import calibrate
-    from tfgyro.device import load_device
+    from tfgyro import calibrate, load_device, run_campaign
 
     device, z = load_device("default"), []
     for seed in range(3):
-        with tempfile.TemporaryDirectory() as folder:
-            run_campaign(device, folder, seed, quick=True)
-            _, doc = calibrate([f"{folder}/{n}.parquet" for n in FIT_LOGS])
-            truth = json.loads((Path(folder) / "truth.json").read_text())["coefficients"]
-            assert doc["fit"]["method"].startswith("generalised least squares")
-            z += [(v["value"] - truth.get(k, {"value": 0.0})["value"]) / v["sigma"] for k, v in doc["coefficients"].items()]
+        campaign = run_campaign(device, seed, quick=True)
+        doc = calibrate(campaign.fit_logs).to_document()
+        truth = campaign.truth.to_document()["coefficients"]
+        assert doc["fit"]["method"].startswith("generalised least squares")
+        z += [(v["value"] - truth.get(k, {"value": 0.0})["value"]) / v["sigma"] for k, v in doc["coefficients"].items()]
     z = np.abs(np.array(z))
     assert np.mean(z <= 3) >= 0.95 and np.mean(z <= 1) >= 0.4  # within 3σ, and the σ are not inflated
 
@@ -224,7 +220,7 @@ def test_counts_and_a_users_tumble_log_without_truth(tmp_path, capsys):
     code = main(["calibrate", str(path), "--units", "gyro=counts:16.4", "--tumble", "pos", "--latitude", "52",
                  "--heading", "10", "--terms", "bias,bias_fx,bias_fz,bias_fxfz", "--out", str(cal)])
     assert code == 0, capsys.readouterr().err
-    fitted = load_calibration(cal)["coefficients"]
+    fitted = Calibration.from_file(cal).to_document()["coefficients"]
     for name, unit in (("bias", "deg/h"), ("bias_fx", "deg/h/g"), ("bias_fz", "deg/h/g"), ("bias_fxfz", "deg/h/g^2")):
         assert fitted[name]["value"] == pytest.approx(
             {"bias": 50.0, "bias_fx": 30.0, "bias_fz": -20.0, "bias_fxfz": 10.0}[name], abs=1e-6), name

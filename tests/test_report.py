@@ -90,7 +90,7 @@ def test_demo_refuses_a_folder_that_is_not_empty(tmp_path, capsys):
 
 
 def test_interrupted_demo_leaves_no_report(tmp_path, monkeypatch, capsys):
-    import tfgyro.demo as demo_module
+    import tfgyro.workflows.demo as demo_module
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt

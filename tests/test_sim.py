@@ -4,6 +4,8 @@ import json
 import math
 
 import numpy as np
+
+from tfgyro.units import EARTH_RATE
 import pytest
 import scipy.linalg
 
@@ -19,7 +21,7 @@ DRIVES = ("pll", "pll-agc")
 def measure(device, rate=0.0, temp_c=25.0, fx=0.0, fz=1.0, method="carrier", drive="pll", duration=0.05):
     """Mean noise-free output (deg/s) at one condition, and half its peak-to-peak (its resolution)."""
     profile = build_profile([Segment(duration, rate, (fx, 0.0, fz), temp_c)], temp_c)
-    out = simulate(device, profile, method, drive).gyro_dps
+    out = simulate(device, profile, method, drive)["gyro_dps"]
     return float(out.mean()), float(np.ptp(out)) / 2 + 1e-15 * abs(float(out.mean()))
 
 
@@ -75,7 +77,7 @@ def test_carrier_and_envelope_agree_over_a_changing_profile(request, name, drive
     profile = build_profile(CHANGING)
     carrier = simulate(d, profile, "carrier", drive)
     envelope = simulate(d, profile, "envelope", drive)
-    difference = np.abs(carrier.gyro_dps - envelope.gyro_dps)
+    difference = np.abs(carrier["gyro_dps"] - envelope["gyro_dps"])
     assert np.max(difference) <= 1e-3 * np.max(np.abs(carrier.columns["rate_true_dps"]))
     for name_ in ("time_s", "rate_true_dps", "fx_g", "fz_g", "temp_c"):
         assert np.array_equal(carrier.columns[name_], envelope.columns[name_])
@@ -141,7 +143,7 @@ def test_brownian_arw_of_a_static_run_matches_the_device(default_device):
     noise = NoiseConfig(brownian=True, electronic=False, bias_instability=False, rate_random_walk=False,
                         quantization=False)
     run = simulate(default_device, labtests.static(30.0), "carrier", "pll", noise=noise, seed=11)
-    arw = allan_white(run.gyro_dps, 1000.0, 0.05)
+    arw = allan_white(run["gyro_dps"], 1000.0, 0.05)
     predicted = math.degrees(physics.brownian_arw(default_device, default_device.reference_temperature)) * 60
     assert arw == pytest.approx(predicted, rel=0.10)
 
@@ -150,7 +152,7 @@ def test_brownian_arw_of_a_static_run_matches_the_device(default_device):
 def test_total_arw_of_a_static_run_is_the_devices(default_device, method):
     noise = NoiseConfig(bias_instability=False, rate_random_walk=False, quantization=False)
     run = simulate(default_device, labtests.static(30.0), method, "pll", noise=noise, seed=3)
-    arw = allan_white(run.gyro_dps, 1000.0, 0.05)
+    arw = allan_white(run["gyro_dps"], 1000.0, 0.05)
     assert arw == pytest.approx(math.degrees(default_device.angle_random_walk) * 60, rel=0.10)
 
 
@@ -159,7 +161,7 @@ def test_envelope_brownian_arw(default_device):
                         quantization=False)
     run = simulate(default_device, labtests.static(60.0), "envelope", "pll", noise=noise, seed=2)
     predicted = math.degrees(physics.brownian_arw(default_device, default_device.reference_temperature)) * 60
-    assert allan_white(run.gyro_dps, 1000.0, 0.05) == pytest.approx(predicted, rel=0.10)
+    assert allan_white(run["gyro_dps"], 1000.0, 0.05) == pytest.approx(predicted, rel=0.10)
 
 
 def test_bias_instability_floor_and_rate_random_walk(default_device):
@@ -167,12 +169,12 @@ def test_bias_instability_floor_and_rate_random_walk(default_device):
     run = simulate(default_device, labtests.static(4000.0), "envelope", output_rate=10.0, noise=only_bi, seed=7)
     floor = math.degrees(default_device.bias_instability) * 0.664
     for tau in (1.0, 10.0, 40.0):
-        sigma = allan_white(run.gyro_dps, 10.0, tau) / 60.0 / math.sqrt(tau)
+        sigma = allan_white(run["gyro_dps"], 10.0, tau) / 60.0 / math.sqrt(tau)
         assert sigma == pytest.approx(floor, rel=0.25), tau
     only_rrw = NoiseConfig(False, False, False, True, False)
     run = simulate(default_device, labtests.static(20000.0), "envelope", output_rate=1.0, noise=only_rrw, seed=8)
     tau = 200.0
-    sigma = allan_white(run.gyro_dps, 1.0, tau) / 60.0 / math.sqrt(tau)
+    sigma = allan_white(run["gyro_dps"], 1.0, tau) / 60.0 / math.sqrt(tau)
     expected = math.degrees(default_device.rate_random_walk) * math.sqrt(tau / 3.0)
     assert sigma == pytest.approx(expected, rel=0.25)
 
@@ -180,7 +182,7 @@ def test_bias_instability_floor_and_rate_random_walk(default_device):
 def test_quantization(default_device):
     d = default_device.replace(quantization=math.radians(0.05))
     run = simulate(d, labtests.static(1.0), "envelope", noise=NoiseConfig(False, False, False, False, True))
-    steps = run.gyro_dps / 0.05
+    steps = run["gyro_dps"] / 0.05
     assert np.allclose(steps, np.round(steps), atol=1e-9)
 
 
@@ -190,11 +192,11 @@ def test_same_seed_same_bits(default_device, method):
     a = simulate(default_device, profile, method, noise=True, seed=42)
     b = simulate(default_device, profile, method, noise=True, seed=42)
     c = simulate(default_device, profile, method, noise=True, seed=43)
-    assert a.gyro_dps.tobytes() == b.gyro_dps.tobytes()
-    assert not np.array_equal(a.gyro_dps, c.gyro_dps)
+    assert a["gyro_dps"].tobytes() == b["gyro_dps"].tobytes()
+    assert not np.array_equal(a["gyro_dps"], c["gyro_dps"])
     quiet1 = simulate(default_device, profile, method, noise=False, seed=1)
     quiet2 = simulate(default_device, profile, method, noise=False, seed=2)
-    assert quiet1.gyro_dps.tobytes() == quiet2.gyro_dps.tobytes()
+    assert quiet1["gyro_dps"].tobytes() == quiet2["gyro_dps"].tobytes()
 
 
 def test_step_of_specific_force_rings_down_to_the_steady_prediction(matched_device):
@@ -202,7 +204,7 @@ def test_step_of_specific_force_rings_down_to_the_steady_prediction(matched_devi
     d = matched_device
     profile = build_profile([Segment(0.3, 0.0, (0.0, 0.0, 1.0)), Segment(1.2, 0.0, (20.0, 0.0, 1.0))])
     run = simulate(d, profile, "carrier")
-    t, out = run.columns["time_s"], run.gyro_dps
+    t, out = run.columns["time_s"], run["gyro_dps"]
     before = out[(t > 0.1) & (t < 0.3)].mean()
     after = out[t > 1.4].mean()
     c = physics.predict(d, "pll", fz=G).coefficients
@@ -260,7 +262,7 @@ def test_tumble_geometry():
     assert np.allclose(np.linalg.norm(force, axis=1), 1.0)
     assert np.allclose(force[:, 1], 0.0)                            # Y horizontal throughout
     assert np.any(np.abs(force[:, 0] * force[:, 2]) > 0.45)         # 45° positions: f_x·f_z = ±1/2
-    earth = labtests.EARTH_RATE_DPH / 3600 * math.cos(math.radians(30.0))
+    earth = math.degrees(EARTH_RATE) * math.cos(math.radians(30.0))
     assert np.allclose(np.degrees(profile.rate), earth)             # input axis north in every position
     about_x = labtests.tumble(positions=4, axis="x", latitude_deg=30.0, dwell=1.0)
     assert np.ptp(np.degrees(about_x.rate)) > 1e-3                  # Earth rate moves with the input axis

@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from conftest import SHARED
+from conftest import DATA
 from tfgyro.cli import main
 
-IMUCAL = SHARED / "data" / "imucal"
+IMUCAL = DATA / "imucal"
 
 
 def test_ferraris_on_the_annotated_session(capsys, tmp_path):
@@ -73,7 +73,7 @@ def test_a_rotation_section_that_is_a_static_face_is_named(tmp_path, capsys):
 
 
 def test_multi_position_on_the_imu_tk_recording(capsys):
-    folder = SHARED / "data" / "imu_tk"
+    folder = DATA / "imu_tk"
     code = main(["triad", "multi-position", "--acc", str(folder / "xsens_acc.txt"), "--gyro", str(folder / "xsens_gyro.txt"),
                  "--static-init", "50", "--gravity", "9.81744", "--json"])
     assert code == 0
@@ -93,7 +93,7 @@ def test_multi_position_on_the_imu_tk_recording(capsys):
 
 def test_multi_position_turns_it_has_not_seen(capsys):
     """Cross-validation: every second rotation left out of the gyro fit is still within 0.5 %."""
-    folder = SHARED / "data" / "imu_tk"
+    folder = DATA / "imu_tk"
     code = main(["triad", "multi-position", "--acc", str(folder / "xsens_acc.txt"), "--gyro", str(folder / "xsens_gyro.txt"),
                  "--static-init", "50", "--gravity", "9.81744", "--hold-out", "2", "--json"])
     assert code == 0
@@ -105,7 +105,7 @@ def test_multi_position_turns_it_has_not_seen(capsys):
 
 
 def test_multi_position_without_enough_poses(tmp_path, capsys):
-    folder = SHARED / "data" / "imu_tk"
+    folder = DATA / "imu_tk"
     lines = (folder / "xsens_acc.txt").read_text().splitlines()[:9000]  # the static start and a few poses
     glines = (folder / "xsens_gyro.txt").read_text().splitlines()[:9000]
     (tmp_path / "a.txt").write_text("\n".join(lines) + "\n")

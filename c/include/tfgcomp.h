@@ -1,53 +1,96 @@
-/*
- * libtfgcomp: removal of the tfgyro error model inside a gyro's firmware (C99).
+/**
+ * @file tfgcomp.h
+ * @brief libtfgcomp: removal of the tfgyro error model inside a gyro's firmware (C99).
  *
  * The model (tfgyro docs/calibration.md, PHYSICS.md §6), all SI:
  *   Ω_out = Ω·K + B
  *   K = 1 + sf_error + sf_temp·ΔT + sf_temp2·ΔT² + sf_fz·f_z + sf_rate2·Ω² + sf_asym·sign(Ω)/2
  *   B = bias + bias_temp·ΔT + bias_temp2·ΔT² + bias_temp_rate·dT/dt + bias_fx·f_x + bias_fz·f_z
  *       + bias_fxfz·f_x·f_z
- * tfg_comp_process inverts it exactly (Newton to rounding), as tfgyro.errormodel.invert does.
+ * tfg_comp_process_f32/_f64 invert it exactly (Newton to rounding), as tfgyro.errormodel.invert does.
  *
- * No dynamic memory, no libm. Build with TFGCOMP_FLOAT32 defined for float, else double.
- * The coefficients come from a calibration file through `tfgyro export-c CAL.json --out DIR`.
+ * Both precisions live side by side in one library, in the manner of CMSIS-DSP: an instance type
+ * and an init/process pair per precision. No dynamic memory, no libm. The coefficients come from a
+ * calibration file through `tfgyro export-c CAL.json --out DIR` (tfgcomp_coefficients.h).
  */
 #ifndef TFGCOMP_H
 #define TFGCOMP_H
 
 #include <stddef.h>
 
-#ifdef TFGCOMP_FLOAT32
-typedef float tfg_real;
-#else
-typedef double tfg_real;
+#ifdef __cplusplus
+extern "C" {
 #endif
 
-/* Order of the coefficient vector (that of tfgyro.errormodel.TERMS). Units: SI, i.e. rad/s for
+/** Library version, major.minor.patch; the major number changes with the API or the coefficient order. */
+#define TFGCOMP_VERSION_MAJOR 1
+#define TFGCOMP_VERSION_MINOR 0
+#define TFGCOMP_VERSION_PATCH 0
+#define TFGCOMP_VERSION "1.0.0"
+
+/**
+ * Order of the coefficient vector (that of tfgyro.errormodel.TERMS). Units: SI, i.e. rad/s for
  * biases, rad/s per K, per K², per (K/s), per (m/s²), per (m/s²)²; dimensionless scale-factor
- * terms, per K, per K², per (m/s²), per (rad/s)². */
+ * terms, per K, per K², per (m/s²), per (rad/s)².
+ */
 typedef enum {
     TFG_BIAS = 0, TFG_BIAS_TEMP, TFG_BIAS_TEMP2, TFG_BIAS_TEMP_RATE, TFG_BIAS_FX, TFG_BIAS_FZ, TFG_BIAS_FXFZ,
     TFG_SF_ERROR, TFG_SF_TEMP, TFG_SF_TEMP2, TFG_SF_FZ, TFG_SF_RATE2, TFG_SF_ASYM, TFG_NUM_COEFFS
 } tfg_term;
 
-/* One gyro's compensation: its coefficients and the temperature ΔT is counted from. */
+/** What a call returns. */
+typedef enum {
+    TFG_OK = 0,                 /**< done */
+    TFG_ERROR_NULL = -1,        /**< a required pointer is NULL */
+    TFG_ERROR_SIZE = -2,        /**< n = 0 */
+    TFG_ERROR_NONFINITE = -3    /**< a coefficient or the reference temperature is NaN or infinite */
+} tfg_status;
+
+/** One gyro's compensation in float32: its coefficients and the temperature ΔT is counted from. */
 typedef struct {
-    tfg_real c[TFG_NUM_COEFFS];
-    tfg_real reference_temperature_c;
-} tfg_comp_instance;
+    float c[TFG_NUM_COEFFS];          /**< SI coefficients, order tfg_term */
+    float reference_temperature_c;    /**< °C */
+} tfg_comp_instance_f32;
 
-/* Fill `s` from `coefficients` (SI, order tfg_term) and the reference temperature (°C). */
-void tfg_comp_init(tfg_comp_instance *s, const tfg_real coefficients[TFG_NUM_COEFFS],
-                   tfg_real reference_temperature_c);
+/** One gyro's compensation in float64. */
+typedef struct {
+    double c[TFG_NUM_COEFFS];         /**< SI coefficients, order tfg_term */
+    double reference_temperature_c;   /**< °C */
+} tfg_comp_instance_f64;
 
-/* Compensate a block of n samples:
- *   gyro     measured rate, rad/s
- *   temp_c   temperature, °C
- *   fx, fz   specific force along the gyro's X (drive) and Z (normal) axes, m/s²
- *   dtdt     temperature rate, K/s (may be NULL: taken as 0)
- *   rate     out: true rate, rad/s (may be the same array as gyro)
+/**
+ * @brief Fill an instance from a coefficient vector.
+ * @param[out] s                        the instance (left unchanged on error)
+ * @param[in]  coefficients             TFG_NUM_COEFFS SI values, order tfg_term
+ * @param[in]  reference_temperature_c  the temperature ΔT is counted from, °C
+ * @return TFG_OK; TFG_ERROR_NULL if s or coefficients is NULL; TFG_ERROR_NONFINITE if a value is not finite
  */
-void tfg_comp_process(const tfg_comp_instance *s, const tfg_real *gyro, const tfg_real *temp_c,
-                      const tfg_real *fx, const tfg_real *fz, const tfg_real *dtdt, tfg_real *rate, size_t n);
+tfg_status tfg_comp_init_f32(tfg_comp_instance_f32 *s, const float coefficients[TFG_NUM_COEFFS],
+                             float reference_temperature_c);
+/** @copydoc tfg_comp_init_f32 */
+tfg_status tfg_comp_init_f64(tfg_comp_instance_f64 *s, const double coefficients[TFG_NUM_COEFFS],
+                             double reference_temperature_c);
+
+/**
+ * @brief Compensate a block of n samples.
+ * @param[in]  s       an instance filled by tfg_comp_init_f32
+ * @param[in]  gyro    measured rate, rad/s (n values)
+ * @param[in]  temp_c  temperature, °C (n values)
+ * @param[in]  fx      specific force along the gyro's X (drive) axis, m/s² (n values)
+ * @param[in]  fz      specific force along the gyro's Z (normal) axis, m/s² (n values)
+ * @param[in]  dtdt    temperature rate, K/s (n values), or NULL: taken as 0
+ * @param[out] rate    true rate, rad/s (n values; may be the same array as gyro)
+ * @param[in]  n       number of samples, at least 1
+ * @return TFG_OK; TFG_ERROR_NULL if a pointer other than dtdt is NULL; TFG_ERROR_SIZE if n = 0
+ */
+tfg_status tfg_comp_process_f32(const tfg_comp_instance_f32 *s, const float *gyro, const float *temp_c,
+                                const float *fx, const float *fz, const float *dtdt, float *rate, size_t n);
+/** @copydoc tfg_comp_process_f32 */
+tfg_status tfg_comp_process_f64(const tfg_comp_instance_f64 *s, const double *gyro, const double *temp_c,
+                                const double *fx, const double *fz, const double *dtdt, double *rate, size_t n);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

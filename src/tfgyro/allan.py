@@ -44,11 +44,14 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit, prange
 
+from .errors import TfgyroError
+from .units import HOUR
+
 DEVIATIONS = ("oadev", "adev", "mdev", "tdev", "hdev", "ohdev", "totdev")
 TAU_CHOICES = ("octave", "decade", "all")
 
 
-class AllanError(ValueError):
+class AllanError(TfgyroError):
     """Input that has no Allan deviation: too short, not finite, a bad τ list. Names the fix."""
 
 
@@ -701,7 +704,7 @@ def fit_noise(result: AllanResult, edf, tau_range: tuple[float, float] | None = 
     keep = (avar > 0) & (tau >= low * (1 - 1e-9)) & (tau <= high * (1 + 1e-9))
     if keep.sum() < 2:
         raise AllanError(f"fewer than 2 non-zero Allan variances with τ in [{low:g}, {high:g}] s to fit the noise "
-                         "terms; widen the range (--fit-taus MIN:MAX) or use a longer log")
+                         "terms; widen the fit's τ range or use a longer log", parameter="fit_taus")
     tau, avar = tau[keep], avar[keep]
     edf = np.asarray(edf, dtype=float)[keep]
     w = np.sqrt(edf / 2.0) / avar                # sqrt of the inverse variance of each σ² estimate
@@ -727,7 +730,7 @@ def allan_minimum(result: AllanResult, rate_unit_in_dps: float = 1.0) -> dict:
     noise dominates at the minimum; otherwise it is an upper bound of it.
     """
     j = int(np.argmin(result.deviation))
-    sigma = float(result.deviation[j]) * rate_unit_in_dps * 3600.0
+    sigma = float(result.deviation[j]) * rate_unit_in_dps * HOUR
     return {"tau_s": float(result.tau[j]), "deviation": {"value": sigma, "unit": "deg/h"},
             "bias_instability": {"value": sigma / FLICKER_FLOOR, "unit": "deg/h"}}
 
@@ -737,10 +740,10 @@ def noise_in_field_units(fit: NoiseFit, rate_unit_in_dps: float) -> dict:
     k = rate_unit_in_dps
     units = {  # name: (unit, factor from (deg/s)·s^p)
         "quantization": ("deg", k * 1.0),               # Q: angle, r·s
-        "angle_random_walk": ("deg/sqrt(h)", k * 60.0),  # r/√Hz = r·√s → deg/√h ×60
-        "bias_instability": ("deg/h", k * 3600.0),
-        "rate_random_walk": ("deg/h/sqrt(h)", k * 3600.0 * 60.0),
-        "rate_ramp": ("deg/h/h", k * 3600.0 * 3600.0),
+        "angle_random_walk": ("deg/sqrt(h)", k * math.sqrt(HOUR)),  # r/√Hz = r·√s → deg/√h ×60
+        "bias_instability": ("deg/h", k * HOUR),
+        "rate_random_walk": ("deg/h/sqrt(h)", k * HOUR * math.sqrt(HOUR)),
+        "rate_ramp": ("deg/h/h", k * HOUR * HOUR),
     }
     out = {}
     for name, (unit, factor) in units.items():
@@ -748,6 +751,6 @@ def noise_in_field_units(fit: NoiseFit, rate_unit_in_dps: float) -> dict:
     n = fit.values["angle_random_walk"] * k
     out["angle_random_walk"]["rate_noise_density_one_sided"] = {"value": math.sqrt(2.0) * n, "unit": "deg/s/sqrt(Hz)"}
     out["angle_random_walk"]["rate_noise_density_two_sided"] = {"value": n, "unit": "deg/s/sqrt(Hz)"}
-    out["bias_instability"]["allan_floor"] = {"value": FLICKER_FLOOR * fit.values["bias_instability"] * k * 3600,
+    out["bias_instability"]["allan_floor"] = {"value": FLICKER_FLOOR * fit.values["bias_instability"] * k * HOUR,
                                               "unit": "deg/h", "note": "B = floor/0.664"}
     return out

@@ -151,8 +151,50 @@ reproduces Stable32's noise type in 92 of 95 octave rows; the 3 others (OCXO, th
 deviations at the last three τ, fewer than 20 points) are where Stable32 uses another method."""
 
 
-def noise_types(data: np.ndarray, factors, phase: bool, d_max: int = 2) -> np.ndarray:
-    """The noise exponent α at each averaging factor (lag-1 autocorrelation, carried forward)."""
+def lowest_alpha(d: int) -> int:
+    """Return the lowest power-law exponent a variance of difference order ``d`` converges for.
+
+    Parameters
+    ----------
+    d : int
+        Difference order of the phase: 2 for the Allan family, 3 for the Hadamard.
+
+    Returns
+    -------
+    int
+        2 − 2d: −2 (rate random walk) for d = 2, −4 for d = 3.
+    """
+    return 2 - 2 * d
+
+
+def noise_types_clamped(data: np.ndarray, factors, phase: bool, d_max: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Return the noise exponent α at each averaging factor, and where it could not be told.
+
+    The lag-1 autocorrelation identifies α (`noise_type_lag1`; carried forward where too few points
+    remain). Band-limited, oversampled data are smoother at short τ than any power law the variance
+    converges for: after ``d_max`` differences the series is still correlated and the estimate falls
+    below `lowest_alpha`. There the noise type cannot be told; α is clamped to `lowest_alpha` (the
+    smoothest noise the variance supports, which gives the fewest degrees of freedom among them) and
+    the τ is flagged.
+
+    Parameters
+    ----------
+    data : numpy.ndarray
+        (n,) phase or rate samples.
+    factors : array_like of int
+        Averaging factors m.
+    phase : bool
+        Phase (angle) data rather than rate.
+    d_max : int
+        Difference order of the deviation (2 Allan family, 3 Hadamard).
+
+    Returns
+    -------
+    alphas : numpy.ndarray
+        (k,) int exponents, within [`lowest_alpha`, 2].
+    clamped : numpy.ndarray
+        (k,) bool: True where the estimate was below the range and was clamped.
+    """
     n = np.asarray(data).size
     alphas = []
     last = 0
@@ -160,7 +202,14 @@ def noise_types(data: np.ndarray, factors, phase: bool, d_max: int = 2) -> np.nd
         if n // int(m) >= MIN_POINTS_LAG1:
             last = noise_type_lag1(data, int(m), phase=phase, d_max=d_max)
         alphas.append(last)
-    return np.array(alphas, dtype=int)
+    raw = np.array(alphas, dtype=int)
+    floor = lowest_alpha(d_max)
+    return np.clip(raw, floor, 2), raw < floor
+
+
+def noise_types(data: np.ndarray, factors, phase: bool, d_max: int = 2) -> np.ndarray:
+    """Return the noise exponent α at each averaging factor (`noise_types_clamped` without the flags)."""
+    return noise_types_clamped(data, factors, phase, d_max)[0]
 
 
 def intervals(kind: str, factors, deviation, data, phase: bool, confidence: float = 0.683, alphas=None):

@@ -24,9 +24,10 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from .errors import TfgyroError
 from .units import UnitError, kelvin_to_celsius, parse_quantity
 
-class DeviceError(ValueError):
+class DeviceError(TfgyroError):
     """A device that cannot be loaded or is not physical; the message names where and why."""
 
 

@@ -19,17 +19,33 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
+from .errors import TfgyroError
+
+__all__ = ["LogError", "atomic_path", "log_format", "write_log", "read_metadata", "read_table", "column_names",
+           "iter_batches", "stream_to_memmap", "READ_FORMATS", "STREAM_ROWS"]
+
 LOG_FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 METADATA_KEY = b"tfgyro"
 
 
-class LogError(ValueError):
+class LogError(TfgyroError):
     """A log that cannot be written or read; the message names the file and the fix."""
 
 
 @contextmanager
 def atomic_path(path: Path):
-    """Yield a temporary path beside ``path``; rename it to ``path`` only if the block succeeds."""
+    """Yield a temporary path beside ``path``; rename it to ``path`` only if the block succeeds.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file to write.
+
+    Yields
+    ------
+    pathlib.Path
+        ``.NAME.partial-PID`` in the same folder; removed if the block fails.
+    """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.partial-{os.getpid()}")
     try:
@@ -41,10 +57,26 @@ def atomic_path(path: Path):
 
 
 def log_format(path: str | Path) -> str:
-    """'csv' or 'parquet' from the file name, or `LogError`."""
+    """Return the format a log is written in, from its file name.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+
+    Returns
+    -------
+    str
+        ``"csv"`` or ``"parquet"``.
+
+    Raises
+    ------
+    LogError
+        Any other suffix.
+    """
     suffix = Path(path).suffix.lower()
     if suffix not in LOG_FORMATS:
-        raise LogError(f"{path}: unknown log format '{suffix}'; use .csv or .parquet")
+        raise LogError(f"unknown log format '{suffix}'; use .csv or .parquet", file=path)
     return LOG_FORMATS[suffix]
 
 
@@ -55,14 +87,29 @@ def _table(columns: dict) -> pa.Table:
 
 
 def write_log(path: str | Path, columns: dict, metadata: dict) -> None:
-    """Write a log's columns and metadata to ``path`` (.csv with a .meta.json sidecar, or .parquet)."""
+    """Write a log's columns and metadata atomically (.csv with a .meta.json sidecar, or .parquet).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file; its folder must exist.
+    columns : dict
+        {name: (n,) array}; numeric columns are written as float64, text columns as strings.
+    metadata : dict
+        JSON-serialisable (numpy scalars and arrays allowed).
+
+    Raises
+    ------
+    LogError
+        Unknown format or missing folder.
+    """
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
 
     path = Path(path)
     fmt = log_format(path)
     if not path.parent.exists():
-        raise LogError(f"{path}: the folder {path.parent} does not exist")
+        raise LogError(f"the folder {path.parent} does not exist", file=path)
     table = _table(columns)
     meta_text = json.dumps(metadata, indent=1, default=_json_default)
     if fmt == "parquet":
@@ -77,15 +124,39 @@ def write_log(path: str | Path, columns: dict, metadata: dict) -> None:
 
 
 def read_metadata(path: str | Path) -> dict:
-    """The metadata stored with a log written by `write_log`."""
+    """Return the metadata stored with a log (Parquet schema key or ``FILE.meta.json``), else {}.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The log.
+
+    Returns
+    -------
+    dict
+        The metadata; {} for a log that has none (a user's CSV, HDF5, .npy).
+
+    Raises
+    ------
+    LogError
+        Metadata that are present but not readable JSON.
+    """
     import pyarrow.parquet as pq
 
     path = Path(path)
-    if log_format(path) == "parquet":
-        raw = pq.read_schema(path).metadata or {}
-        return json.loads(raw.get(METADATA_KEY, b"{}"))
-    sidecar = path.with_name(path.name + ".meta.json")
-    return json.loads(sidecar.read_text(encoding="utf-8")) if sidecar.exists() else {}
+    try:
+        if _suffix(path) in (".parquet", ".pq"):
+            raw = pq.read_schema(path).metadata or {}
+            doc = json.loads(raw.get(METADATA_KEY, b"{}"))
+        else:
+            sidecar = path.with_name(path.name + ".meta.json")
+            doc = json.loads(sidecar.read_text(encoding="utf-8")) if sidecar.is_file() else {}
+    except (OSError, ValueError, pa.ArrowException) as exc:
+        raise LogError(f"cannot read the log's metadata ({str(exc).splitlines()[0] if str(exc) else exc})",
+                       file=path) from None
+    if not isinstance(doc, dict):
+        raise LogError("the log's metadata are not a JSON object", file=path)
+    return doc
 
 
 def _json_default(value):
@@ -121,11 +192,24 @@ def _comment_lines(path: Path) -> int:
 
 
 def read_table(path: str | Path) -> dict:
-    """All columns of a user's log as {name: 1-D array}, in file order.
+    """Return all columns of a user's log as {name: 1-D array}, in file order.
 
-    CSV (also ``.gz``) with a header row, after any leading ``#`` comment lines; Parquet; HDF5 (each
-    1-D dataset is a column); ``.npy`` (memory-mapped; a 1-D array is the column ``data``, a 2-D
-    array's columns are ``column_0`` …). Raises `LogError` naming the file and what is wrong.
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        CSV (also ``.gz``) with a header row, after any leading ``#`` comment lines; Parquet; HDF5
+        (each 1-D dataset is a column); ``.npy`` (memory-mapped; a 1-D array is the column ``data``,
+        a 2-D array's columns are ``column_0`` …).
+
+    Returns
+    -------
+    dict
+        {name: (n,) numpy.ndarray}.
+
+    Raises
+    ------
+    LogError
+        Missing, unreadable or of an unknown format; names the file and what is wrong.
     """
     path = Path(path)
     if not path.exists():
@@ -172,7 +256,23 @@ STREAM_ROWS = 1 << 20
 
 
 def column_names(path: str | Path) -> list[str]:
-    """The column names of a log, without reading its data (CSV header, Parquet schema; else all)."""
+    """Return the column names of a log without reading its data (CSV header, Parquet schema; else all).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The log.
+
+    Returns
+    -------
+    list of str
+        The names, in file order.
+
+    Raises
+    ------
+    LogError
+        No header row, or a file `read_table` cannot read.
+    """
     path = Path(path)
     kind = _suffix(path)
     if kind in (".csv", ".csv.gz", ".txt"):
@@ -191,37 +291,79 @@ def column_names(path: str | Path) -> list[str]:
     return list(read_table(path))
 
 
+def iter_batches(path: str | Path, columns: list[str] | None = None):
+    """Yield a CSV or Parquet log in record batches, in order, with bounded memory.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A CSV (also .gz) or Parquet log.
+    columns : list of str, optional
+        Read only these columns (all by default).
+
+    Yields
+    ------
+    pyarrow.RecordBatch
+        About `STREAM_ROWS` rows of CSV, or one Parquet row group (a property of the file; writers
+        use about 1e6 rows), at a time.
+
+    Raises
+    ------
+    LogError
+        Any other format.
+    """
+    path = Path(path)
+    kind = _suffix(path)
+    if kind in (".csv", ".csv.gz", ".txt"):
+        import pyarrow.csv as pacsv
+
+        convert = pacsv.ConvertOptions(include_columns=columns) if columns else None
+        yield from pacsv.open_csv(path, read_options=pacsv.ReadOptions(skip_rows=_comment_lines(path),
+                                                                       block_size=STREAM_ROWS * 16),
+                                  convert_options=convert)
+    elif kind in (".parquet", ".pq"):
+        import pyarrow.parquet as pq
+
+        parquet = pq.ParquetFile(path, pre_buffer=False)
+        # one row group at a time: iter_batches reads ahead and its memory grows with the file
+        for group in range(parquet.num_row_groups):
+            yield from parquet.read_row_group(group, columns=columns, use_threads=False).to_batches()
+    else:
+        raise LogError("only CSV and Parquet logs are streamed", file=path)
+
+
 def stream_to_memmap(path: str | Path, names: list[str], folder: str | Path) -> dict:
     """Stream columns of a CSV or Parquet log into float64 files in ``folder``; return them memory-mapped.
 
-    Memory stays bounded whatever the log's length: one CSV block of about `STREAM_ROWS` rows, or
-    one Parquet row group (a property of the file; writers use about 1e6 rows), at a time. Rows keep
-    their order and none is dropped. Non-numeric values are a `LogError` naming the column.
+    Memory stays bounded whatever the log's length (`iter_batches`). Rows keep their order and none
+    is dropped.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The log.
+    names : list of str
+        The columns to read.
+    folder : str or pathlib.Path
+        A temporary folder for the float64 files.
+
+    Returns
+    -------
+    dict
+        {name: (n,) numpy.memmap}.
+
+    Raises
+    ------
+    LogError
+        A non-numeric column (named), an unreadable file, or no rows.
     """
     import pyarrow.compute as pc
 
     path = Path(path)
-    kind = _suffix(path)
     files = {name: open(Path(folder) / f"{index}.f64", "wb") for index, name in enumerate(names)}
     rows = 0
     try:
-        if kind in (".csv", ".csv.gz", ".txt"):
-            import pyarrow.csv as pacsv
-
-            reader = pacsv.open_csv(path, read_options=pacsv.ReadOptions(skip_rows=_comment_lines(path),
-                                                                           block_size=STREAM_ROWS * 16),
-                                    convert_options=pacsv.ConvertOptions(include_columns=names))
-            batches = iter(reader)
-        elif kind in (".parquet", ".pq"):
-            import pyarrow.parquet as pq
-
-            parquet = pq.ParquetFile(path, pre_buffer=False)
-            # one row group at a time: iter_batches reads ahead and its memory grows with the file
-            batches = (batch for group in range(parquet.num_row_groups)
-                       for batch in parquet.read_row_group(group, columns=names, use_threads=False).to_batches())
-        else:
-            raise LogError(f"{path}: only CSV and Parquet logs are streamed")
-        for batch in batches:
+        for batch in iter_batches(path, names):
             for name in names:
                 column = batch.column(batch.schema.get_field_index(name))
                 try:

@@ -39,6 +39,7 @@ import numpy as np
 
 from .device import Device
 from .errormodel import TERMS
+from .errors import TfgyroError
 from .units import G, from_si, kelvin_to_celsius
 
 BOLTZMANN = 1.380649e-23
@@ -51,31 +52,67 @@ drive resonance with fixed F0; PLL with automatic gain control holding X constan
 
 def _check_drive(drive: str) -> None:
     if drive not in DRIVE_MODES:
-        raise ValueError(f"unknown drive mode '{drive}'; choose one of {', '.join(DRIVE_MODES)}")
+        raise TfgyroError(f"unknown drive mode '{drive}'; choose one of {', '.join(DRIVE_MODES)}", parameter="drive")
 
 
 # --- drive mode, eq. (1) ------------------------------------------------------------------------
-def drive_state(device: Device, dT=0.0, drive: str = "pll"):
-    """Drive frequency ω (rad/s) and displacement amplitude X (m) at ΔT, paper eq. (1).
+def drive_control(device: Device, dT=0.0, drive: str = "pll"):
+    """Return the drive frequency and force amplitude the drive electronics set at ΔT.
 
-    open-loop: ω = ω_x0 fixed, X = F0/|k_x − m ω² + i D_x ω| (leaves resonance as k_x drifts);
-    pll:       ω = sqrt(k_x/m) tracks resonance, X = F0 Q_x/k_x = F0/(D_x ω);
-    pll-agc:   ω tracks resonance, X = X0 held by the amplitude loop.
+    open-loop: ω = ω_x0 and F0 fixed; pll: ω = sqrt(k_x(T)/m) tracks resonance, F0 fixed; pll-agc: ω
+    tracks resonance and the force is X0·D_x(T)·ω, the force that holds X0 at resonance (ideal
+    amplitude control). The one description of the drive loops: `drive_state` and the simulator use it.
+
+    Parameters
+    ----------
+    device : Device
+        The gyro.
+    dT : float or numpy.ndarray
+        T − T_ref, K.
+    drive : {"pll", "open-loop", "pll-agc"}
+        The drive electronics.
+
+    Returns
+    -------
+    omega : numpy.ndarray
+        Drive frequency ω, rad/s, shape of ``dT``.
+    force : numpy.ndarray
+        Drive force amplitude F, N, shape of ``dT``.
     """
     _check_drive(drive)
     dT = np.asarray(dT, dtype=float)
+    if drive == "open-loop":
+        return np.full_like(dT, device.drive_omega0), np.full_like(dT, device.drive_force)
+    omega = np.sqrt(device.drive_stiffness(dT) / device.proof_mass)
+    if drive == "pll":
+        return omega, np.full_like(dT, device.drive_force)
+    return omega, device.drive_amplitude * device.drive_damping(dT) * omega
+
+
+def drive_state(device: Device, dT=0.0, drive: str = "pll"):
+    """Return the drive frequency ω (rad/s) and displacement amplitude X (m) at ΔT, paper eq. (1).
+
+    X = F/|k_x − m ω² + i D_x ω| with ω and F from `drive_control`: off resonance for an open loop as
+    k_x drifts; F0/(D_x ω) with a PLL; X0 with a PLL and amplitude control.
+
+    Parameters
+    ----------
+    device : Device
+        The gyro.
+    dT : float or numpy.ndarray
+        T − T_ref, K.
+    drive : {"pll", "open-loop", "pll-agc"}
+        The drive electronics.
+
+    Returns
+    -------
+    omega, amplitude : numpy.ndarray
+        rad/s and m, shape of ``dT``.
+    """
+    omega, force = drive_control(device, dT, drive)
     k = device.drive_stiffness(dT)
     damping = device.drive_damping(dT)
-    m = device.proof_mass
-    if drive == "open-loop":
-        omega = np.full_like(dT, device.drive_omega0)
-        amplitude = device.drive_force / np.abs(k - m * omega**2 + 1j * damping * omega)
-    else:
-        omega = np.sqrt(k / m)
-        if drive == "pll":
-            amplitude = device.drive_force / (damping * omega)
-        else:
-            amplitude = np.full_like(dT, device.drive_amplitude)
+    amplitude = force / np.abs(k - device.proof_mass * omega**2 + 1j * damping * omega)
     return omega, amplitude
 
 

@@ -4,8 +4,10 @@ Inside the library every number is SI (kg, m, s, rad, K, N·m). At the edges (de
 command line, reports) numbers speak the field's units: deg/s and deg/h for rates and biases, g for
 specific force, °C for temperature, ppm for scale-factor terms, deg/√h for angle random walk.
 
-This module holds:
-- `G`: standard gravity, 9.80665 m/s² (the "g" of every g-unit here);
+This module holds every physical constant and unit factor of tfgyro, once:
+- `G`: standard gravity, m/s² (the "g" of every g-unit here); `EARTH_RATE`, rad/s;
+  `ZERO_CELSIUS`, K; `DEG`, `HOUR`, `PPM`;
+- `RATE_UNITS`: the rate units a log's column may be in, with their factor to rad/s;
 - `FIELD_UNITS`: the factor that turns one field unit into SI, for the units the error model uses;
 - `to_si` / `from_si`: conversions with those factors;
 - `parse_quantity`: text such as ``"15 kHz"`` or ``"-60 ppm/degC"`` to an SI float, checked
@@ -22,12 +24,29 @@ import math
 import re
 from functools import lru_cache
 
+from .errors import TfgyroError
+
+__all__ = ["G", "EARTH_RATE", "ZERO_CELSIUS", "DEG", "HOUR", "PPM", "FIELD_UNITS", "RATE_UNITS", "UnitError",
+           "to_si", "from_si", "celsius_to_kelvin", "kelvin_to_celsius", "parse_quantity"]
+
 G = 9.80665
 """Standard gravity, m/s². One g of specific force."""
 
+ZERO_CELSIUS = 273.15
+"""0 °C in kelvin."""
+
+EARTH_RATE = 7.292115e-5
+"""Earth's sidereal rotation rate, rad/s (15.041 deg/h)."""
+
 DEG = math.pi / 180.0
+"""One degree in radians."""
 HOUR = 3600.0
+"""One hour in seconds."""
 PPM = 1e-6
+"""One part per million."""
+
+RATE_UNITS: dict[str, float] = {"deg/s": DEG, "rad/s": 1.0, "deg/h": DEG / HOUR, "rad/h": 1.0 / HOUR}
+"""Rate units of a log's column: multiply a value in the key's unit by this factor to get rad/s."""
 
 FIELD_UNITS: dict[str, float] = {
     "1": 1.0,
@@ -60,30 +79,95 @@ Temperatures (``degC``) appear here only as differences; absolute temperatures c
 through `celsius_to_kelvin` / `kelvin_to_celsius`.
 """
 
-ZERO_CELSIUS = 273.15
-
-
 def to_si(value, unit: str):
-    """Convert ``value`` given in the field unit ``unit`` (a key of `FIELD_UNITS`) to SI."""
+    """Convert ``value`` given in the field unit ``unit`` (a key of `FIELD_UNITS`) to SI.
+
+    Parameters
+    ----------
+    value : float or numpy.ndarray
+        Value(s) in ``unit``, any shape.
+    unit : str
+        A key of `FIELD_UNITS`, e.g. ``"deg/h"``.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        The value(s) in SI, same shape.
+
+    Examples
+    --------
+    >>> round(to_si(1.0, "deg/s"), 6)
+    0.017453
+    """
     return value * FIELD_UNITS[unit]
 
 
 def from_si(value, unit: str):
-    """Convert an SI ``value`` to the field unit ``unit`` (a key of `FIELD_UNITS`)."""
+    """Convert an SI ``value`` to the field unit ``unit`` (a key of `FIELD_UNITS`).
+
+    Parameters
+    ----------
+    value : float or numpy.ndarray
+        Value(s) in SI, any shape.
+    unit : str
+        A key of `FIELD_UNITS`.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        The value(s) in ``unit``, same shape.
+
+    Examples
+    --------
+    >>> from_si(to_si(3.0, "ppm"), "ppm")
+    3.0
+    """
     return value / FIELD_UNITS[unit]
 
 
 def celsius_to_kelvin(t_c):
-    """Absolute temperature, °C to K."""
+    """Convert an absolute temperature from °C to K.
+
+    Parameters
+    ----------
+    t_c : float or numpy.ndarray
+        Temperature(s), °C.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Temperature(s), K.
+
+    Examples
+    --------
+    >>> celsius_to_kelvin(25.0)
+    298.15
+    """
     return t_c + ZERO_CELSIUS
 
 
 def kelvin_to_celsius(t_k):
-    """Absolute temperature, K to °C."""
+    """Convert an absolute temperature from K to °C.
+
+    Parameters
+    ----------
+    t_k : float or numpy.ndarray
+        Temperature(s), K.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Temperature(s), °C.
+
+    Examples
+    --------
+    >>> round(kelvin_to_celsius(300.0), 2)
+    26.85
+    """
     return t_k - ZERO_CELSIUS
 
 
-class UnitError(ValueError):
+class UnitError(TfgyroError):
     """A quantity's text has no unit where one is needed, an unknown unit, or the wrong dimension."""
 
 

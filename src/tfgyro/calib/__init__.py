@@ -1,5 +1,15 @@
-"""Calibration: identify the error model's coefficients from lab data (PHYSICS §6–§7)."""
+"""Calibration: identify the error model's coefficients from lab data (PHYSICS §6–§7), and remove them.
 
-from .fit import EXCITED_BY, Fit, Unidentifiable, fit_error_model, identifiability
+    from tfgyro.calib import calibrate, Calibration
+"""
 
-__all__ = ["fit_error_model", "identifiability", "Fit", "Unidentifiable", "EXCITED_BY"]
+from .calfile import CalibrationFileError
+from .calibration import Calibration, Coefficient
+from .compensation import CompensationError, CompensationReport, compensate_file, compensate_triad_file
+from .fit import EXCITED_BY, Fit, FitError, Unidentifiable, fit_error_model, identifiability
+from .logs import CalibrationLogError
+from .procedure import calibrate, resolve_logs
+
+__all__ = ["calibrate", "resolve_logs", "Calibration", "Coefficient", "CalibrationFileError", "CalibrationLogError",
+           "CompensationError", "CompensationReport", "compensate_file", "compensate_triad_file", "fit_error_model",
+           "identifiability", "Fit", "FitError", "Unidentifiable", "EXCITED_BY"]

@@ -3,7 +3,8 @@
 A file holds the error model's coefficients in the field's units (the names and units of
 `errormodel.TERMS`, as `tfgyro predict` prints them) with their one-sigma uncertainties, the terms
 the data could not identify, the valid input ranges, the reference temperature ΔT is counted from,
-the device, and the data used. `load_calibration` checks the schema and the version.
+the device, and the data used. The coefficient names and units of the schema are generated from
+`TERMS` (`calibration_schema`); the shipped file is that schema, written by `write_schema`.
 """
 
 from __future__ import annotations
@@ -15,44 +16,156 @@ from pathlib import Path
 
 from .. import __version__
 from ..errormodel import TERMS
-from ..units import from_si, to_si
+from ..errors import TfgyroError
+from ..units import from_si
+
+__all__ = ["FORMAT", "MODEL_VERSION", "CalibrationFileError", "schema", "calibration_schema", "write_schema",
+           "check_document", "calibration_document"]
 
 FORMAT = "tfgyro-calibration"
 MODEL_VERSION = 1
+SCHEMA_FILE = f"calibration-{MODEL_VERSION}.schema.json"
 
 
-class CalibrationFileError(ValueError):
+class CalibrationFileError(TfgyroError):
     """A calibration file that cannot be used; the message names the file and what is wrong."""
 
 
-def schema(name: str = "calibration-1") -> dict:
-    """A shipped JSON Schema: the single-gyro calibration file, model version 1, by default."""
+def schema(name: str = f"calibration-{MODEL_VERSION}") -> dict:
+    """Return a shipped JSON Schema.
+
+    Parameters
+    ----------
+    name : str
+        ``"calibration-1"`` (a single gyro; generated from `TERMS`, `calibration_schema`) or ``"triad-1"``.
+
+    Returns
+    -------
+    dict
+        The schema.
+    """
+    if name == f"calibration-{MODEL_VERSION}":
+        return calibration_schema()
     return json.loads((resources.files("tfgyro") / "schemas" / f"{name}.schema.json").read_text("utf-8"))
 
 
-def check_document(doc, schema_name: str, path, error: type[Exception], format_name: str) -> None:
+def calibration_schema() -> dict:
+    """Return the single-gyro calibration schema, its coefficient names and units from `TERMS`.
+
+    Returns
+    -------
+    dict
+        A JSON Schema (draft 2020-12).
+    """
+    number = {"type": "number"}
+    coefficient = {name: {"type": "object", "required": ["value", "unit", "sigma"], "additionalProperties": False,
+                          "properties": {"value": number, "unit": {"const": term.unit},
+                                         "sigma": {"type": "number", "minimum": 0}}}
+                   for name, term in TERMS.items()}
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": f"tfgyro-calibration-{MODEL_VERSION}",
+        "title": f"tfgyro calibration file, model version {MODEL_VERSION}",
+        "description": "The error model of one gyro (PHYSICS §6): Ω_out = Ω·K + B, coefficients in the field's "
+                       "units. Invert with tfgyro.errormodel.invert. Generated from tfgyro.errormodel.TERMS.",
+        "type": "object",
+        "required": ["format", "model_version", "device", "reference_temperature_c", "coefficients", "created",
+                     "data"],
+        "additionalProperties": False,
+        "properties": {
+            "format": {"const": FORMAT},
+            "model_version": {"const": MODEL_VERSION},
+            "tfgyro_version": {"type": "string"},
+            "device": {"type": "string", "minLength": 1},
+            "reference_temperature_c": number,
+            "created": {"type": "string"},
+            "data": {"type": "array", "items": {"type": "string"}},
+            "coefficients": {"type": "object", "minProperties": 1, "additionalProperties": False,
+                             "propertyNames": {"enum": list(TERMS)}, "properties": coefficient},
+            "not_identifiable": {"type": "array", "items": {"type": "string"}},
+            "valid_ranges": {
+                "type": "object", "additionalProperties": False,
+                "properties": {key: {"$ref": "#/$defs/range"} for key in ("temperature_c", "rate_dps", "fx_g", "fz_g")},
+            },
+            "fit": {"type": "object"},
+        },
+        "$defs": {"range": {"type": "array", "items": number, "minItems": 2, "maxItems": 2}},
+    }
+
+
+def write_schema(path: str | Path) -> None:
+    """Write `calibration_schema` as the published JSON file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Where to write it (the package's ``schemas/calibration-1.schema.json``).
+    """
+    Path(path).write_text(json.dumps(calibration_schema(), indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
+
+
+def check_document(doc, schema_name: str, path, error: type[TfgyroError], format_name: str) -> None:
     """Raise ``error`` naming ``path``, the model version or the failing field, if ``doc`` breaks the schema.
 
-    A document of the right ``format_name`` but another model version gets a message about the version.
+    Parameters
+    ----------
+    doc : object
+        The parsed JSON.
+    schema_name : str
+        ``"calibration-1"`` or ``"triad-1"``.
+    path : str or pathlib.Path
+        The file, for the message.
+    error : type
+        The `TfgyroError` subclass to raise.
+    format_name : str
+        The ``format`` marker the document must carry.
+
+    Raises
+    ------
+    TfgyroError
+        Of type ``error``: another model version, or the first schema violation with its place.
     """
     import jsonschema
 
     version = int(schema_name.rsplit("-", 1)[1])
     if isinstance(doc, dict) and doc.get("format") == format_name and doc.get("model_version") != version:
-        raise error(f"{path}: model version {doc.get('model_version')!r}; this tfgyro reads version "
-                    f"{version} (convert the file or use the tfgyro that wrote it)")
+        raise error(f"model version {doc.get('model_version')!r}; this tfgyro reads version {version} (convert the "
+                    "file or use the tfgyro that wrote it)", file=path)
     try:
         jsonschema.validate(doc, schema(schema_name))
     except jsonschema.ValidationError as exc:
         where = "/".join(str(p) for p in exc.absolute_path) or "(top level)"
-        raise error(f"{path}: does not follow the {schema_name.rsplit('-', 1)[0]} schema at {where}: "
-                    f"{exc.message}") from None
+        raise error(f"does not follow the {schema_name.rsplit('-', 1)[0]} schema at {where}: {exc.message}",
+                    file=path) from None
 
 
 def calibration_document(device: str, coefficients: dict, ranges: dict | None, data: list[str],
                          reference_temperature_c: float = 25.0, not_identifiable: list[str] | None = None,
                          fit: dict | None = None) -> dict:
-    """The file's content; ``coefficients`` is {term: (SI value, SI sigma)}."""
+    """Return a calibration file's content.
+
+    Parameters
+    ----------
+    device : str
+        The device's name.
+    coefficients : dict
+        {term: (SI value, SI sigma)}.
+    ranges : dict or None
+        {"temperature_c", "rate_dps", "fx_g", "fz_g": [low, high]} in field units.
+    data : list of str
+        The logs used.
+    reference_temperature_c : float
+        The temperature ΔT is counted from, °C.
+    not_identifiable : list of str, optional
+        The identifiability verdicts.
+    fit : dict, optional
+        The fit's summary.
+
+    Returns
+    -------
+    dict
+        The document (`calibration_schema`).
+    """
     doc = {
         "format": FORMAT, "model_version": MODEL_VERSION, "tfgyro_version": __version__, "device": device,
         "reference_temperature_c": reference_temperature_c,
@@ -68,22 +181,4 @@ def calibration_document(device: str, coefficients: dict, ranges: dict | None, d
         doc["valid_ranges"] = ranges
     if fit:
         doc["fit"] = fit
-    return doc
-
-
-def load_calibration(path: str | Path) -> dict:
-    """Read and check a calibration file; return it with ``coefficients_si`` ({term: SI value}) added."""
-    path = Path(path)
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise CalibrationFileError(f"{path}: no such calibration file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise CalibrationFileError(f"{path}: not a readable JSON file ({exc})") from None
-    check_document(doc, f"calibration-{MODEL_VERSION}", path, CalibrationFileError, FORMAT)
-    for name, entry in doc["coefficients"].items():
-        if entry["unit"] != TERMS[name].unit:
-            raise CalibrationFileError(f"{path}: coefficient '{name}' is in '{entry['unit']}', expected "
-                                       f"'{TERMS[name].unit}'")
-    doc["coefficients_si"] = {name: to_si(entry["value"], entry["unit"]) for name, entry in doc["coefficients"].items()}
     return doc

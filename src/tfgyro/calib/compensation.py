@@ -1,155 +1,263 @@
-"""Compensation: remove a calibrated error model from a log, streaming, every row kept in order.
+"""Compensation: remove a calibrated error model from a log, every row kept in order.
 
-`compensate_log(log, cal, out)` reads the log in batches (Parquet row groups, CSV blocks), adds
-``gyro_comp_dps`` = `errormodel.invert` of ``gyro_dps`` with the log's temperature and specific force,
-and writes the result under a temporary name, renamed only when complete. Rows in = rows out, checked.
-Samples outside the calibration's valid ranges are counted (one warning) or, on request, refused.
-`compensate_triad_log` does the same for an IMU triad (`triad.model`): rate and specific force of
-three axes from their raw columns.
+`compensated_rate` is the one transform: `errormodel.invert` of ``gyro_dps`` with the log's
+temperature, specific force and (where the calibration has bias_temp_rate) dT/dt from its own time
+and temperature, through the compiled kernel. `Calibration.compensate` applies it to a `Log` in
+memory; `compensate_file` streams a file of any length (Parquet row groups, CSV blocks) and writes
+the result under a temporary name, renamed only when complete. Rows in = rows out, checked. Samples
+outside the calibration's valid ranges are counted or, on request, refused. `compensate_triad_file`
+does the same for an IMU triad (`triad.model`).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 
+from ..errors import TfgyroError
+from ..io import LogError, atomic_path, iter_batches
+from ..units import DEG, G
 from .kernel import coefficient_vector, invert_kernel
-from ..io import LogError, _comment_lines, _suffix, atomic_path
-from ..units import G
+
+__all__ = ["CompensationError", "CompensationReport", "compensated_rate", "count_outside", "compensate_file",
+           "compensate_triad_file", "NEEDED"]
 
 
-class CompensationError(ValueError):
+class CompensationError(TfgyroError):
     """A log that cannot be compensated, or samples refused; names the file, column and fix."""
 
 
 NEEDED = ("gyro_dps", "fx_g", "fz_g", "temp_c")
+RANGE_COLUMNS = (("temperature_c", "temp_c"), ("fx_g", "fx_g"), ("fz_g", "fz_g"))
+"""(valid range, log column) pairs checked against a calibration's ranges."""
 
 
+@dataclass
+class CompensationReport:
+    """What a compensation wrote.
 
-def _batches(path: Path):
-    kind = _suffix(path)
-    if kind in (".parquet", ".pq"):
-        import pyarrow.parquet as pq
+    Attributes
+    ----------
+    rows : int
+        Rows written (= rows read).
+    outside : dict
+        {range name: samples outside the calibrated range}.
+    """
 
-        parquet = pq.ParquetFile(path, pre_buffer=False)
-        for group in range(parquet.num_row_groups):
-            yield from parquet.read_row_group(group, use_threads=False).to_batches()
-    elif kind in (".csv", ".csv.gz"):
-        import pyarrow.csv as pacsv
+    rows: int
+    outside: dict = field(default_factory=dict)
 
-        yield from pacsv.open_csv(path, read_options=pacsv.ReadOptions(skip_rows=_comment_lines(path)))
-    else:
-        raise CompensationError(f"{path}: compensate reads .parquet or .csv logs")
+    @property
+    def outside_total(self) -> int:
+        """The largest count over the ranges (a sample outside two ranges counts once)."""
+        return max(self.outside.values(), default=0)
 
 
-def rewrite_log(log, out, needed, transform) -> int:
-    """Stream ``log`` to ``out`` (atomically) with the columns ``transform(col, names, first_row)`` adds.
+def _finite_columns(columns: dict, names, where, first_row: int = 0) -> dict:
+    out = {}
+    for name in names:
+        if name not in columns:
+            raise CompensationError(f"missing column '{name}' (compensation needs {', '.join(names)})", file=where,
+                                    column=name)
+        values = np.asarray(columns[name], dtype=float)
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise CompensationError(f"column '{name}' row {first_row + bad[0] + 1} is not finite", file=where,
+                                    column=name, row=first_row + int(bad[0]) + 1)
+        out[name] = values
+    return out
 
-    ``col`` holds the ``needed`` columns of one batch as float arrays, checked finite; the function
-    returns {new column: array}. Returns the row count; rows in = rows out, in order, is checked.
+
+def compensated_rate(cal, columns: dict, where=None, first_row: int = 0) -> np.ndarray:
+    """Return the true rate of log columns under a calibration.
+
+    Parameters
+    ----------
+    cal : tfgyro.calib.calibration.Calibration
+        The calibration.
+    columns : dict
+        ``gyro_dps`` (deg/s), ``temp_c`` (°C), ``fx_g``, ``fz_g`` (g): (n,) arrays; ``time_s`` (s)
+        where the calibration has bias_temp_rate.
+    where : str, optional
+        The log, for messages.
+    first_row : int
+        Rows before these (a batch of a streamed file), for messages.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) compensated rate, deg/s.
+
+    Raises
+    ------
+    CompensationError
+        A missing column, a non-finite sample (by row), or no time column where dT/dt is needed.
+    """
+    si = cal.coefficients_si
+    col = _finite_columns(columns, NEEDED, where, first_row)
+    n = col["gyro_dps"].size
+    dtdt = np.zeros(n)
+    if si.get("bias_temp_rate", 0.0):
+        if "time_s" not in columns:
+            raise CompensationError("the calibration has bias_temp_rate, which needs dT/dt: add the time_s column "
+                                    "or recalibrate without that term", file=where, column="time_s", term="bias_temp_rate")
+        if n > 1:
+            time = _finite_columns(columns, ("time_s",), where, first_row)["time_s"]
+            dtdt = np.gradient(col["temp_c"], time)
+    rate = np.empty(n)
+    invert_kernel(coefficient_vector(si), col["gyro_dps"] * DEG, col["temp_c"] - cal.reference_temperature_c,
+                  col["fx_g"] * G, col["fz_g"] * G, dtdt, rate)
+    return rate / DEG
+
+
+def count_outside(cal, columns: dict) -> dict:
+    """Count the samples outside each of the calibration's valid ranges.
+
+    Parameters
+    ----------
+    cal : tfgyro.calib.calibration.Calibration
+        The calibration.
+    columns : dict
+        ``temp_c``, ``fx_g``, ``fz_g``: (n,) arrays.
+
+    Returns
+    -------
+    dict
+        {range name: count}, for the ranges the calibration has.
+    """
+    counts = {}
+    for key, column in RANGE_COLUMNS:
+        if key in cal.valid_ranges and column in columns:
+            low, high = cal.valid_ranges[key]
+            values = np.asarray(columns[column], dtype=float)
+            counts[key] = int(np.count_nonzero((values < low - 1e-9) | (values > high + 1e-9)))
+    return counts
+
+
+def rewrite_log(log, out, transform) -> int:
+    """Stream ``log`` to ``out`` (atomically) with the columns ``transform(columns, first_row)`` adds.
+
+    Parameters
+    ----------
+    log, out : str or pathlib.Path
+        Input log (CSV or Parquet) and output (.parquet or .csv).
+    transform : callable
+        ``transform(columns: dict of arrays, first_row: int) -> {new column: array}`` per batch.
+
+    Returns
+    -------
+    int
+        Rows written; rows in = rows out, in order, is checked.
     """
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
 
     log, out = Path(log), Path(out)
     if not log.exists():
-        raise CompensationError(f"{log}: no such file")
-    out_kind = _suffix(out)
-    if out_kind not in (".parquet", ".pq", ".csv"):
-        raise CompensationError(f"{out}: write .parquet or .csv")
+        raise CompensationError("no such file", file=log)
+    if out.suffix.lower() not in (".parquet", ".pq", ".csv"):
+        raise CompensationError("write .parquet or .csv", file=out)
     rows_in = rows_out = 0
     writer = None
     with atomic_path(out) as tmp:
         try:
-            for batch in _batches(log):
+            for batch in iter_batches(log):
                 names = batch.schema.names
-                missing = [c for c in needed if c not in names]
-                if missing:
-                    raise CompensationError(f"{log}: missing column '{missing[0]}' (compensation needs "
-                                            f"{', '.join(needed)})")
-                col = {c: batch.column(names.index(c)).to_numpy(zero_copy_only=False).astype(float) for c in needed}
-                for c, values in col.items():
-                    bad = np.flatnonzero(~np.isfinite(values))
-                    if bad.size:
-                        raise CompensationError(f"{log}: column '{c}' row {rows_in + bad[0] + 1} is not finite")
+                columns = {name: batch.column(i).to_numpy(zero_copy_only=False) for i, name in enumerate(names)}
                 table = pa.Table.from_batches([batch])
-                for name, values in transform(col, batch, rows_in).items():
+                for name, values in transform(columns, rows_in).items():
                     table = table.append_column(name, pa.array(values))
                 if writer is None:
-                    writer = (pq.ParquetWriter(tmp, table.schema) if out_kind in (".parquet", ".pq")
+                    writer = (pq.ParquetWriter(tmp, table.schema) if out.suffix.lower() in (".parquet", ".pq")
                               else pacsv.CSVWriter(tmp, table.schema))
                 writer.write_table(table)
                 rows_in += batch.num_rows
                 rows_out += table.num_rows
         except (pa.ArrowInvalid, OSError) as exc:
-            raise LogError(f"{log}: cannot read it ({str(exc).splitlines()[0]})") from None
+            raise LogError(f"cannot read it ({str(exc).splitlines()[0]})", file=log) from None
         finally:
             if writer is not None:
                 writer.close()
         if rows_in == 0:
-            raise CompensationError(f"{log}: the log has no rows")
+            raise CompensationError("the log has no rows", file=log)
         if rows_in != rows_out:
-            raise CompensationError(f"{log}: {rows_in} rows read but {rows_out} written; nothing was kept")
+            raise CompensationError(f"{rows_in} rows read but {rows_out} written; nothing was kept", file=log)
     return rows_out
 
 
-def compensate_log(log, cal: dict, out, refuse_out_of_range: bool = False) -> dict:
-    """Write ``out`` = ``log`` plus ``gyro_comp_dps``; return {rows, outside, detail}."""
-    needs_rate = bool(cal["coefficients_si"].get("bias_temp_rate", 0.0))
-    vector = coefficient_vector(cal["coefficients_si"])
-    t_ref = cal["reference_temperature_c"]
-    ranges = cal.get("valid_ranges", {})
-    counts = {"temperature_c": 0, "fx_g": 0, "fz_g": 0}
+def compensate_file(log, cal, out, refuse_out_of_range: bool = False) -> CompensationReport:
+    """Write ``out`` = ``log`` plus ``gyro_comp_dps``, streaming (bounded memory).
 
-    def transform(col, batch, first_row):
-        for key, column in (("temperature_c", "temp_c"), ("fx_g", "fx_g"), ("fz_g", "fz_g")):
-            if key in ranges:
-                low, high = ranges[key]
-                outside = int(np.count_nonzero((col[column] < low - 1e-9) | (col[column] > high + 1e-9)))
-                if outside and refuse_out_of_range:
-                    raise CompensationError(f"{log}: {outside} samples with {column} outside the calibrated "
-                                            f"range [{low:g}, {high:g}] (near row {first_row + 1}); "
-                                            "calibrate over that range or drop --refuse-out-of-range")
-                counts[key] += outside
-        dT = col["temp_c"] - t_ref
-        dtdt = np.zeros(batch.num_rows)
-        if needs_rate:  # dT/dt from the log's own time and temperature (per batch)
-            names = batch.schema.names
-            if "time_s" not in names:
-                raise CompensationError(f"{log}: the calibration has bias_temp_rate, which needs dT/dt: "
-                                        "add the time_s column or recalibrate without that term (--terms)")
-            if batch.num_rows > 1:
-                time = batch.column(names.index("time_s")).to_numpy(zero_copy_only=False).astype(float)
-                dtdt = np.gradient(col["temp_c"], time)
-        rate = np.empty(batch.num_rows)
-        invert_kernel(vector, np.radians(col["gyro_dps"]), dT, col["fx_g"] * G, col["fz_g"] * G, dtdt, rate)
-        return {"gyro_comp_dps": np.degrees(rate)}
+    Parameters
+    ----------
+    log : str or pathlib.Path
+        A CSV or Parquet log with ``gyro_dps``, ``temp_c``, ``fx_g``, ``fz_g`` (and ``time_s``).
+    cal : tfgyro.calib.calibration.Calibration
+        The calibration.
+    out : str or pathlib.Path
+        The compensated log (.parquet or .csv), written atomically.
+    refuse_out_of_range : bool
+        Refuse samples outside the calibrated ranges instead of counting them.
 
-    rows = rewrite_log(log, out, NEEDED, transform)
-    detail = ", ".join(f"{k}: {v}" for k, v in counts.items() if v)
-    return {"rows": rows, "outside": max(counts.values()) if detail else 0, "detail": detail}
+    Returns
+    -------
+    CompensationReport
+        Rows written and samples outside the ranges.
+
+    Raises
+    ------
+    CompensationError
+        Missing columns, non-finite samples, or (with ``refuse_out_of_range``) samples outside.
+    """
+    totals = {key: 0 for key, _ in RANGE_COLUMNS if key in cal.valid_ranges}
+
+    def transform(columns, first_row):
+        for key, count in count_outside(cal, columns).items():
+            if count and refuse_out_of_range:
+                low, high = cal.valid_ranges[key]
+                raise CompensationError(f"{count} samples with {key} outside the calibrated range [{low:g}, {high:g}] "
+                                        f"(near row {first_row + 1}); calibrate over that range", file=log,
+                                        row=first_row + 1)
+            totals[key] += count
+        return {"gyro_comp_dps": compensated_rate(cal, columns, log, first_row)}
+
+    rows = rewrite_log(log, out, transform)
+    return CompensationReport(rows, {k: v for k, v in totals.items() if v})
 
 
-def compensate_triad_log(log, cal, out, acc_columns=None, gyro_columns=None) -> dict:
+def compensate_triad_file(log, cal, out, acc_columns=None, gyro_columns=None) -> CompensationReport:
     """Write ``out`` = ``log`` plus the calibrated rate and specific force of a triad (`triad.model`).
 
-    Adds ``gyro_comp_x_dps`` … (deg/s) and ``acc_comp_x_g`` … (g), from the raw columns the calibration
-    was fitted with (or those given).
+    Parameters
+    ----------
+    log, out : str or pathlib.Path
+        Input log (CSV or Parquet) and output.
+    cal : tfgyro.triad.model.TriadCalibration
+        The triad calibration.
+    acc_columns, gyro_columns : list of str, optional
+        The raw columns; by default those the calibration was fitted with.
+
+    Returns
+    -------
+    CompensationReport
+        Rows written. Adds ``gyro_comp_x_dps`` … (deg/s) and ``acc_comp_x_g`` … (g).
     """
     acc_columns = list(acc_columns or cal.columns["acc"])
     gyro_columns = list(gyro_columns or cal.columns["gyro"])
     for given, what in ((acc_columns, "accelerometer"), (gyro_columns, "gyro")):
         if len(given) != 3:
-            raise CompensationError(f"{log}: give three {what} columns, not {len(given)} ({', '.join(given)})")
+            raise CompensationError(f"give three {what} columns, not {len(given)} ({', '.join(given)})", file=log)
 
-    def transform(col, batch, first_row):
+    def transform(columns, first_row):
+        col = _finite_columns(columns, acc_columns + gyro_columns, log, first_row)
         acc = np.column_stack([col[c] for c in acc_columns])
-        rate = np.degrees(cal.rate(np.column_stack([col[c] for c in gyro_columns]), acc))
+        rate = cal.rate(np.column_stack([col[c] for c in gyro_columns]), acc) / DEG
         force = cal.specific_force(acc) / G
         added = {f"gyro_comp_{a}_dps": rate[:, k] for k, a in enumerate("xyz")}
         added.update({f"acc_comp_{a}_g": force[:, k] for k, a in enumerate("xyz")})
         return added
 
-    return {"rows": rewrite_log(log, out, acc_columns + gyro_columns, transform), "outside": 0, "detail": ""}
+    return CompensationReport(rewrite_log(log, out, transform))

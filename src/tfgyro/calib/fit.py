@@ -17,6 +17,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errormodel import TERMS
+from ..errors import TfgyroError
+from ..units import DEG, G
+
+
+class FitError(TfgyroError):
+    """Terms that do not exist, or data that identify no term."""
+
 
 EXCITED_BY = {
     "bias": "any log",
@@ -35,10 +42,9 @@ EXCITED_BY = {
 }
 """The test that excites each term: what the identifiability verdict recommends."""
 
-_DPS, _G = math.radians(1.0), 9.80665
-SCALES = {"bias": 1.0, "bias_temp": 1.0, "bias_temp2": 1.0, "bias_temp_rate": 1.0 / 60.0, "bias_fx": _G,
-          "bias_fz": _G, "bias_fxfz": _G**2, "sf_error": _DPS, "sf_temp": _DPS, "sf_temp2": _DPS,
-          "sf_fz": _DPS * _G, "sf_rate2": (10 * _DPS) ** 3, "sf_asym": _DPS}
+SCALES = {"bias": 1.0, "bias_temp": 1.0, "bias_temp2": 1.0, "bias_temp_rate": 1.0 / 60.0, "bias_fx": G,
+          "bias_fz": G, "bias_fxfz": G**2, "sf_error": DEG, "sf_temp": DEG, "sf_temp2": DEG,
+          "sf_fz": DEG * G, "sf_rate2": (10 * DEG) ** 3, "sf_asym": DEG}
 """A physical unit of each regressor (SI): 1 K, 1 K/min, 1 g, 1 g², 1 deg/s, (10 deg/s)³ …"""
 EXCITATION = 1e-6
 """A column whose largest value stays below this fraction of its `SCALES` unit is not excited: in
@@ -143,10 +149,11 @@ def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all", w
     requested = list(TERMS) if terms in ("all", "auto") else list(terms)
     unknown = [t for t in requested if t not in TERMS]
     if unknown:
-        raise ValueError(f"unknown term '{unknown[0]}'; terms are {', '.join(TERMS)}")
+        raise FitError(f"unknown term '{unknown[0]}'; terms are {', '.join(TERMS)}", term=unknown[0],
+                       parameter="terms")
     names, refused = identifiability(columns, requested)
     if not names:
-        raise ValueError("the data identify no term of the error model")
+        raise FitError("the data identify no term of the error model")
     raw_names = list(names)
     raw_design, raw_y = np.column_stack([columns[n] for n in names]), y
     if whiten is not None:  # GLS: solve in whitened coordinates, unit weights, known covariance

@@ -1,11 +1,11 @@
 """Calibration logs: columns to SI, checks, and averaging into windows for the fit.
 
 A log has the columns of the simulator (``time_s, gyro_dps, rate_true_dps, fx_g, fy_g, fz_g,
-temp_c``) or others mapped onto them (``mapping``: canonical name → the log's column). `load_log`
-checks it: required columns, finite values, strictly increasing time without gaps; each problem is
-a `CalibrationLogError` naming the file, the column or row, and the fix. `windows` averages a log
-over fixed windows, leaving out windows in which the true inputs change and a settle time after each
-change.
+temp_c``) or others mapped onto them (``mapping``: canonical name → the log's column). `to_si`
+checks it: required columns, finite values, the time base (`timebase.check_time_base`), clipping
+(`clipping.find_clipping`) and mixed units; each problem is a `CalibrationLogError` naming the file,
+the column or row, and the fix. `windows` averages a log over fixed windows, leaving out windows in
+which the true inputs change and a settle time after each change.
 """
 
 from __future__ import annotations
@@ -15,22 +15,25 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import read_table
-from ..units import G, celsius_to_kelvin
+from ..clipping import find_clipping
+from ..errors import TfgyroError
+from ..geometry import tumble_inputs, tumble_orientations
+from ..log import Log
+from ..timebase import check_time_base
+from ..units import DEG, G, HOUR, RATE_UNITS, celsius_to_kelvin
 
 SIGMA_FLOOR = 1e-12
 """rad/s (2e-7 deg/h): the least standard error a window is given, so that the windows of a noise-free
 log, whose scatter is rounding (1e-16), still weigh alike instead of over 20 decades."""
 REQUIRED = ("time_s", "gyro_dps", "rate_true_dps", "fx_g", "fz_g", "temp_c")
-GYRO_UNITS = {"deg/s": np.pi / 180.0, "rad/s": 1.0, "deg/h": np.pi / 180.0 / 3600.0}
 
 
-class CalibrationLogError(ValueError):
+class CalibrationLogError(TfgyroError):
     """A log that cannot be calibrated from; the message names the file, column or row, and the fix."""
 
 
 @dataclass
-class Log:
+class SILog:
     """One log in SI: time (s), measured and true rate (rad/s), f_x, f_z (m/s²), temperature (K)."""
 
     name: str
@@ -43,107 +46,152 @@ class Log:
 
 
 def parse_units(text: str | None) -> tuple[float, float, str]:
-    """``gyro=deg/s|rad/s|deg/h|counts:SCALE,f=g|m/s2`` → (gyro factor to rad/s, f factor to m/s², gyro name).
+    """Read a log's units, ``gyro=deg/s|rad/s|deg/h|counts:SCALE,f=g|m/s2``.
 
-    SCALE is counts per deg/s. Defaults: deg/s and g, the simulator's columns.
+    Parameters
+    ----------
+    text : str or None
+        The units; SCALE is counts per deg/s. Defaults: deg/s and g, the simulator's columns.
+
+    Returns
+    -------
+    tuple of (float, float, str)
+        The gyro column's factor to rad/s, the specific force's factor to m/s², the gyro unit's name.
+
+    Raises
+    ------
+    CalibrationLogError
+        A text that cannot be read.
+
+    Examples
+    --------
+    >>> parse_units("gyro=counts:16.4,f=m/s2")[1:]
+    (1.0, 'counts:16.4')
     """
-    gyro, force, name = GYRO_UNITS["deg/s"], G, "deg/s"
+    gyro, force, name = RATE_UNITS["deg/s"], G, "deg/s"
     for item in (text or "").split(","):
         if not item.strip():
             continue
         key, _, value = item.partition("=")
         key, value = key.strip(), value.strip()
-        if key == "gyro" and value in GYRO_UNITS:
-            gyro, name = GYRO_UNITS[value], value
+        if key == "gyro" and value in RATE_UNITS:
+            gyro, name = RATE_UNITS[value], value
         elif key == "gyro" and value.startswith("counts:"):
             try:
                 scale = float(value[7:])
             except ValueError:
                 scale = 0.0
             if not scale > 0:
-                raise CalibrationLogError(f"--units: '{value}' needs a positive counts per deg/s, e.g. counts:16.4")
-            gyro, name = GYRO_UNITS["deg/s"] / scale, value
+                raise CalibrationLogError(f"units: '{value}' needs a positive counts per deg/s, e.g. counts:16.4",
+                                          parameter="units")
+            gyro, name = RATE_UNITS["deg/s"] / scale, value
         elif key == "f" and value in ("g", "m/s2", "m/s^2"):
             force = G if value == "g" else 1.0
         else:
-            raise CalibrationLogError(f"--units: cannot read '{item}'; use gyro=deg/s|rad/s|deg/h|counts:SCALE,f=g|m/s2")
+            raise CalibrationLogError(f"units: cannot read '{item}'; use gyro=deg/s|rad/s|deg/h|rad/h|counts:SCALE,"
+                                      "f=g|m/s2", parameter="units")
     return gyro, force, name
 
 
 def tumble_truth(columns: dict, position_column: str, axis: str, latitude_deg: float, heading_deg: float) -> dict:
-    """True rate (deg/s) and specific force (g) of a tumble log from its position angles (deg).
+    """Return the true rate and specific force of a tumble log from its position angles.
 
-    The geometry of `sim.labtests.tumble`: Z up and Y at ``heading`` at 0°, rotated about the gyro's
-    own ``axis`` by the position angle; Earth rate and +1 g up expressed in the gyro frame.
+    The geometry of `geometry.tumble_orientations`: Z up and Y at ``heading`` at 0°, rotated about the
+    gyro's own ``axis`` by the position angle; Earth rate and +1 g up expressed in the gyro frame.
+
+    Parameters
+    ----------
+    columns : dict
+        The log's columns.
+    position_column : str
+        The column of position angles, deg.
+    axis : {"x", "y", "z"}
+        The gyro axis the tumble turns about.
+    latitude_deg, heading_deg : float
+        Latitude and the heading of Y at 0°, deg.
+
+    Returns
+    -------
+    dict
+        ``rate_true_dps`` (deg/s), ``fx_g``, ``fz_g`` (g): (n,) arrays.
     """
-    from ..sim.labtests import earth_rate_enu, tumble_orientations
-
     angles = np.asarray(columns[position_column], dtype=float)
     unique = np.unique(angles)
     rotations = dict(zip(unique, tumble_orientations(len(unique), axis, heading_deg, angles_deg=unique)))
     rate, fx, fz = (np.empty(angles.size) for _ in range(3))
-    earth = earth_rate_enu(latitude_deg)
     for angle, rot in rotations.items():
         sel = angles == angle
-        rate[sel] = (rot.T @ earth)[1]
-        force = rot.T @ np.array([0.0, 0.0, 1.0])
+        rate[sel], force = tumble_inputs(rot, latitude_deg)
         fx[sel], fz[sel] = force[0], force[2]
     return {"rate_true_dps": rate, "fx_g": fx, "fz_g": fz}
 
 
-def load_log(path: str | Path, mapping: dict | None = None, units: str | None = None, tumble: dict | None = None) -> Log:
-    """Read and check a calibration log (see the module docstring).
+def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumble: dict | None = None) -> SILog:
+    """Check a calibration log and return it in SI (see the module docstring).
 
-    tumble : {"column", "axis", "latitude_deg", "heading_deg"} to compute the true rate and specific
-        force of a tumble log from its position column (`tumble_truth`) instead of reading them.
+    Parameters
+    ----------
+    log : Log
+        The log; its columns are `REQUIRED` or mapped onto them.
+    mapping : dict, optional
+        {canonical name: the log's column}.
+    units : str, optional
+        The log's units (`parse_units`); by default deg/s and g.
+    tumble : dict, optional
+        {"column", "axis", "latitude_deg", "heading_deg"} to compute the true rate and specific force
+        of a tumble log from its position column (`tumble_truth`) instead of reading them.
+
+    Returns
+    -------
+    SILog
+        Time (s), output and true rate (rad/s), f_x, f_z (m/s²), temperature (K): (n,) arrays each.
+
+    Raises
+    ------
+    CalibrationLogError
+        A missing, non-numeric or non-finite column, too few rows, clipping, mixed units.
+    tfgyro.timebase.TimeBaseError
+        A time column that repeats, goes back or has gaps.
     """
-    path = Path(path)
-    table = read_table(path)
+    path = log.where
+    table = log.columns
     if tumble:
         if tumble["column"] not in table:
-            raise CalibrationLogError(f"{path}: no position column '{tumble['column']}'; the log has {', '.join(table)}")
+            raise CalibrationLogError(f"no position column '{tumble['column']}'; the log has {', '.join(table)}",
+                                      file=path, column=tumble["column"])
         table = dict(table, **tumble_truth(table, tumble["column"], tumble["axis"], tumble["latitude_deg"],
                                             tumble["heading_deg"]))
     k, force_unit, gyro_unit = parse_units(units)
     mapping = dict(mapping or {})
     rows = len(next(iter(table.values()))) if table else 0
     if rows < 2:
-        raise CalibrationLogError(f"{path}: the log has {rows} rows; a calibration needs data")
+        raise CalibrationLogError(f"the log has {rows} rows; a calibration needs data", file=path)
     columns = {}
     for name in REQUIRED:
         source = mapping.get(name, name)
         if source not in table:
-            raise CalibrationLogError(f"{path}: missing column '{source}' ({name}); the log has "
-                                      f"{', '.join(table)}; map it with --map {name}=COLUMN")
+            raise CalibrationLogError(f"missing column '{source}' ({name}); the log has {', '.join(table)}; map "
+                                      f"{name} onto one of them", file=path, column=source, parameter="mapping",
+                                      suggestion=f"{name}=COLUMN")
         values = np.asarray(table[source])
         if not np.issubdtype(values.dtype, np.number):
-            raise CalibrationLogError(f"{path}: column '{source}' is not numeric")
+            raise CalibrationLogError(f"column '{source}' is not numeric", file=path, column=source)
         values = values.astype(float)
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
-            raise CalibrationLogError(f"{path}: column '{source}' row {bad[0] + 1} is {values[bad[0]]}; "
-                                      f"{bad.size} rows are NaN or infinite; remove or fill them")
+            raise CalibrationLogError(f"column '{source}' row {bad[0] + 1} is {values[bad[0]]}; {bad.size} rows are "
+                                      "NaN or infinite; remove or fill them", file=path, column=source,
+                                      row=int(bad[0]) + 1)
         columns[name] = values
-    n = columns["time_s"].size
-    if n < 2:
-        raise CalibrationLogError(f"{path}: the log has {n} rows; a calibration needs data")
-    step = np.diff(columns["time_s"])
-    if np.any(step <= 0):
-        row = int(np.flatnonzero(step <= 0)[0]) + 2
-        what = "repeats" if step[row - 2] == 0 else "goes back"
-        raise CalibrationLogError(f"{path}: time {what} at row {row} (t = {columns['time_s'][row - 1]:g} s); "
-                                  "rows must be in time order, each once")
-    nominal = float(np.median(step))
-    gaps = np.flatnonzero(step > 1.5 * nominal)
-    if gaps.size:
-        row = int(gaps[0]) + 2
-        raise CalibrationLogError(f"{path}: a gap of {step[gaps[0]]:g} s before row {row} (the sample interval is "
-                                  f"{nominal:g} s); {gaps.size} gaps; split the log at gaps")
-    _check_saturation(path, columns["gyro_dps"])
+    check_time_base(columns["time_s"], path, mapping.get("time_s", "time_s"))
+    clip = find_clipping(columns["gyro_dps"])
+    if clip is not None:
+        raise CalibrationLogError(f"column 'gyro_dps' is clipped at {clip.value:g} from row {clip.first + 1} "
+                                  f"({clip.length} samples): the gyro's range was exceeded; remove those segments or "
+                                  "lower the test's rate", file=path, column="gyro_dps", row=clip.first + 1)
     _check_units(path, columns["gyro_dps"], columns["rate_true_dps"], gyro_unit, k)
-    truth = GYRO_UNITS["deg/s"]
-    return Log(path.name, columns["time_s"], columns["gyro_dps"] * k, columns["rate_true_dps"] * truth,
-               columns["fx_g"] * force_unit, columns["fz_g"] * force_unit, celsius_to_kelvin(columns["temp_c"]))
+    return SILog(path, columns["time_s"], columns["gyro_dps"] * k, columns["rate_true_dps"] * DEG,
+                 columns["fx_g"] * force_unit, columns["fz_g"] * force_unit, celsius_to_kelvin(columns["temp_c"]))
 
 
 @dataclass
@@ -162,9 +210,24 @@ class Windows:
     duration: float
 
 
-def windows(log: Log, seconds: float = 1.0, settle: float = 1.0) -> Windows:
-    """Average ``log`` over windows of ``seconds``, leaving out windows where the true rate or
-    specific force change, and those within ``settle`` s after a change (the sense mode rings)."""
+def windows(log: SILog, seconds: float = 1.0, settle: float = 1.0) -> Windows:
+    """Average a log over windows, leaving out those in which the inputs change or just changed.
+
+    Parameters
+    ----------
+    log : SILog
+        The log in SI.
+    seconds : float
+        Window length, s.
+    settle : float
+        Windows starting within this many seconds of a change of true rate or specific force are
+        left out (the sense mode rings).
+
+    Returns
+    -------
+    Windows
+        The steady windows' means (SI), standard errors and times.
+    """
     dt = float(np.median(np.diff(log.time)))
     per = max(2, int(round(seconds / dt)))
     count = log.time.size // per
@@ -190,40 +253,23 @@ def windows(log: Log, seconds: float = 1.0, settle: float = 1.0) -> Windows:
                    view(log.time).mean(axis=1)[keep] - log.time[0], float(log.time[-1] - log.time[0]))
 
 
-SATURATION_RUN = 10
-"""This many consecutive samples at the log's extreme gyro value mark it as clipped (saturated)."""
+def _check_units(path: str, gyro: np.ndarray, truth: np.ndarray, gyro_unit: str, factor: float) -> None:
+    """Check that measured and true rate agree to a scale near 1 in the declared units.
 
-
-def _check_saturation(path: Path, gyro: np.ndarray) -> None:
-    """A gyro stuck at its extreme value for SATURATION_RUN samples or more, while it is noisy
-    elsewhere, has clipped. (A noise-free log is flat everywhere: no clipping can be told.)"""
-    chunks = gyro[: (gyro.size // SATURATION_RUN) * SATURATION_RUN].reshape(-1, SATURATION_RUN)
-    if chunks.size == 0 or np.median(np.ptp(chunks, axis=1)) == 0:
-        return
-    for extreme in (gyro.max(), gyro.min()):
-        at = gyro == extreme
-        if at.sum() < SATURATION_RUN or np.ptp(gyro) == 0:
-            continue
-        edges = np.flatnonzero(np.diff(np.concatenate([[0], at.astype(np.int8), [0]])))
-        runs = edges[1::2] - edges[::2]
-        if runs.max() >= SATURATION_RUN:
-            first = int(edges[::2][np.argmax(runs)]) + 1
-            raise CalibrationLogError(f"{path}: column 'gyro_dps' is clipped at {extreme:g} from row {first} "
-                                      f"({int(runs.max())} samples): the gyro's range was exceeded; remove those "
-                                      "segments or lower the test's rate")
-
-
-def _check_units(path: Path, gyro: np.ndarray, truth: np.ndarray, gyro_unit: str, factor: float) -> None:
-    """Measured and true rate in the declared units must agree to a scale near 1; a ratio near 57.3
-    or 3600 means a column is in other units than declared."""
+    With the gyro read as rad/s (``gyro·factor``) and the truth as deg/s, a ratio near π/180 means the
+    gyro holds rad/s, 3600 that it holds deg/h; 180/π that the truth holds rad/s, 1/3600 deg/h.
+    """
     moving = np.abs(truth) > 1e-3 * max(np.abs(truth).max(), 1e-300)
     if moving.sum() < 3:
         return
-    ratio = float(np.median(gyro[moving] * factor / np.radians(truth[moving])))
-    for expected, hint in ((np.pi / 180, "the gyro column looks like rad/s: give --units gyro=rad/s"),
-                         (1 / 3600.0, "the gyro column looks like deg/h: give --units gyro=deg/h"),
-                         (180 / np.pi, "the truth column looks like rad/s: convert it to deg/s"),
-                         (3600.0, "the truth column looks like deg/h: convert it to deg/s")):
+    ratio = float(np.median(gyro[moving] * factor / (truth[moving] * DEG)))
+    for expected, column, unit in ((DEG, "gyro", "rad/s"), (HOUR, "gyro", "deg/h"),
+                                   (1 / DEG, "truth", "rad/s"), (1 / HOUR, "truth", "deg/h")):
         if abs(ratio / expected - 1) < 0.05:
-            raise CalibrationLogError(f"{path}: 'gyro_dps' ({gyro_unit}) is {ratio:.4g} times 'rate_true_dps' "
-                                      f"(deg/s): the columns are in different units; {hint}")
+            if column == "gyro":
+                raise CalibrationLogError(f"'gyro_dps' ({gyro_unit}) is {ratio:.4g} times 'rate_true_dps' (deg/s): "
+                                          f"the gyro column looks like {unit}: declare its units as gyro={unit}",
+                                          file=path, column="gyro_dps", parameter="units", suggestion=f"gyro={unit}")
+            raise CalibrationLogError(f"'gyro_dps' ({gyro_unit}) is {ratio:.4g} times 'rate_true_dps' (deg/s): the "
+                                      f"truth column looks like {unit}: convert it to deg/s", file=path,
+                                      column="rate_true_dps")

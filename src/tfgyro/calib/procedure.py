@@ -1,8 +1,11 @@
-"""Calibration from logs: windows of every log, one joint weighted fit, the calibration document.
+"""Calibration from logs: windows of every log, one joint weighted fit, the `Calibration`.
 
-`calibrate(paths, …)` reads each log (`logs.load_log`), averages it into windows, stacks all windows
-and fits the error model (`fit.fit_error_model`) weighted by each window's standard error. ΔT is
-counted from ``reference_temperature_c`` (by default the one in the logs' metadata, else 25 °C).
+`calibrate(logs, …)` takes `Log` objects (or files and folders, read at the edge), checks each in SI
+(`logs.to_si`), averages it into windows, stacks all windows and fits the error model
+(`fit.fit_error_model`) by generalised least squares with the noise covariance, or weighted by each
+window's standard error. ΔT is counted from ``reference_temperature_c`` (by default the one in the
+logs' metadata, else 25 °C). A folder contributes its logs except those whose metadata mark them as
+held out for validation (``role = "heldout"``).
 """
 
 from __future__ import annotations
@@ -12,45 +15,69 @@ from pathlib import Path
 import numpy as np
 
 from ..errormodel import regressors
-from ..io import read_metadata
-from ..units import kelvin_to_celsius
+from ..log import Log, read_log
+from ..units import G, celsius_to_kelvin, from_si, kelvin_to_celsius
 from .calfile import calibration_document
-from .fit import Fit, fit_error_model
-from .logs import load_log, windows
+from .calibration import Calibration
+from .fit import fit_error_model
+from .logs import CalibrationLogError, to_si, windows
 from .noise_model import whitener, window_covariance
 
+__all__ = ["calibrate", "resolve_logs"]
 
-def log_files(inputs) -> list[Path]:
-    """Every log named, folders expanded to their .parquet/.csv files (sorted)."""
+LOG_SUFFIXES = (".parquet", ".csv")
+
+
+def resolve_logs(inputs) -> list[Log]:
+    """Return the logs named: `Log` objects as they are, files read, folders expanded.
+
+    Parameters
+    ----------
+    inputs : iterable
+        `Log` objects, log files, or folders (their .parquet and .csv files, sorted, without the
+        held-out ones).
+
+    Returns
+    -------
+    list of Log
+        The logs, in the order given.
+
+    Raises
+    ------
+    CalibrationLogError
+        A name that is neither a file nor a folder.
+    """
     out = []
     for item in inputs:
-        p = Path(item)
-        if p.is_dir():
-            out.extend(sorted(q for q in p.iterdir() if q.suffix in (".parquet", ".csv") and not q.name.startswith(".")))
+        if isinstance(item, Log):
+            out.append(item)
+            continue
+        path = Path(item)
+        if path.is_dir():
+            for q in sorted(path.iterdir()):
+                if q.suffix in LOG_SUFFIXES and not q.name.startswith("."):
+                    log = read_log(q)
+                    if log.metadata.get("role") != "heldout":
+                        out.append(log)
+        elif path.is_file():
+            out.append(read_log(path))
         else:
-            out.append(p)
+            raise CalibrationLogError("no such log file or folder", file=path)
     return out
 
 
-def reference_temperature(paths) -> float:
-    for p in paths:
-        try:
-            params = read_metadata(p).get("device_parameters_si", {})
-        except (OSError, ValueError):
-            continue
+def _reference_temperature(logs) -> float:
+    for log in logs:
+        params = log.metadata.get("device_parameters_si", {})
         if "reference_temperature" in params:
-            return kelvin_to_celsius(params["reference_temperature"])
+            return float(kelvin_to_celsius(params["reference_temperature"]))
     return 25.0
 
 
-def _noise_from_metadata(paths):
+def _noise_from_metadata(logs):
     """(N, B, K) in SI from the logs' metadata (the simulated device), or None."""
-    for p in paths:
-        try:
-            meta = read_metadata(p)
-        except (OSError, ValueError):
-            continue
-        params, noise = meta.get("device_parameters_si", {}), meta.get("noise", {})
+    for log in logs:
+        params, noise = log.metadata.get("device_parameters_si", {}), log.metadata.get("noise", {})
         if not ({"angle_random_walk", "bias_instability", "rate_random_walk"} <= set(params) and any(noise.values())):
             continue
         white = noise.get("brownian") or noise.get("electronic")  # the components the log was made with
@@ -76,28 +103,65 @@ def _block_whitener(parts, window_seconds, n_arw, b_instability, k_rrw):
     return apply
 
 
-def calibrate(inputs, terms="all", mapping=None, units=None, reference_temperature_c=None,
+def calibrate(logs, terms="all", mapping=None, units=None, reference_temperature_c=None,
               window_seconds: float = 1.0, device: str | None = None, noise_figures=None,
-              tumble: dict | None = None) -> tuple[Fit, dict]:
-    """Fit the error model to the logs ``inputs``; return the fit and the calibration document.
+              tumble: dict | None = None) -> Calibration:
+    """Identify the error model from lab logs, with uncertainties and an identifiability verdict.
 
-    units : "gyro=…,f=…" (`logs.parse_units`); tumble: compute truth from a position column (`logs.load_log`).
-    noise_figures : (N, B, K) in SI for the generalised least-squares fit (`noise_model`); by default
-        those in the logs' metadata (simulated logs carry their device's); without any, weighted least
-        squares with white noise between windows, whose sigmas are then lower bounds.
+    Parameters
+    ----------
+    logs : iterable of Log, str or pathlib.Path
+        The logs (`resolve_logs`): rate tables, tumbles, thermal tests, centrifuge runs.
+    terms : {"all", "auto"} or list of str
+        Every term the data identify, BIC selection, or the terms named (keys of `TERMS`).
+    mapping : dict, optional
+        {canonical column: the logs' column} (`logs.to_si`).
+    units : str, optional
+        The logs' units, ``gyro=…,f=…`` (`logs.parse_units`); deg/s and g by default.
+    reference_temperature_c : float, optional
+        °C that ΔT is counted from; by default from the logs' metadata, else 25 °C.
+    window_seconds : float
+        Averaging window, s.
+    device : str, optional
+        The device's name; by default from the logs' metadata.
+    noise_figures : tuple of float, optional
+        (N, B, K) in SI (rad/√s, rad/s, rad/s/√s) for the generalised least-squares fit (`noise_model`);
+        by default those in the logs' metadata (simulated logs carry their device's); without any,
+        weighted least squares with white noise between windows, whose sigmas are then lower bounds.
+    tumble : dict, optional
+        {"column", "axis", "latitude_deg", "heading_deg"}: truth of a tumble log from its position column.
+
+    Returns
+    -------
+    Calibration
+        The coefficients with σ and units, the verdicts, the valid ranges; ``.fit`` holds the fit.
+
+    Raises
+    ------
+    CalibrationLogError
+        No logs, no steady windows, or a log `logs.to_si` refuses.
+    tfgyro.calib.fit.FitError
+        Unknown terms, or data that identify none.
+
+    Examples
+    --------
+    >>> from tfgyro import calibrate, read_log
+    >>> cal = calibrate([read_log(p) for p in ("rt.parquet", "tumble.parquet")])  # doctest: +SKIP
+    >>> cal.coefficients["bias"].sigma  # doctest: +SKIP
+    0.41
     """
-    paths = log_files(inputs)
-    if not paths:
-        raise ValueError("no logs given (or the folders hold no .parquet/.csv logs)")
-    t_ref = reference_temperature(paths) if reference_temperature_c is None else reference_temperature_c
-    parts = [windows(load_log(p, mapping, units, tumble), window_seconds) for p in paths]
+    logs = resolve_logs(logs)
+    if not logs:
+        raise CalibrationLogError("no logs given (or the folders hold no .parquet/.csv logs)", parameter="logs")
+    t_ref = _reference_temperature(logs) if reference_temperature_c is None else reference_temperature_c
+    parts = [windows(to_si(log, mapping, units, tumble), window_seconds) for log in logs]
     cat = {k: np.concatenate([getattr(w, k) for w in parts]) for k in ("output", "rate", "fx", "fz", "temperature",
                                                                        "dtdt", "sigma")}
     if cat["output"].size == 0:
-        raise ValueError("no steady windows in the logs (every window had changing inputs)")
-    dT = cat["temperature"] - (t_ref + 273.15)
+        raise CalibrationLogError("no steady windows in the logs (every window had changing inputs)")
+    dT = cat["temperature"] - celsius_to_kelvin(t_ref)
     cols = regressors(cat["rate"], dT, cat["fx"], cat["fz"], cat["dtdt"])
-    noise = noise_figures if noise_figures is not None else _noise_from_metadata(paths)
+    noise = noise_figures if noise_figures is not None else _noise_from_metadata(logs)
     whiten = None
     if noise is not None:
         whiten = _block_whitener(parts, window_seconds, *noise)
@@ -105,19 +169,18 @@ def calibrate(inputs, terms="all", mapping=None, units=None, reference_temperatu
     ranges = {"temperature_c": [float(kelvin_to_celsius(cat["temperature"].min())),
                                 float(kelvin_to_celsius(cat["temperature"].max()))],
               "rate_dps": [float(np.degrees(cat["rate"].min())), float(np.degrees(cat["rate"].max()))],
-              "fx_g": [float(cat["fx"].min() / 9.80665), float(cat["fx"].max() / 9.80665)],
-              "fz_g": [float(cat["fz"].min() / 9.80665), float(cat["fz"].max() / 9.80665)]}
+              "fx_g": [float(cat["fx"].min() / G), float(cat["fx"].max() / G)],
+              "fz_g": [float(cat["fz"].min() / G), float(cat["fz"].max() / G)]}
     if device is None:
-        metas = [read_metadata(p) for p in paths]
-        device = next((m.get("device") for m in metas if m.get("device")), "unknown")
+        device = next((log.device for log in logs if log.device), "unknown")
     doc = calibration_document(
-        device, {n: (fit.values[n], fit.sigmas[n]) for n in fit.names}, ranges, [str(p) for p in paths], t_ref,
+        device, {n: (fit.values[n], fit.sigmas[n]) for n in fit.names}, ranges, [log.where for log in logs], t_ref,
         [u.message() for u in fit.unidentifiable],
         fit={"windows": int(cat["output"].size), "window_s": window_seconds, "selection": fit.selection,
-             "dropped": fit.dropped, "residual_rms_deg_h": float(np.degrees(fit.residual_rms) * 3600),
+             "dropped": fit.dropped, "residual_rms_deg_h": float(from_si(fit.residual_rms, "deg/h")),
              "method": "generalised least squares with the noise covariance (N, B, K)" if whiten else
                        "weighted least squares (white noise between windows: sigmas are lower bounds)",
              "p_values": fit.p_values,
              "correlation": {a: {b: float(fit.correlation[i, j]) for j, b in enumerate(fit.names)}
                              for i, a in enumerate(fit.names)}})
-    return fit, doc
+    return Calibration(doc, fit=fit, source=f"calibration of {device}")

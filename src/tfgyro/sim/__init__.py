@@ -5,8 +5,8 @@
 
 from . import labtests
 from .noise import NoiseConfig
-from .profile import Profile, ProfileError, Segment, build_profile, load_profile
-from .simulator import COLUMNS, METHODS, SimResult, SimulationError, simulate
+from .profile import Profile, ProfileError, Segment, build_profile, concatenate, load_profile
+from .simulator import COLUMNS, METHODS, SimulationError, simulate
 
-__all__ = ["simulate", "SimResult", "SimulationError", "NoiseConfig", "Profile", "ProfileError", "Segment",
-           "build_profile", "load_profile", "labtests", "COLUMNS", "METHODS"]
+__all__ = ["simulate", "SimulationError", "NoiseConfig", "Profile", "ProfileError", "Segment",
+           "build_profile", "concatenate", "load_profile", "labtests", "COLUMNS", "METHODS"]

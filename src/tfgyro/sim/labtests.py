@@ -17,58 +17,23 @@ rest the specific force is +1 g up; Earth rate is 15.041 °/h about the local no
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
+from ..errors import TfgyroError
+from ..geometry import earth_rate_enu, tumble_inputs, tumble_orientations
 from .profile import Profile, Segment, build_profile
-
-EARTH_RATE_DPH = 15.041067
-"""Earth's sidereal rotation rate, deg/h."""
-
-
-def _rotation(axis: str, angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    i = "xyz".index(axis)
-    r = np.eye(3)
-    j, k = (i + 1) % 3, (i + 2) % 3
-    r[j, j], r[j, k], r[k, j], r[k, k] = c, -s, s, c
-    return r
-
-
-def tumble_orientations(positions: int, axis: str = "y", heading_deg: float = 0.0,
-                        angles_deg=None) -> list[np.ndarray]:
-    """Body-to-ENU rotation matrices of the tumble positions."""
-    if axis not in ("x", "y", "z"):
-        raise ValueError(f"tumble axis '{axis}' must be x, y or z")
-    h = math.radians(heading_deg)
-    y_axis = np.array([math.sin(h), math.cos(h), 0.0])
-    z_axis = np.array([0.0, 0.0, 1.0])
-    start = np.column_stack([np.cross(y_axis, z_axis), y_axis, z_axis])
-    angles = (np.radians(angles_deg) if angles_deg is not None
-              else 2.0 * math.pi * np.arange(positions) / positions)
-    return [start @ _rotation(axis, float(a)) for a in angles]
-
-
-def earth_rate_enu(latitude_deg: float) -> np.ndarray:
-    """Earth rate in East-North-Up, deg/s."""
-    lat = math.radians(latitude_deg)
-    return EARTH_RATE_DPH / 3600.0 * np.array([0.0, math.cos(lat), math.sin(lat)])
 
 
 def tumble(positions: int = 8, axis: str = "y", latitude_deg: float = 45.0, heading_deg: float = 0.0,
            dwell: float = 60.0, settle: float = 1.0, temperature_c: float = 25.0, angles_deg=None) -> Profile:
     """Multi-position tumble. ``positions`` equally spaced (or ``angles_deg``); 8 about y gives 45° steps."""
     if positions < 1 and angles_deg is None:
-        raise ValueError("a tumble needs at least one position")
+        raise TfgyroError("a tumble needs at least one position", parameter="positions")
     segments = []
     for k, rot in enumerate(tumble_orientations(positions, axis, heading_deg, angles_deg)):
-        force = rot.T @ np.array([0.0, 0.0, 1.0])
-        rate = float((rot.T @ earth_rate_enu(latitude_deg))[1])
+        rate, force = tumble_inputs(rot, latitude_deg)
         name = f"position {k + 1}"
         segments.append(Segment(settle, rate, tuple(force), temperature_c, name=f"{name} settle"))
         segments.append(Segment(dwell, rate, tuple(force), temperature_c, name=name))
-    return build_profile(segments, temperature_c, source="tumble")
+    return build_profile(segments, temperature_c, source="tumble", test="tumble")
 
 
 def rate_table(rates_dps=(1.0, 10.0, 50.0, 100.0, 200.0, 300.0), dwell: float = 10.0, settle: float = 0.5,
@@ -81,25 +46,25 @@ def rate_table(rates_dps=(1.0, 10.0, 50.0, 100.0, 200.0, 300.0), dwell: float = 
             name = f"{sign * rate:+g} deg/s"
             segments.append(Segment(settle, sign * rate, name=f"{name} settle"))
             segments.append(Segment(dwell, sign * rate, name=name))
-    return build_profile(segments, temperature_c, source="rate table")
+    return build_profile(segments, temperature_c, source="rate table", test="rate_table")
 
 
 def thermal_soak(temperatures_c=(-40.0, 25.0, 85.0), dwell: float = 60.0, rate_dps: float = 0.0) -> Profile:
     """Temperature plateaus (the chamber's own ramp between them is not simulated)."""
     segments = [Segment(dwell, rate_dps, (0.0, 0.0, 1.0), t, name=f"soak {t:g} °C") for t in temperatures_c]
-    return build_profile(segments, temperatures_c[0], source="thermal soak")
+    return build_profile(segments, temperatures_c[0], source="thermal soak", test="thermal_soak")
 
 
 def thermal_ramp(start_c: float = -40.0, end_c: float = 85.0, ramp_c_per_min: float = 1.0,
                  hold: float = 60.0, rate_dps: float = 0.0) -> Profile:
     """Hold at ``start_c``, ramp linearly to ``end_c`` at ``ramp_c_per_min``, hold again."""
     if ramp_c_per_min <= 0:
-        raise ValueError("thermal ramp rate must be > 0 °C/min")
+        raise TfgyroError("thermal ramp rate must be > 0 °C/min", parameter="ramp_c_per_min")
     duration = abs(end_c - start_c) / ramp_c_per_min * 60.0
     segments = [Segment(hold, rate_dps, (0.0, 0.0, 1.0), start_c, name="hold start"),
                 Segment(duration, rate_dps, (0.0, 0.0, 1.0), end_c, ramp=True, name="ramp"),
                 Segment(hold, rate_dps, (0.0, 0.0, 1.0), end_c, name="hold end")]
-    return build_profile(segments, start_c, source="thermal ramp")
+    return build_profile(segments, start_c, source="thermal ramp", test="thermal_ramp")
 
 
 def centrifuge(levels_g=(2.0, 4.0, 6.0), axis: str = "x", dwell: float = 30.0, settle: float = 1.0,
@@ -110,7 +75,7 @@ def centrifuge(levels_g=(2.0, 4.0, 6.0), axis: str = "x", dwell: float = 30.0, s
     f_x·f_z ≠ 0. The arm turns about the vertical (gyro Z), so the input axis Y sees no arm rate.
     """
     if axis not in ("x", "z"):
-        raise ValueError("centrifuge axis must be x or z")
+        raise TfgyroError("centrifuge axis must be x or z", parameter="axis")
     segments = [Segment(dwell, 0.0, (0.0, 0.0, 1.0), temperature_c, name="rest")]
     for level in levels_g:
         for sign in (1.0, -1.0):
@@ -118,11 +83,11 @@ def centrifuge(levels_g=(2.0, 4.0, 6.0), axis: str = "x", dwell: float = 30.0, s
             name = f"{sign * level:+g} g along {axis}"
             segments.append(Segment(settle, 0.0, force, name=f"{name} settle"))
             segments.append(Segment(dwell, 0.0, force, name=name))
-    return build_profile(segments, temperature_c, source="centrifuge")
+    return build_profile(segments, temperature_c, source="centrifuge", test="centrifuge")
 
 
 def static(duration: float = 3600.0, temperature_c: float = 25.0, latitude_deg: float | None = None) -> Profile:
     """At rest, Z up, input axis north (Earth rate included when a latitude is given)."""
     rate = 0.0 if latitude_deg is None else float(earth_rate_enu(latitude_deg)[1])
     return build_profile([Segment(duration, rate, (0.0, 0.0, 1.0), temperature_c, name="static")],
-                         temperature_c, source="static")
+                         temperature_c, source="static", test="static")

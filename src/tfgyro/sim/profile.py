@@ -26,12 +26,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..units import G, celsius_to_kelvin
+from ..errors import TfgyroError
+from ..units import G, celsius_to_kelvin, kelvin_to_celsius
 
 KEYS = ("duration", "rate", "specific_force", "temperature", "ramp", "name")
 
 
-class ProfileError(ValueError):
+class ProfileError(TfgyroError):
     """A profile that cannot be used; the message names the file, the segment and the key."""
 
 
@@ -62,6 +63,7 @@ class Profile:
     start_temperature: float
     names: list = field(default_factory=list)
     source: str = ""
+    test: str = ""
 
     @cached_property
     def _previous(self):
@@ -129,7 +131,7 @@ class Profile:
         for i in range(len(self.starts)):
             seg = {"duration": float(self.durations[i]), "rate": math.degrees(self.rate[i]),
                    "specific_force": [float(v) / G for v in self.force[i]],
-                   "temperature": float(self.temperature[i]) - 273.15}
+                   "temperature": float(kelvin_to_celsius(self.temperature[i]))}
             if self.ramp[i]:
                 seg["ramp"] = True
             if self.names[i]:
@@ -181,7 +183,8 @@ def segment_from_dict(raw: dict, index: int, where: str) -> Segment:
                    ramp=ramp, name=str(name))
 
 
-def build_profile(segments: list[Segment], reference_temperature_c: float = 25.0, source: str = "profile") -> Profile:
+def build_profile(segments: list[Segment], reference_temperature_c: float = 25.0, source: str = "profile",
+                  test: str = "") -> Profile:
     """Resolve segments (field units) to a `Profile` in SI, carrying omitted values forward."""
     if not segments:
         raise ProfileError(f"{source}: the profile has no segments")
@@ -202,7 +205,7 @@ def build_profile(segments: list[Segment], reference_temperature_c: float = 25.0
         ramp=np.array([r[4] for r in rows], dtype=bool),
         start_rate=0.0, start_force=np.array([0.0, 0.0, G]),
         start_temperature=celsius_to_kelvin(reference_temperature_c),
-        names=[r[5] for r in rows], source=source)
+        names=[r[5] for r in rows], source=source, test=test)
 
 
 def load_profile(path: str | Path, reference_temperature_c: float = 25.0) -> Profile:
@@ -244,12 +247,15 @@ def check_temperatures(profile: Profile, low_k: float, high_k: float, device_nam
     for i, t in enumerate(profile.temperature):
         if not low_k - slack <= t <= high_k + slack:
             raise ProfileError(
-                f"{_label(profile.source, i, profile.names[i])}: 'temperature' = {t - 273.15:g} °C is outside "
-                f"device '{device_name}''s operating range [{low_k - 273.15:g}, {high_k - 273.15:g}] °C")
+                f"{_label(profile.source, i, profile.names[i])}: 'temperature' = {kelvin_to_celsius(t):g} °C is outside "
+                f"device '{device_name}''s operating range [{kelvin_to_celsius(low_k):g}, "
+                f"{kelvin_to_celsius(high_k):g}] °C")
 
 
 def concatenate(profiles: list[Profile], source: str = "concatenated") -> Profile:
     """One profile running ``profiles`` one after the other (each segment keeps its own values)."""
     raw = [segment for profile in profiles for segment in profile.to_segments()]
     segments = [segment_from_dict(d, i, source) for i, d in enumerate(raw)]
-    return build_profile(segments, float(profiles[0].start_temperature) - 273.15, source)
+    tests = {profile.test for profile in profiles}
+    return build_profile(segments, float(kelvin_to_celsius(profiles[0].start_temperature)), source,
+                         test=tests.pop() if len(tests) == 1 else "mixed")

@@ -38,7 +38,9 @@ from scipy.signal import butter
 
 from .. import __version__, physics
 from ..device import Device
-from ..units import G
+from ..errors import TfgyroError
+from ..log import Log
+from ..units import G, kelvin_to_celsius
 from . import kernels as K
 from .noise import NoiseConfig, OutputNoise, electronic_arw
 from .profile import Profile, ProfileError, check_temperatures
@@ -56,39 +58,13 @@ INNER_SAMPLES_PER_CHUNK = 1_000_000
 COLUMNS = ("time_s", "gyro_dps", "rate_true_dps", "fx_g", "fy_g", "fz_g", "temp_c")
 
 
-class SimulationError(ValueError):
+class SimulationError(TfgyroError):
     """Settings that cannot be simulated (step too coarse, unknown method, …)."""
-
-
-@dataclass
-class SimResult:
-    """A simulated log: columns of `COLUMNS` (field units) and the run's settings."""
-
-    columns: dict
-    metadata: dict = field(default_factory=dict)
-
-    def __len__(self):
-        return len(self.columns["time_s"])
-
-    @property
-    def gyro_dps(self):
-        return self.columns["gyro_dps"]
 
 
 def lowpass_cutoff(device: Device, output_rate: float) -> float:
     """Low-pass cut-off, Hz: the sense bandwidth, or output_rate/4 if that is lower (no aliasing)."""
     return min(device.sense_bandwidth, output_rate / 4.0)
-
-
-def drive_control(device: Device, dT, drive: str):
-    """Drive frequency ω (rad/s) and force amplitude F_amp (N) set by the drive electronics."""
-    dT = np.asarray(dT, dtype=float)
-    if drive == "open-loop":
-        return np.full_like(dT, device.drive_omega0), np.full_like(dT, device.drive_force)
-    omega = np.sqrt(device.drive_stiffness(dT) / device.proof_mass)
-    if drive == "pll":
-        return omega, np.full_like(dT, device.drive_force)
-    return omega, device.drive_amplitude * device.drive_damping(dT) * omega
 
 
 @dataclass
@@ -117,7 +93,7 @@ def block_inputs(device: Device, drive: str, rate, force, temperature, noise: No
     """Evaluate the device (PHYSICS §5) and torque coefficients (§3–§4) for each block."""
     dT = temperature - device.reference_temperature
     fx, fz = force[:, 0], force[:, 2]
-    omega, amp = drive_control(device, dT, drive)
+    omega, amp = physics.drive_control(device, dT, drive)
     lever = device.lever_arm_at(dT, lever_arm_expands)
     dy = device.sense_damping(dT)
     brownian = 4.0 * physics.BOLTZMANN * temperature * dy if noise.brownian else np.zeros_like(dT)
@@ -214,25 +190,56 @@ def _envelope_steady_state(p_row: np.ndarray) -> np.ndarray:
 def simulate(device: Device, profile: Profile, method: str = "carrier", drive: str = "pll",
              output_rate: float | None = None, noise: NoiseConfig | bool = False, seed: int = 0,
              carrier_rate: float | None = None, envelope_rate: float | None = None,
-             lever_arm_expands: bool = False, progress=None) -> SimResult:
+             lever_arm_expands: bool = False, progress=None) -> Log:
     """Simulate the gyro over a profile and return its log.
 
     Parameters
     ----------
-    device, profile : the gyro and what it experiences.
-    method : ``"carrier"`` or ``"envelope"``.
-    drive : ``"open-loop"``, ``"pll"`` or ``"pll-agc"``.
-    output_rate : Hz; the device's output rate by default.
-    noise : `NoiseConfig`, or True (all on) / False (all off: deterministic output).
-    seed : seed of numpy's PCG64; the same seed gives the same log bit for bit.
-    carrier_rate : Hz, carrier method; by default 12 samples per drive cycle, rounded up to a
-        multiple of the output rate. Fewer than 8 samples per cycle is refused.
-    envelope_rate : Hz, envelope method; by default 100× the low-pass cut-off, at least the output rate.
-    progress : optional callable(fraction done), called after each chunk of about a second.
+    device : tfgyro.device.Device
+        The gyro.
+    profile : tfgyro.sim.profile.Profile
+        What it experiences: rate, specific force, temperature over time.
+    method : {"carrier", "envelope"}
+        Every drive cycle integrated, or the slowly varying amplitudes (long runs).
+    drive : {"pll", "open-loop", "pll-agc"}
+        The drive electronics.
+    output_rate : float, optional
+        Output sample rate, Hz; the device's by default.
+    noise : NoiseConfig or bool
+        The noise sources; True all on, False all off (deterministic output).
+    seed : int
+        Seed of numpy's PCG64; the same seed gives the same log bit for bit.
+    carrier_rate : float, optional
+        Hz, carrier method; by default 12 samples per drive cycle, rounded up to a multiple of the
+        output rate. Fewer than 8 samples per cycle is refused.
+    envelope_rate : float, optional
+        Hz, envelope method; by default 100× the low-pass cut-off, at least the output rate.
+    lever_arm_expands : bool
+        Let l0 expand with temperature in the Coriolis prefactor too.
+    progress : callable, optional
+        ``progress(fraction done)``, called after each chunk of about a second.
 
     Returns
     -------
-    SimResult with columns time_s, gyro_dps, rate_true_dps, fx_g, fy_g, fz_g, temp_c.
+    Log
+        Columns ``time_s`` (s), ``gyro_dps``, ``rate_true_dps`` (deg/s), ``fx_g``, ``fy_g``, ``fz_g`` (g),
+        ``temp_c`` (°C), each (n,) with n = duration·output_rate + 1; metadata with the device, the
+        test kind (``test``), the seed and every setting.
+
+    Raises
+    ------
+    SimulationError
+        Unknown method or drive, a step too coarse, an output rate that is not positive.
+    tfgyro.sim.profile.ProfileError
+        A profile temperature outside the device's range.
+
+    Examples
+    --------
+    >>> from tfgyro import load_device, simulate
+    >>> from tfgyro.sim import labtests
+    >>> log = simulate(load_device(), labtests.static(1.0), "envelope", output_rate=100.0)
+    >>> len(log), log.test
+    (101, 'static')
     """
     if method not in METHODS:
         raise SimulationError(f"unknown method '{method}'; choose one of {', '.join(METHODS)}")
@@ -245,7 +252,7 @@ def simulate(device: Device, profile: Profile, method: str = "carrier", drive: s
         raise SimulationError(f"output rate {fs_out:g} Hz must be > 0")
     check_temperatures(profile, device.temperature_min, device.temperature_max, device.name)
     cutoff = lowpass_cutoff(device, fs_out)
-    highest_drive = float(np.max(drive_control(device, profile.temperature - device.reference_temperature, drive)[0]))
+    highest_drive = float(np.max(physics.drive_control(device, profile.temperature - device.reference_temperature, drive)[0]))
     highest_drive = max(highest_drive, device.drive_omega0) / (2 * math.pi)
 
     if method == "carrier":
@@ -318,7 +325,7 @@ def simulate(device: Device, profile: Profile, method: str = "carrier", drive: s
         np.degrees(rate, out=columns["rate_true_dps"][start:stop])
         for axis, name in enumerate(("fx_g", "fy_g", "fz_g")):
             np.divide(force[:, axis], G, out=columns[name][start:stop])
-        np.subtract(temp, 273.15, out=columns["temp_c"][start:stop])
+        columns["temp_c"][start:stop] = kelvin_to_celsius(temp)
         if progress is not None:
             progress(stop / n_out)
 
@@ -342,12 +349,13 @@ def simulate(device: Device, profile: Profile, method: str = "carrier", drive: s
         "angle_random_walk_brownian_deg_sqrt_h": math.degrees(n_brown) * 60.0,
         "angle_random_walk_electronic_deg_sqrt_h": math.degrees(n_elec) * 60.0,
         "lever_arm_expands": lever_arm_expands,
+        **({"test": profile.test} if profile.test else {}),
         "profile_source": profile.source,
         "profile_segments": profile.to_segments(),
         "columns": {"time_s": "s", "gyro_dps": "deg/s", "rate_true_dps": "deg/s", "fx_g": "g",
                     "fy_g": "g", "fz_g": "g", "temp_c": "degC"},
     }
-    return SimResult(columns, metadata)
+    return Log(columns, metadata, f"simulated {profile.source}")
 
 
-__all__ = ["simulate", "SimResult", "SimulationError", "ProfileError", "METHODS", "COLUMNS"]
+__all__ = ["simulate", "SimulationError", "ProfileError", "METHODS", "COLUMNS"]

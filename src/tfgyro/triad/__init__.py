@@ -1,1 +1,14 @@
-"""IMU triads: three gyros and three accelerometers, calibrated together from real recordings."""
+"""IMU triads: three gyros and three accelerometers, calibrated together from real recordings.
+
+    from tfgyro.triad import ferraris, multi_position, TriadCalibration
+"""
+
+from .ferraris import FerrarisError, ferraris
+from .imu_tk import read_imu_tk, read_txyz
+from .model import TriadCalibration, TriadError, from_document, is_triad_document
+from .multiposition import MultiPositionError, multi_position, turn_statistics
+from .sections import sections_from_labels, sections_from_ranges
+
+__all__ = ["ferraris", "multi_position", "turn_statistics", "TriadCalibration", "TriadError", "FerrarisError",
+           "MultiPositionError", "from_document", "is_triad_document", "read_imu_tk", "read_txyz",
+           "sections_from_labels", "sections_from_ranges"]

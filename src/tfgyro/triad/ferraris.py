@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from ..units import G
 from .model import EARTH_NOTE, TriadCalibration, TriadError, check_not_clipped, earth_rate_in_g
 
 FACES = ("x_p", "x_a", "y_p", "y_a", "z_p", "z_a")
@@ -29,7 +30,7 @@ class FerrarisError(TriadError):
 
 
 def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle_deg: float = 360.0,
-             gravity: float = 9.80665, static_limit: float | None = None,
+             gravity: float = G, static_limit: float | None = None,
              latitude_deg: float | None = None, bias_instability_dph: float | None = None) -> TriadCalibration:
     """Calibrate from ``sections`` {name: sample indices} of raw (n, 3) accelerometer and gyro data.
 
@@ -118,8 +119,8 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
         cal.not_identifiable.append(EARTH_NOTE)
     if bias_instability_dph is None:
         cal.not_identifiable.append("gyro bias b_g: its sigma covers the noise and the drift between faces, not the "
-                                    "bias instability the whole session shares; give --bias-instability (deg/h, "
-                                    "from tfgyro allan on a long static run) to include it")
+                                    "bias instability the whole session shares; give the bias instability (deg/h, "
+                                    "from an Allan analysis of a long static run) to include it")
     return cal
 
 
@@ -151,4 +152,4 @@ def _check_complete(name: str, rate_raw: np.ndarray, force: np.ndarray, limit: f
     turned = math.degrees(math.acos(np.clip(first @ last / (np.linalg.norm(first) * np.linalg.norm(last)), -1, 1)))
     if turned > 5.0:
         raise FerrarisError(f"section '{name}': gravity ends {turned:.1f}° from where it started, so the rotation is "
-                            "not a complete turn; record a full turn or give its angle with --angle")
+                            "not a complete turn; record a full turn or give its angle", parameter="angle")

@@ -17,12 +17,15 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from ..clipping import find_clipping
+from ..errors import TfgyroError
+from ..units import EARTH_RATE
 
 FORMAT = "tfgyro-triad-calibration"
 MODEL_VERSION = 1
 
 
-class TriadError(ValueError):
+class TriadError(TfgyroError):
     """A triad log or calibration that cannot be used: names the section, column or field, and the fix."""
 
 
@@ -93,26 +96,6 @@ def from_document(doc: dict, path: str | Path = "calibration") -> TriadCalibrati
     return cal
 
 
-def clipped_run(values: np.ndarray, rest_level: float, rest_noise: float, min_run: int = 3):
-    """(first, last, value) of the longest run of ≥ ``min_run`` samples at the column's extreme, or None.
-
-    A sensor at full scale repeats its extreme value; a moving signal that is not clipped does not sit
-    at its extreme for several samples. Extremes within 10 noise sigmas of the rest level are not
-    counted: a quiet static signal repeats its values without being clipped.
-    """
-    best = None
-    for value in (values.max(), values.min()):
-        if abs(value - rest_level) <= 10.0 * rest_noise:
-            continue
-        at = np.concatenate([[0], (values == value).astype(np.int8), [0]])
-        edges = np.flatnonzero(np.diff(at))
-        lengths = edges[1::2] - edges[::2]
-        k = int(np.argmax(lengths))
-        if lengths[k] >= min_run and (best is None or lengths[k] > best[1] - best[0] + 1):
-            best = (int(edges[2 * k]), int(edges[2 * k + 1] - 1), float(value))
-    return best
-
-
 def check_not_clipped(data: np.ndarray, index: np.ndarray, rest_level, rest_noise, what: str, section: str,
                       names=("x", "y", "z")) -> None:
     """Refuse a section in which an axis of ``data`` (n, 3) sits at its full-scale value (raises TriadError).
@@ -121,20 +104,16 @@ def check_not_clipped(data: np.ndarray, index: np.ndarray, rest_level, rest_nois
     standard deviation of each axis over a static period.
     """
     for j in range(data.shape[1]):
-        run = clipped_run(data[index, j], float(rest_level[j]), float(rest_noise[j]))
+        run = find_clipping(data[index, j], float(rest_level[j]), float(rest_noise[j]))
         if run is not None:
-            first, last, value = run
-            raise TriadError(f"section '{section}': {what} axis {names[j]} sits at {value:g} for {last - first + 1} "
-                             f"consecutive samples (rows {index[first] + 1}–{index[last] + 1}): clipped at full "
-                             "scale, so the section cannot be used; turn slower or set a larger range")
-
-
-EARTH_RATE = 7.292115e-5
-"""Earth's sidereal rotation rate, rad/s."""
+            raise TriadError(f"section '{section}': {what} axis {names[j]} sits at {run.value:g} for {run.length} "
+                             f"consecutive samples (rows {index[run.first] + 1}–{index[run.last] + 1}): clipped at full "
+                             "scale, so the section cannot be used; turn slower or set a larger range",
+                             row=int(index[run.first]) + 1)
 
 
 EARTH_NOTE = ("g_sensitivity (G) includes the vertical Earth rate, M_g·Ω_E·sin(latitude)/g on its diagonal "
-              "(up to 15 °/h per g in rate units): give --latitude to separate it")
+              "(up to 15 °/h per g in rate units): give the latitude to separate it")
 
 
 def earth_rate_in_g(gyro_scale: np.ndarray, latitude_deg: float | None, gravity: float) -> np.ndarray:

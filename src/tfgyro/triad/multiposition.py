@@ -24,7 +24,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .model import EARTH_NOTE, EARTH_RATE, TriadCalibration, TriadError, check_not_clipped, earth_rate_in_g
+from ..units import EARTH_RATE, G
+from .model import EARTH_NOTE, TriadCalibration, TriadError, check_not_clipped, earth_rate_in_g
 
 
 class MultiPositionError(TriadError):
@@ -79,7 +80,7 @@ def static_poses(acc: np.ndarray, fs: float, init_s: float, factor: float = 6.0,
 
 
 def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: float = 50.0,
-                   gravity: float = 9.80665, fs: float | None = None,
+                   gravity: float = G, fs: float | None = None,
                    latitude_deg: float | None = None, hold_out: int = 0) -> TriadCalibration:
     """Calibrate from raw (n, 3) accelerometer and gyro samples at times ``t`` (s).
 
@@ -211,3 +212,35 @@ def _first_guess_gyro_scale(gyro, bg, moves, dt, dirs):
     turned = sum(math.acos(np.clip(dirs[k] @ dirs[k + 1], -1, 1)) for _, _, k in moves)
     scale = turned / max(total.sum(), 1e-12) * 1.5
     return np.full(3, scale)
+
+
+TURN_MIN_DEG = 30.0
+"""Turns smaller than this (deg) are left out of the turn statistics: their relative error is noise."""
+
+
+def turn_statistics(cal: TriadCalibration, min_deg: float = TURN_MIN_DEG) -> dict:
+    """Summarise how well the fit integrates the session's turns against the gravity-seen angle.
+
+    Parameters
+    ----------
+    cal : TriadCalibration
+        A multi-position calibration (its ``residuals`` hold each rotation's angles).
+    min_deg : float
+        Least turn counted, deg.
+
+    Returns
+    -------
+    dict
+        {"fitted", "held out": {"turns", "median_error", "largest_error"}} (relative errors of the
+        integrated against the gravity-seen turn), for the groups that have turns.
+    """
+    turns = [v for k, v in cal.residuals.items() if k.startswith("rotation")]
+    out = {}
+    for label, chosen in (("fitted", [v for v in turns if not v["held_out"]]),
+                          ("held out", [v for v in turns if v["held_out"]])):
+        errors = [abs(v["integrated_turn_deg"] / v["gravity_turn_deg"] - 1) for v in chosen
+                  if v["gravity_turn_deg"] > min_deg]
+        if errors:
+            out[label] = {"turns": len(errors), "median_error": float(np.median(errors)),
+                          "largest_error": float(max(errors))}
+    return out

@@ -22,10 +22,10 @@ import numpy as np
 
 from .. import physics
 from ..device import Device
-from ..sim.labtests import _rotation
+from ..geometry import rotation
 from ..sim.profile import Segment, build_profile
 from ..sim.simulator import simulate
-from ..units import G
+from ..units import DEG, G, kelvin_to_celsius
 from .ferraris import FACES
 from .model import TriadCalibration
 
@@ -88,7 +88,7 @@ def _motion(face_s: float, rate_dps: float, settle_s: float):
             axis_rate = np.zeros(3)
             axis_rate[k] = w
             # body turned by `angle` about its own axis k: a world vector seen in the body is Rᵀ·v
-            steps.append((name, t - previous, axis_rate, _rotation(axis, angle).T @ start, True))
+            steps.append((name, t - previous, axis_rate, rotation(axis, angle).T @ start, True))
             previous = t
         steps.append((name, 1.0, np.zeros(3), start, False))
     return steps
@@ -105,7 +105,7 @@ def ferraris_session(device: Device, fs: float = 100.0, face_s: float = 20.0, ra
         segments = [Segment(duration=d, rate=math.degrees(float(frame[:, 1] @ w)),
                             specific_force=tuple(float(v) for v in frame.T @ f / G), ramp=ramp)
                     for _, d, w, f, ramp in steps]
-        profile = build_profile(segments, device.reference_temperature - 273.15, source=f"triad gyro {i}")
+        profile = build_profile(segments, kelvin_to_celsius(device.reference_temperature), source=f"triad gyro {i}")
         run = simulate(device, profile, method="envelope", drive=drive, output_rate=fs, noise=noise,
                        seed=int(seeds[i].generate_state(1)[0]))
         gyro.append(np.round(GAINS[i] * run.columns["gyro_dps"]))
@@ -114,13 +114,10 @@ def ferraris_session(device: Device, fs: float = 100.0, face_s: float = 20.0, ra
     ends = np.cumsum([d for _, d, *_ in steps])
     index = np.minimum(np.searchsorted(ends, t, side="right"), len(steps) - 1)
     labels = np.array([steps[j][0] for j in index])
-    force = np.array([steps[j][3] for j in range(len(steps))])[index]   # end values: exact on the faces
-    starts = np.concatenate([[0.0], ends[:-1]])
-    for j, (_, d, _, f, ramp) in enumerate(steps):  # inside a ramp, interpolate as the profile does
-        if ramp:
-            inside = index == j
-            before = steps[j - 1][3]
-            force[inside] = before + np.outer((t[inside] - starts[j]) / d, f - before)
+    # the triad's specific force as a profile of its own: ramps interpolate as the gyros' profiles do
+    triad_profile = build_profile([Segment(duration=d, rate=0.0, specific_force=tuple(f / G), ramp=ramp)
+                                   for _, d, _, f, ramp in steps], source="triad specific force")
+    force = triad_profile.evaluate(t)[1]
     rng = np.random.Generator(np.random.PCG64(seeds[3]))
     acc = np.round(force @ ACC_SCALE.T + ACC_BIAS + ACC_NOISE * rng.standard_normal((n, 3)))
     columns = {"time_s": t, "part": labels}
@@ -132,7 +129,7 @@ def ferraris_session(device: Device, fs: float = 100.0, face_s: float = 20.0, ra
 def truth(device: Device, frames, drive: str = "pll") -> TriadCalibration:
     """The triad model the physics gives (raw counts per rad/s, per m/s²)."""
     c = physics.predict(device, drive).coefficients
-    counts_per_rad_s = np.array(GAINS) * 180.0 / math.pi
+    counts_per_rad_s = np.array(GAINS) / DEG
     scale = np.array([(1.0 + c["sf_error"]) * f[:, 1] for f in frames]) * counts_per_rad_s[:, None]
     g_sens = np.array([c["bias_fx"] * f[:, 0] + c["bias_fz"] * f[:, 2] for f in frames]) * counts_per_rad_s[:, None]
     return TriadCalibration(ACC_SCALE.copy(), ACC_BIAS.copy(), scale, c["bias"] * counts_per_rad_s, g_sens,

@@ -1,0 +1,68 @@
+/* One precision of libtfgcomp, included by tfgcomp.c once per precision with
+ * TFG_T (the float type), TFG_NAME(x) (appends _f32 or _f64) and TFG_EPS defined. */
+
+static TFG_T TFG_NAME(tfg_abs)(TFG_T x) { return x < 0 ? -x : x; }
+
+/* finite without libm: NaN compares unequal to itself, and inf - inf is NaN */
+static int TFG_NAME(tfg_finite)(TFG_T x) { return (x - x) == (x - x); }
+
+tfg_status TFG_NAME(tfg_comp_init)(TFG_NAME(tfg_comp_instance) *s, const TFG_T coefficients[TFG_NUM_COEFFS],
+                                   TFG_T reference_temperature_c)
+{
+    int i;
+    if (!s || !coefficients) {
+        return TFG_ERROR_NULL;
+    }
+    if (!TFG_NAME(tfg_finite)(reference_temperature_c)) {
+        return TFG_ERROR_NONFINITE;
+    }
+    for (i = 0; i < TFG_NUM_COEFFS; ++i) {
+        if (!TFG_NAME(tfg_finite)(coefficients[i])) {
+            return TFG_ERROR_NONFINITE;
+        }
+    }
+    for (i = 0; i < TFG_NUM_COEFFS; ++i) {
+        s->c[i] = coefficients[i];
+    }
+    s->reference_temperature_c = reference_temperature_c;
+    return TFG_OK;
+}
+
+tfg_status TFG_NAME(tfg_comp_process)(const TFG_NAME(tfg_comp_instance) *s, const TFG_T *gyro, const TFG_T *temp_c,
+                                      const TFG_T *fx, const TFG_T *fz, const TFG_T *dtdt, TFG_T *rate, size_t n)
+{
+    const TFG_T *c;
+    size_t i;
+    if (!s || !gyro || !temp_c || !fx || !fz || !rate) {
+        return TFG_ERROR_NULL;
+    }
+    if (n == 0) {
+        return TFG_ERROR_SIZE;
+    }
+    c = s->c;
+    for (i = 0; i < n; ++i) {
+        const TFG_T t = temp_c[i] - s->reference_temperature_c;
+        const TFG_T x = fx[i];
+        const TFG_T z = fz[i];
+        const TFG_T td = dtdt ? dtdt[i] : (TFG_T)0;
+        const TFG_T out = gyro[i];
+        const TFG_T base = 1 + c[TFG_SF_ERROR] + c[TFG_SF_TEMP] * t + c[TFG_SF_TEMP2] * t * t + c[TFG_SF_FZ] * z;
+        const TFG_T b = c[TFG_BIAS] + c[TFG_BIAS_TEMP] * t + c[TFG_BIAS_TEMP2] * t * t + c[TFG_BIAS_TEMP_RATE] * td
+                        + c[TFG_BIAS_FX] * x + c[TFG_BIAS_FZ] * z + c[TFG_BIAS_FXFZ] * x * z;
+        TFG_T w = (out - b) / base;
+        int k;
+        /* Newton on w·K(w) + B = out; K depends on w only through sf_rate2·w² and sf_asym·sign(w) */
+        for (k = 0; k < 8; ++k) {
+            const TFG_T half = c[TFG_SF_ASYM] / 2;
+            const TFG_T slope = base + (w > 0 ? half : (w < 0 ? -half : 0));
+            const TFG_T w2 = w * w;
+            const TFG_T step = (w * (slope + c[TFG_SF_RATE2] * w2) + b - out) / (slope + 3 * c[TFG_SF_RATE2] * w2);
+            w -= step;
+            if (TFG_NAME(tfg_abs)(step) <= 4 * TFG_EPS * TFG_NAME(tfg_abs)(w)) {
+                break;
+            }
+        }
+        rate[i] = w;
+    }
+    return TFG_OK;
+}

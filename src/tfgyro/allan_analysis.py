@@ -1,0 +1,213 @@
+"""The whole Allan analysis of a gyro log: deviation, intervals, noise type, noise terms, one document.
+
+`analyse` runs the sequence a user wants from a static log: the Allan-family deviation
+(`allan.allan_deviation`), the noise type at each τ and the Greenhall–Riley confidence intervals
+(`allan_edf`), and for the Allan deviations the five-term noise fit (`allan.fit_noise`) in the
+field's units. `AllanAnalysis.to_document` is its JSON result. `rate_column` picks the gyro column
+of a log.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .allan import AllanError, AllanResult, NoiseFit, allan_deviation, allan_minimum, fit_noise, noise_in_field_units
+from .allan_edf import intervals, noise_types_clamped
+from .log import Log
+from .timebase import sample_rate
+from .units import DEG, RATE_UNITS
+
+__all__ = ["AllanAnalysis", "analyse", "rate_column", "CONFIDENCE", "FIT_KINDS"]
+
+CONFIDENCE = 0.683
+"""Confidence level of the intervals (one sigma)."""
+FIT_KINDS = ("oadev", "adev")
+"""The deviations whose noise terms are fitted (IEEE Std 952's model is of the Allan variance)."""
+
+
+def rate_column(names, column: str | None = None, file=None) -> str:
+    """Return the rate column of a log: the one named, the only column, or the only gyro column.
+
+    Parameters
+    ----------
+    names : iterable of str
+        The log's columns.
+    column : str, optional
+        The column asked for.
+    file : str, optional
+        The log, for messages.
+
+    Returns
+    -------
+    str
+        The column.
+
+    Raises
+    ------
+    AllanError
+        The column asked for is absent, or the choice is ambiguous (the candidates are named).
+
+    Examples
+    --------
+    >>> rate_column(["time_s", "gyro_dps", "temp_c"])
+    'gyro_dps'
+    """
+    names = list(names)
+    if column is not None:
+        if column not in names:
+            raise AllanError(f"no column '{column}'; the log has {', '.join(names)}", file=file, column=column,
+                             parameter="column")
+        return column
+    if len(names) == 1:
+        return names[0]
+    gyro = [c for c in names if "gyro" in c.lower()]
+    if len(gyro) == 1:
+        return gyro[0]
+    raise AllanError(f"choose the rate column; candidates: {', '.join(gyro or names)}", file=file, parameter="column")
+
+
+@dataclass
+class AllanAnalysis:
+    """The result of `analyse`.
+
+    Attributes
+    ----------
+    result : tfgyro.allan.AllanResult
+        τ (s), deviation (the column's rate unit), terms, factors.
+    unit : str
+        The column's rate unit (a key of `tfgyro.units.RATE_UNITS`).
+    fs : float
+        Sample rate, Hz.
+    samples : int
+        Samples analysed.
+    alphas, edf, low, high : numpy.ndarray
+        (k,) noise exponent, degrees of freedom and interval bounds at each τ.
+    noise_type_clamped : numpy.ndarray
+        (k,) bool: the noise type could not be told (band-limited data) and was clamped.
+    fit : tfgyro.allan.NoiseFit or None
+        The noise fit (Allan deviations only).
+    noise : dict
+        The fitted terms in field units, with σ ({} without a fit).
+    """
+
+    result: AllanResult
+    unit: str
+    fs: float
+    samples: int
+    alphas: np.ndarray
+    edf: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    noise_type_clamped: np.ndarray
+    fit: NoiseFit | None
+    noise: dict
+
+    @property
+    def minimum(self) -> dict | None:
+        """The Allan minimum and the bias instability it implies (Allan deviations only)."""
+        if self.result.kind not in FIT_KINDS:
+            return None
+        return allan_minimum(self.result, RATE_UNITS[self.unit] / DEG)
+
+    def to_document(self, file: str = "", column: str = "") -> dict:
+        """Return the analysis as a JSON-ready document.
+
+        Parameters
+        ----------
+        file, column : str
+            The log and column it came from.
+
+        Returns
+        -------
+        dict
+            τ, deviation, intervals, edf, noise types, the noise terms, the Allan minimum.
+        """
+        r = self.result
+        return {"file": file, "column": column, "unit": self.unit, "fs_hz": self.fs, "samples": self.samples,
+                "deviation_kind": r.kind, "tau_s": r.tau.tolist(), "deviation": r.deviation.tolist(),
+                "ci_low": self.low.tolist(), "ci_high": self.high.tolist(), "edf": self.edf.tolist(),
+                "noise_alpha": self.alphas.tolist(), "noise_type_clamped": self.noise_type_clamped.tolist(),
+                "terms": r.terms.tolist(), "confidence": CONFIDENCE,
+                "ci_method": "chi-squared with the Greenhall-Riley edf; noise type per tau from the lag-1 "
+                             "autocorrelation (clamped where band-limited data are smoother than any power law "
+                             "the variance converges for)",
+                "left_out": [{"tau_s": t, "why": why} for t, why in r.left_out],
+                "noise": self.noise,
+                "noise_fit_tau_range_s": list(self.fit.tau_range) if self.fit else None,
+                "allan_minimum": self.minimum}
+
+
+def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", phase: bool = False,
+            unit: str = "deg/s", fit_taus: tuple[float, float] | None = None, column: str | None = None,
+            what: str = "data") -> AllanAnalysis:
+    """Run the whole Allan analysis of a gyro's rate (or angle) samples.
+
+    Parameters
+    ----------
+    data : Log, dict or array_like
+        A `Log` or {name: column} (the rate column by `rate_column`, the sample rate from the time
+        column by `timebase.sample_rate`), or (n,) samples with ``fs``.
+    fs : float, optional
+        Sample rate, Hz: required for bare samples without a time column; checked against one.
+    kind : str
+        A deviation of `tfgyro.allan.DEVIATIONS`.
+    taus : {"octave", "decade", "all"} or array_like
+        The averaging times, s.
+    phase : bool
+        The samples are angle (integrated rate).
+    unit : str
+        Their rate unit (a key of `tfgyro.units.RATE_UNITS`; angle unit × 1 s with ``phase``).
+    fit_taus : tuple of float, optional
+        (min, max) τ of the noise fit, s; by default from 10 τ0.
+    column : str, optional
+        The column of a log or dict.
+    what : str
+        Names the data in messages.
+
+    Returns
+    -------
+    AllanAnalysis
+        Deviation, intervals, noise types and, for oadev and adev, the noise terms.
+
+    Raises
+    ------
+    tfgyro.allan.AllanError
+        Too few samples, non-finite samples, a τ that does not fit, or a noise fit without enough τ.
+    tfgyro.timebase.TimeBaseError
+        A time column that is not regular, or no sample rate.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(1)
+    >>> a = analyse(rng.normal(0, 0.01, 100_000), fs=100.0)
+    >>> round(a.noise["angle_random_walk"]["value"] / (0.01 / 10 * 60), 1)  # N = σ/√fs, deg/√h
+    1.0
+    """
+    if unit not in RATE_UNITS:
+        raise AllanError(f"unknown rate unit '{unit}'; use one of {', '.join(RATE_UNITS)}", parameter="unit")
+    if isinstance(data, Log):
+        what = data.where or what
+        data = data.columns
+    if isinstance(data, dict):
+        name = rate_column(data, column, what)
+        rate_hz = sample_rate(data, fs, what)
+        samples = data[name]
+        what = f"{what} column {name}"
+    else:
+        if fs is None:
+            raise AllanError("give the sample rate of bare samples", parameter="fs")
+        rate_hz = sample_rate({}, fs, what)
+        samples = data
+    if not np.issubdtype(np.asarray(samples[:1]).dtype, np.number):
+        raise AllanError(f"{what} is not numeric", parameter="column")
+    result = allan_deviation(samples, fs=rate_hz, kind=kind, taus=taus, phase=phase, what=what)
+    d = 3 if kind in ("hdev", "ohdev") else 2
+    alphas, clamped = noise_types_clamped(samples, result.factor, phase, d_max=d)
+    _, edf, low, high = intervals(kind, result.factor, result.deviation, samples, phase, CONFIDENCE, alphas=alphas)
+    fit, noise = None, {}
+    if kind in FIT_KINDS:
+        fit = fit_noise(result, edf, fit_taus)
+        noise = noise_in_field_units(fit, RATE_UNITS[unit] / DEG)
+    return AllanAnalysis(result, unit, rate_hz, len(samples), alphas, edf, low, high, clamped, fit, noise)

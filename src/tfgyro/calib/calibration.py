@@ -1,0 +1,283 @@
+"""`Calibration`: one gyro's calibrated error model, the object calibration returns and compensation takes.
+
+It holds the calibration document (the file's content, `calfile.calibration_schema`), checked when
+made, and the fit it came from when it was made in this process. It compensates logs in memory
+(`Calibration.compensate`) or streams files (`compensation.compensate_file`), writes itself
+(`to_file`, strict JSON, atomically) and its C header (`c_header`).
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errormodel import TERMS
+from ..io import atomic_path
+from ..log import Log
+from ..units import to_si
+from .calfile import FORMAT, MODEL_VERSION, CalibrationFileError, check_document
+
+__all__ = ["Calibration", "Coefficient"]
+
+
+@dataclass(frozen=True)
+class Coefficient:
+    """One identified coefficient in the field's unit.
+
+    Attributes
+    ----------
+    term : str
+        Its name, a key of `tfgyro.errormodel.TERMS`.
+    value, sigma : float
+        Value and one-sigma uncertainty, in ``unit``.
+    unit : str
+        The field unit (``TERMS[term].unit``).
+    """
+
+    term: str
+    value: float
+    sigma: float
+    unit: str
+
+    @property
+    def si(self) -> float:
+        """The value in SI."""
+        return float(to_si(self.value, self.unit))
+
+    @property
+    def sigma_si(self) -> float:
+        """The uncertainty in SI."""
+        return float(to_si(self.sigma, self.unit))
+
+
+class Calibration:
+    """A single gyro's calibration: coefficients with σ and units, ranges, verdicts, provenance.
+
+    Parameters
+    ----------
+    document : dict
+        A calibration document (`calfile.calibration_document`, or a file's parsed JSON).
+    fit : tfgyro.calib.fit.Fit, optional
+        The fit it came from (p values, correlations), when made by `tfgyro.calibrate`.
+    source : str
+        Where the document came from, for messages.
+
+    Raises
+    ------
+    CalibrationFileError
+        The document breaks the schema, or holds a NaN, infinite or physically impossible value
+        (a scale factor of −100 % or below).
+
+    Examples
+    --------
+    >>> cal = Calibration.from_file("cal.json")  # doctest: +SKIP
+    >>> cal.coefficients["bias"].unit  # doctest: +SKIP
+    'deg/h'
+    >>> compensated = cal.compensate(read_log("heldout.parquet"))  # doctest: +SKIP
+    """
+
+    def __init__(self, document: dict, fit=None, source: str = "calibration"):
+        check_document(document, f"calibration-{MODEL_VERSION}", source, CalibrationFileError, FORMAT)
+        for name, entry in document["coefficients"].items():
+            for key in ("value", "sigma"):
+                if not math.isfinite(entry[key]):
+                    raise CalibrationFileError(f"coefficient '{name}' has {key} {entry[key]}; a calibration holds "
+                                               "finite numbers only: recalibrate", file=source, term=name)
+        sf = document["coefficients"].get("sf_error")
+        if sf is not None and to_si(sf["value"], sf["unit"]) <= -1.0:
+            raise CalibrationFileError(f"sf_error = {sf['value']:g} ppm makes the scale factor zero or negative; "
+                                       "recalibrate", file=source, term="sf_error")
+        if not math.isfinite(document["reference_temperature_c"]):
+            raise CalibrationFileError("reference_temperature_c is not finite", file=source)
+        self._doc = copy.deepcopy(document)
+        self.fit = fit
+        self.source = source
+
+    @classmethod
+    def from_document(cls, document: dict, source: str = "calibration") -> Calibration:
+        """Return the calibration of a document, checked.
+
+        Parameters
+        ----------
+        document : dict
+            Parsed JSON.
+        source : str
+            Where it came from, for messages.
+
+        Returns
+        -------
+        Calibration
+            The calibration.
+        """
+        return cls(document, source=source)
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> Calibration:
+        """Read and check a calibration file.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            A file written by `to_file` (or ``tfgyro calibrate``).
+
+        Returns
+        -------
+        Calibration
+            The calibration.
+
+        Raises
+        ------
+        CalibrationFileError
+            Missing, not JSON, or not a valid calibration.
+        """
+        path = Path(path)
+        try:
+            doc = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise CalibrationFileError("no such calibration file", file=path) from None
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise CalibrationFileError(f"not a readable JSON file ({exc})", file=path) from None
+        return cls(doc, source=str(path))
+
+    def to_document(self) -> dict:
+        """Return a copy of the calibration document (the file's content)."""
+        return copy.deepcopy(self._doc)
+
+    def to_json(self) -> str:
+        """Return the document as strict JSON text (no NaN or Infinity tokens)."""
+        return json.dumps(self._doc, indent=1, allow_nan=False)
+
+    @property
+    def sha256(self) -> str:
+        """SHA-256 of `to_json`'s UTF-8 bytes, the bytes `to_file` writes."""
+        return hashlib.sha256(self.to_json().encode("utf-8")).hexdigest()
+
+    def to_file(self, path: str | Path) -> None:
+        """Write the calibration as strict JSON, atomically.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The file.
+        """
+        with atomic_path(Path(path)) as tmp:
+            tmp.write_text(self.to_json(), encoding="utf-8")
+
+    @property
+    def device(self) -> str:
+        """The device's name."""
+        return str(self._doc["device"])
+
+    @property
+    def created(self) -> str:
+        """When it was made, ISO 8601 UTC."""
+        return str(self._doc["created"])
+
+    @property
+    def reference_temperature_c(self) -> float:
+        """The temperature ΔT is counted from, °C."""
+        return float(self._doc["reference_temperature_c"])
+
+    @property
+    def coefficients(self) -> dict[str, Coefficient]:
+        """{term: `Coefficient`} of the identified terms, in `TERMS` order."""
+        doc = self._doc["coefficients"]
+        return {name: Coefficient(name, float(doc[name]["value"]), float(doc[name]["sigma"]), doc[name]["unit"])
+                for name in TERMS if name in doc}
+
+    @property
+    def coefficients_si(self) -> dict[str, float]:
+        """{term: SI value}; absent terms are zero in the model."""
+        return {name: c.si for name, c in self.coefficients.items()}
+
+    @property
+    def valid_ranges(self) -> dict:
+        """{"temperature_c", "rate_dps", "fx_g", "fz_g": [low, high]} the calibration covers."""
+        return dict(self._doc.get("valid_ranges", {}))
+
+    @property
+    def not_identifiable(self) -> list[str]:
+        """The identifiability verdicts: terms the data could not identify, and the test that would."""
+        return list(self._doc.get("not_identifiable", []))
+
+    @property
+    def summary(self) -> dict:
+        """The fit's summary in the file: windows, method, residual, selection, p values, correlations."""
+        return dict(self._doc.get("fit", {}))
+
+    @property
+    def data(self) -> list[str]:
+        """The logs it was fitted to."""
+        return list(self._doc["data"])
+
+    def rate(self, columns: dict) -> np.ndarray:
+        """Return the compensated rate of log columns (`compensation.compensated_rate`).
+
+        Parameters
+        ----------
+        columns : dict
+            ``gyro_dps`` (deg/s), ``temp_c`` (°C), ``fx_g``, ``fz_g`` (g): (n,) arrays; ``time_s`` (s) where
+            the calibration has bias_temp_rate.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n,) true rate, deg/s.
+        """
+        from .compensation import compensated_rate
+
+        return compensated_rate(self, columns, self.source)
+
+    def compensate(self, log: Log) -> Log:
+        """Return the log with ``gyro_comp_dps`` added: the error model removed, every row kept.
+
+        Parameters
+        ----------
+        log : Log
+            With ``gyro_dps``, ``temp_c``, ``fx_g``, ``fz_g`` (and ``time_s`` where the calibration has
+            bias_temp_rate).
+
+        Returns
+        -------
+        Log
+            The same rows plus ``gyro_comp_dps`` (deg/s); its metadata count the samples outside the
+            calibrated ranges (``outside_valid_ranges``).
+
+        Raises
+        ------
+        tfgyro.calib.compensation.CompensationError
+            A missing column or a non-finite sample, named by row.
+        """
+        from .compensation import compensated_rate, count_outside
+
+        rate = compensated_rate(self, log.columns, log.where)
+        metadata = dict(log.metadata, compensated_with=self.sha256,
+                        outside_valid_ranges=count_outside(self, log.columns))
+        return Log({**log.columns, "gyro_comp_dps": rate}, metadata, log.name, log.source)
+
+    def c_header(self, source_name: str | None = None) -> str:
+        """Return the C header of these coefficients for libtfgcomp (`c_export.c_header`).
+
+        Parameters
+        ----------
+        source_name : str, optional
+            The calibration file's name, for the header's comment.
+
+        Returns
+        -------
+        str
+            The text of ``tfgcomp_coefficients.h``.
+        """
+        from .c_export import c_header
+
+        return c_header(self, source_name or Path(self.source).name)
+
+    def __repr__(self) -> str:
+        """Return a short description."""
+        return f"Calibration(device={self.device!r}, terms={list(self.coefficients)}, created={self.created!r})"

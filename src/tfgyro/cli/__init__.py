@@ -1,0 +1,82 @@
+"""The `tfgyro` command line: a thin face over the library, one module per command group.
+
+Every command parses its arguments, calls the library and prints the result. A user's mistake (a
+`TfgyroError`, a bad flag, a file the system refuses) ends in one line on stderr,
+``tfgyro: error: …`` with the flag that would mend it, and exit status 2. Anything else is a bug in
+tfgyro: its traceback is shown with a request to report it, and the exit status is 70.
+"""
+
+from __future__ import annotations
+
+import sys
+import traceback
+
+import click
+
+from .. import __version__
+from ..errors import TfgyroError
+from .allan import allan
+from .calibrate import calibrate, campaign, compensate, export_c
+from .common import hint
+from .device import device, predict
+from .report import demo, report
+from .simulate import profile_command, simulate
+from .triad import triad
+
+__all__ = ["cli", "main"]
+
+BUG_EXIT = 70
+"""Exit status of an internal error (EX_SOFTWARE)."""
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="tfgyro")
+def cli():
+    """tfgyro: the non-stochastic error model of comb-drive tuning-fork MEMS gyroscopes."""
+
+
+for command in (device, predict, simulate, profile_command, allan, calibrate, campaign, compensate, export_c, demo,
+                report, triad):
+    cli.add_command(command)
+
+
+def main(argv=None) -> int:
+    """Run the command line; return its exit status.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (``sys.argv[1:]`` by default).
+
+    Returns
+    -------
+    int
+        0 done, 2 a user's mistake, 130 interrupted, 70 a bug in tfgyro.
+    """
+    try:
+        cli.main(args=argv, prog_name="tfgyro", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        return exc.exit_code
+    except (click.exceptions.Abort, KeyboardInterrupt):
+        click.echo("tfgyro: interrupted; no output was written", err=True)
+        return 130
+    except click.ClickException as exc:
+        click.echo(f"tfgyro: error: {exc.format_message()}", err=True)
+        return 2
+    except TfgyroError as exc:
+        extra = hint(exc.parameter, exc.suggestion)
+        click.echo(f"tfgyro: error: {exc}" + (f"; {extra}" if extra else ""), err=True)
+        return 2
+    except OSError as exc:
+        click.echo(f"tfgyro: error: {exc}", err=True)
+        return 2
+    except Exception:  # noqa: BLE001 - the one place a bug is turned into a report
+        traceback.print_exc()
+        click.echo(f"tfgyro {__version__}: internal error (a bug in tfgyro, not in your input); please report it "
+                   "with the command line and the traceback above", err=True)
+        return BUG_EXIT
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,87 @@
+"""`tfgyro allan`: the Allan-family deviation of a gyro log, its intervals and noise terms."""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from pathlib import Path
+
+import click
+
+from ..allan import DEVIATIONS
+from ..units import RATE_UNITS
+
+
+def _range(text: str) -> tuple[float, float]:
+    try:
+        low, high = (float(v) if v else default for v, default in zip(text.split(":"), (0.0, float("inf"))))
+    except ValueError:
+        raise click.BadParameter(f"'{text}' is not MIN:MAX in seconds", param_hint="--fit-taus") from None
+    return low, high
+
+
+@click.command()
+@click.argument("log", type=click.Path(dir_okay=False))
+@click.option("--column", default=None, help="rate (or angle) column [default: the log's one gyro column]")
+@click.option("--fs", type=float, default=None, help="sample rate, Hz [default: from the time column]")
+@click.option("--phase", is_flag=True, help="the column holds angle (integrated rate), not rate")
+@click.option("--deviation", "kind", type=click.Choice(list(DEVIATIONS)), default="oadev", show_default=True)
+@click.option("--taus", default="octave", show_default=True, help="octave | decade | all | comma list of τ in s")
+@click.option("--units", "unit", type=click.Choice(list(RATE_UNITS)), default="deg/s", show_default=True,
+              help="the column's rate unit (angle unit × 1 s with --phase)")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None, help="figure file, .png or .svg")
+@click.option("--fit-taus", default=None, help="τ range of the noise fit, MIN:MAX in s [default: from 10 τ0]")
+@click.option("--json", "as_json", is_flag=True, help="print JSON")
+def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json):
+    """Allan-family deviation of a gyro log, and its noise terms (IEEE Std 952 Annex C)."""
+    from ..allan_analysis import analyse, rate_column
+    from ..io import column_names, read_table, stream_to_memmap
+    from ..timebase import time_column
+    from .common import floats
+
+    tau_choice = taus if taus in ("octave", "decade", "all") else floats(taus, "--taus")
+    if plot_path and not plot_path.lower().endswith((".png", ".svg")):
+        raise click.UsageError(f"{plot_path}: the plot must be a .png or .svg file")
+    names = column_names(log)
+    name = rate_column(names, column, log)
+    time_name = time_column(names)
+    with tempfile.TemporaryDirectory(prefix="tfgyro-allan-") as folder:
+        if log.lower().endswith((".csv", ".csv.gz", ".txt", ".parquet", ".pq")):
+            # streamed into memory-mapped files: bounded memory for logs of any length
+            columns = stream_to_memmap(log, [name] + ([time_name] if time_name else []), folder)
+        else:
+            columns = read_table(log)
+        result = analyse(columns, fs, kind, tau_choice, phase, unit, _range(fit_taus) if fit_taus else None,
+                         column=name, what=log)
+        if plot_path:
+            from ..report.allan_figure import plot_allan
+
+            plot_allan(result.result, result.low, result.high, result.fit, result.noise, plot_path, unit,
+                       title=f"{Path(log).name}: {name}")
+    out = result.to_document(str(log), name)
+    if as_json:
+        click.echo(json.dumps(out, indent=1))
+        return
+    r = result.result
+    click.echo(f"{log}: column {name} ({unit}), {result.samples} samples at {result.fs:g} Hz, {kind}")
+    click.echo(f"  {'tau (s)':>12s} {'deviation':>12s} {'ci low':>12s} {'ci high':>12s} {'terms':>10s}")
+    for row in zip(r.tau, r.deviation, result.low, result.high, r.terms):
+        click.echo(f"  {row[0]:12.5g} {row[1]:12.5g} {row[2]:12.5g} {row[3]:12.5g} {row[4]:10d}")
+    for t, why in r.left_out:
+        click.echo(f"  τ = {t:g} s left out: {why}")
+    if result.noise_type_clamped.any():
+        clamped = ", ".join(f"{t:g}" for t in r.tau[result.noise_type_clamped])
+        click.echo(f"  noise type not identifiable at τ = {clamped} s (band-limited data, smoother than any power "
+                   "law): the intervals there assume rate random walk")
+    if result.fit:
+        fit, field = result.fit, result.noise
+        click.echo(f"  noise (weighted fit of the five-term Allan variance model, τ from {fit.tau_range[0]:g} "
+                   f"to {fit.tau_range[1]:g} s):")
+        for key, entry in field.items():
+            click.echo(f"    {key:18s} {entry['value']:.4g} ± {entry['sigma']:.2g} {entry['unit']}")
+        minimum = out["allan_minimum"]
+        click.echo(f"    Allan minimum      {minimum['deviation']['value']:.4g} deg/h at τ = {minimum['tau_s']:g} s: "
+                   f"bias instability read as minimum/0.664 = {minimum['bias_instability']['value']:.4g} deg/h")
+        click.echo(f"    (bias instability B = Allan floor/0.664; ARW N as rate noise density: "
+                   f"{field['angle_random_walk']['rate_noise_density_one_sided']['value']:.3g} deg/s/√Hz one-sided, "
+                   f"{field['angle_random_walk']['rate_noise_density_two_sided']['value']:.3g} two-sided)")

@@ -1,0 +1,153 @@
+"""`tfgyro campaign`, `calibrate`, `compensate`, `export-c`: from lab logs to the error model and back."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from ..device import load_device
+from ..errormodel import TERMS
+from ..units import to_si
+from .common import DEVICE_HELP, Progress, emit_json, floats
+
+
+def _mapping(text: str | None) -> dict:
+    if not text:
+        return {}
+    out = {}
+    for item in text.split(","):
+        if "=" not in item:
+            raise click.BadParameter(f"'{item}' is not NAME=COLUMN", param_hint="--map")
+        key, value = item.split("=", 1)
+        out[key.strip()] = value.strip()
+    return out
+
+
+@click.command()
+@click.argument("logs", nargs=-1, required=True)
+@click.option("--terms", default="all", show_default=True, help="all | auto (BIC selection) | comma list of terms")
+@click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="calibration file (.json)")
+@click.option("--map", "mapping", default=None, help="NAME=COLUMN,… for logs with other column names")
+@click.option("--units", "units", default=None,
+              help="the log's units: gyro=deg/s|rad/s|deg/h|counts:SCALE (counts per deg/s),f=g|m/s2 [deg/s, g]")
+@click.option("--tumble", "tumble_column", default=None,
+              help="a tumble log without truth: the column of position angles (deg); with --axis, --latitude, --heading")
+@click.option("--axis", default="y", show_default=True, help="--tumble: the gyro axis it turns about")
+@click.option("--latitude", type=float, default=None, help="--tumble: latitude, deg (Earth rate)")
+@click.option("--heading", type=float, default=0.0, show_default=True, help="--tumble: heading of Y at 0°, deg")
+@click.option("--reference-temperature", type=float, default=None, help="°C that ΔT is counted from [from the logs]")
+@click.option("--noise", "noise_text", default=None,
+              help="gyro noise N,B,K in deg/sqrt(h), deg/h, deg/h/sqrt(h) (from `tfgyro allan` on a static log) "
+                   "[from the logs' metadata; without it the fit assumes white noise]")
+@click.option("--json", "as_json", is_flag=True, help="print the calibration file")
+def calibrate(logs, terms, out_path, mapping, units, tumble_column, axis, latitude, heading, reference_temperature,
+              noise_text, as_json):
+    """Identify the error model from lab logs (files or folders), with uncertainties and a verdict."""
+    from ..calib import calibrate as run_calibration
+
+    term_choice = terms if terms in ("all", "auto") else [t.strip() for t in terms.split(",")]
+    noise = None
+    if noise_text:
+        values = floats(noise_text, "--noise")
+        if len(values) != 3 or min(values) < 0:
+            raise click.BadParameter("give three non-negative numbers N,B,K", param_hint="--noise")
+        noise = (to_si(values[0], "deg/sqrt(h)"), to_si(values[1], "deg/h"), to_si(values[2], "deg/h/sqrt(h)"))
+    tumble = None
+    if tumble_column:
+        if latitude is None:
+            raise click.UsageError("--tumble needs --latitude (the Earth rate seen in each position)")
+        tumble = {"column": tumble_column, "axis": axis, "latitude_deg": latitude, "heading_deg": heading}
+    cal = run_calibration(logs, term_choice, _mapping(mapping), units, reference_temperature, noise_figures=noise,
+                          tumble=tumble)
+    doc, fit = cal.to_document(), cal.fit
+    if emit_json(cal.to_json(), out_path, as_json):
+        return
+    click.echo(f"calibration of {doc['device']} from {len(doc['data'])} logs, {doc['fit']['windows']} windows "
+               f"of {doc['fit']['window_s']:g} s; residual {doc['fit']['residual_rms_deg_h']:.3g} deg/h rms; "
+               f"{doc['fit']['method']}")
+    click.echo(f"  {'term':12s} {'value':>13s} {'sigma':>11s} {'unit':14s} {'p':>8s}  IEEE 1431")
+    for name, entry in doc["coefficients"].items():
+        click.echo(f"  {name:12s} {entry['value']:13.5g} {entry['sigma']:11.3g} {entry['unit']:14s} "
+                   f"{fit.p_values[name]:8.2g}  {TERMS[name].ieee1431}")
+    for line in doc.get("not_identifiable", []):
+        click.echo(f"  not identifiable: {line}")
+    if fit.dropped:
+        click.echo(f"  left out by {fit.selection}: {', '.join(fit.dropped)}")
+    click.echo(f"wrote {out_path}", err=True)
+
+
+@click.command()
+@click.option("--device", "device_name", default="default", show_default=True, help=DEVICE_HELP)
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--quick", is_flag=True, help="shorter dwells (tests)")
+@click.option("--noise", type=click.Choice(["on", "off"]), default="on", show_default=True)
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="folder for the logs")
+@click.option("--force", is_flag=True, help="write into a folder that is not empty")
+def campaign(device_name, seed, quick, noise, out_dir, force):
+    """Simulate a complete lab campaign: logs plus truth.json (the coefficients they embody)."""
+    from ..workflows import run_campaign
+
+    dev = load_device(device_name)
+    folder = Path(out_dir)
+    if folder.exists() and any(folder.iterdir()) and not force:
+        raise click.UsageError(f"{folder} exists and is not empty; choose another folder or add --force")
+    progress = Progress("campaign", quiet=False)
+    try:
+        result = run_campaign(dev, seed, quick, progress=progress, noise=(noise == "on"))
+    finally:
+        progress.close()
+    paths = result.write(folder)
+    click.echo(f"wrote {len(paths)} logs and truth.json to {folder}", err=True)
+
+
+@click.command()
+@click.argument("log", type=click.Path(dir_okay=False))
+@click.option("--cal", "cal_path", required=True, type=click.Path(dir_okay=False),
+              help="calibration file: a single gyro's (tfgyro calibrate) or a triad's (tfgyro triad …)")
+@click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="output log (.csv/.parquet)")
+@click.option("--refuse-out-of-range", is_flag=True, help="fail if a sample lies outside the calibrated ranges")
+@click.option("--acc-columns", default=None, help="triad: raw accelerometer columns [those of the calibration]")
+@click.option("--gyro-columns", default=None, help="triad: raw gyro columns [those of the calibration]")
+def compensate(log, cal_path, out_path, refuse_out_of_range, acc_columns, gyro_columns):
+    """Remove the calibrated error model from a log, every row kept in order.
+
+    A single gyro's calibration adds gyro_comp_dps; a triad's adds gyro_comp_x_dps … (deg/s) and
+    acc_comp_x_g … (g).
+    """
+    from ..calib import Calibration, compensate_file, compensate_triad_file
+    from ..triad.model import from_document, is_triad_document
+
+    try:
+        doc = json.loads(Path(cal_path).read_text(encoding="utf-8")) if Path(cal_path).is_file() else None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        doc = None  # Calibration.from_file gives the message
+    if is_triad_document(doc):
+        split = (lambda text: [c.strip() for c in text.split(",")] if text else None)
+        report = compensate_triad_file(log, from_document(doc, cal_path), out_path, split(acc_columns),
+                                       split(gyro_columns))
+    else:
+        report = compensate_file(log, Calibration.from_file(cal_path), out_path, refuse_out_of_range)
+    if report.outside:
+        detail = ", ".join(f"{k}: {v}" for k, v in report.outside.items())
+        click.echo(f"tfgyro: warning: {report.outside_total} of {report.rows} samples lie outside the calibrated "
+                   f"ranges ({detail})", err=True)
+    click.echo(f"wrote {report.rows} rows to {out_path}", err=True)
+
+
+@click.command("export-c")
+@click.argument("cal_path", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="folder for the header")
+def export_c(cal_path, out_dir):
+    """Write tfgcomp_coefficients.h: a calibration's coefficients for the C library (c/)."""
+    from ..calib import Calibration
+    from ..io import atomic_path
+
+    cal = Calibration.from_file(cal_path)
+    folder = Path(out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    target = folder / "tfgcomp_coefficients.h"
+    with atomic_path(target) as tmp:
+        tmp.write_text(cal.c_header(Path(cal_path).name), encoding="utf-8")
+    click.echo(f"wrote {target}", err=True)

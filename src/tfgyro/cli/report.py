@@ -1,0 +1,55 @@
+"""`tfgyro demo` and `tfgyro report`: the whole job, and the report of any calibration and logs."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import click
+
+from ..device import load_device
+from .common import DEVICE_HELP, prepare_folder
+
+
+@click.command()
+@click.option("--device", "device_name", default="default", show_default=True, help=DEVICE_HELP)
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--quick", is_flag=True, help="shorter runs (under a minute)")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="output folder")
+@click.option("--force", is_flag=True, help="write into a folder that is not empty")
+def demo(device_name, seed, quick, out_dir, force):
+    """The whole job: simulate a lab campaign, calibrate, compensate, analyse noise, write report.html."""
+    from ..workflows import run_demo
+
+    dev = load_device(device_name)
+    folder = Path(out_dir)
+    prepare_folder(folder, force)
+    start = time.monotonic()
+    result = run_demo(dev, folder, seed, quick,
+                      say=lambda text: click.echo(f"[{time.monotonic() - start:5.1f} s] {text}", err=True))
+    click.echo(f"wrote {result.report} (calibration {result.calibration}, logs in {result.logs})", err=True)
+
+
+@click.command()
+@click.option("--cal", "cal_path", required=True, type=click.Path(dir_okay=False), help="calibration file")
+@click.option("--logs", "logs", multiple=True, help="calibration logs to plot (repeat the option)")
+@click.option("--device", "device_name", default=None, help="device for the predicted column [none]")
+@click.option("--truth", "truth_path", default=None, help="truth.json of a simulated campaign [none]")
+@click.option("--static", "static_path", default=None, help="a static log for the noise section (.parquet/.csv)")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="output folder")
+@click.option("--force", is_flag=True, help="write into a folder that is not empty")
+def report(cal_path, logs, device_name, truth_path, static_path, out_dir, force):
+    """Build report.html from any calibration and logs (without truth, the truth column is left out)."""
+    from ..calib import Calibration
+    from ..log import read_log
+    from ..report.build import build_report
+
+    cal = Calibration.from_file(cal_path)
+    truth = Calibration.from_file(truth_path) if truth_path else None
+    loaded = [read_log(p) for p in logs]
+    static = cal.compensate(read_log(static_path)) if static_path else None
+    device = load_device(device_name) if device_name else None
+    folder = Path(out_dir)
+    prepare_folder(folder, force)
+    build_report(folder / "report.html", cal, loaded, device, truth, static, paper_figure=device is not None)
+    click.echo(f"wrote {folder / 'report.html'}", err=True)

@@ -1,0 +1,174 @@
+"""`tfgyro triad …`: IMU triads from real recordings (Ferraris; multi-position) and a simulated session."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ..device import load_device
+from ..errors import TfgyroError
+from ..units import DEG, G, from_si
+from .common import DEVICE_HELP, emit_json
+
+
+def _echo_triad(cal) -> None:
+    """The fitted triad in readable units: scales per deg/s and m/s², biases, G in (deg/s)/g."""
+    rows = (("gyro scale, raw per deg/s (rows: gyro axis, columns: rate axis)", cal.gyro_scale * DEG),
+            ("g-sensitivity, (deg/s)/g in rate units", np.linalg.solve(cal.gyro_scale, cal.g_sensitivity) * G / DEG),
+            ("accelerometer scale, raw per m/s²", cal.acc_scale))
+    for title, matrix in rows:
+        click.echo(f"  {title}:")
+        for row in matrix:
+            click.echo("    " + "  ".join(f"{v:10.4f}" for v in row))
+    click.echo("  gyro bias (raw): " + "  ".join(f"{v:.3f}" for v in cal.gyro_bias))
+    click.echo("  accelerometer bias (raw): " + "  ".join(f"{v:.3f}" for v in cal.acc_bias))
+
+
+def _triad_plot(cal, plot_path: str | None, title: str) -> None:
+    if plot_path:
+        from ..triad.residual_figure import residual_figure
+
+        if Path(plot_path).suffix.lower() not in (".png", ".svg"):
+            raise click.UsageError(f"--plot {plot_path}: write a .png or .svg file")
+        residual_figure(cal.residuals, plot_path, title)
+
+
+@click.group()
+def triad():
+    """Calibrate an IMU triad (three gyros, three accelerometers) from real recordings."""
+
+
+@triad.command("ferraris")
+@click.argument("log", type=click.Path(dir_okay=False))
+@click.option("--fs", type=float, required=True, help="sample rate, Hz")
+@click.option("--sections", "sections", required=True,
+              help="a column of section labels (x_p … z_a, x_rot …) or a JSON file of {name: {start, end}}")
+@click.option("--angle", type=float, default=360.0, show_default=True, help="rotation angle of each rotation, deg")
+@click.option("--gravity", type=float, default=G, show_default=True, help="local gravity, m/s²")
+@click.option("--acc-columns", default="acc_x,acc_y,acc_z", show_default=True)
+@click.option("--gyro-columns", default="gyr_x,gyr_y,gyr_z", show_default=True)
+@click.option("--latitude", type=float, default=None, help="latitude, deg: removes the vertical Earth rate from G")
+@click.option("--bias-instability", type=click.FloatRange(min=0), default=None,
+              help="the gyros' bias instability B, deg/h (tfgyro allan): added to the bias uncertainty")
+@click.option("--out", "out_path", default=None, type=click.Path(dir_okay=False), help="calibration file (.json)")
+@click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False), help="residuals per pose (.png/.svg)")
+@click.option("--json", "as_json", is_flag=True)
+def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns, latitude, bias_instability, out_path,
+                   plot_path, as_json):
+    """Six static faces and three rotations of a known angle (Ferraris et al. 1995)."""
+    from ..io import read_table
+    from ..triad.ferraris import ferraris
+    from ..triad.sections import sections_from_labels, sections_from_ranges
+
+    table = read_table(log)
+
+    def columns(text, flag):
+        names = [c.strip() for c in text.split(",")]
+        missing = [c for c in names if c not in table]
+        if len(names) != 3 or missing:
+            raise click.UsageError(f"{log}: {flag} needs three columns of the log; missing {', '.join(missing) or '?'}"
+                                   f" (the log has {', '.join(table)})")
+        return np.column_stack([np.asarray(table[c], dtype=float) for c in names])
+    acc, gyro = columns(acc_columns, "--acc-columns"), columns(gyro_columns, "--gyro-columns")
+    bad = np.flatnonzero(~np.isfinite(acc).all(axis=1) | ~np.isfinite(gyro).all(axis=1))
+    if bad.size:
+        raise click.UsageError(f"{log}: row {bad[0] + 1} has a NaN or infinite sample")
+    if sections in table:
+        parts = sections_from_labels(table[sections])
+    else:
+        try:
+            ranges = json.loads(Path(sections).read_text())
+        except (OSError, ValueError) as exc:
+            raise click.UsageError(f"--sections: '{sections}' is neither a column of {log} nor a JSON file of "
+                                   f"{{name: {{start, end}}}} ({exc})") from None
+        parts = sections_from_ranges(ranges, len(acc), sections)
+    try:
+        cal = ferraris(acc, gyro, fs, parts, angle, gravity, latitude_deg=latitude,
+                       bias_instability_dph=bias_instability)
+    except TfgyroError as exc:
+        if exc.file is None:
+            exc.file = log
+        raise
+    cal.columns = {"acc": [c.strip() for c in acc_columns.split(",")], "gyro": [c.strip() for c in gyro_columns.split(",")]}
+    out = cal.document(data=[str(log)], fs_hz=fs, gravity_m_s2=gravity, latitude_deg=latitude)
+    _triad_plot(cal, plot_path, f"Ferraris, {Path(log).name}")
+    if emit_json(out, out_path, as_json):
+        return
+    click.echo(f"Ferraris calibration of {log} ({fs:g} Hz)")
+    _echo_triad(cal)
+    click.echo("  residuals per pose:")
+    for name, r in cal.residuals.items():
+        click.echo(f"    {name:6s} " + ", ".join(f"{k} {np.round(v, 4).tolist() if isinstance(v, list) else round(v, 4)}"
+                                            for k, v in r.items()))
+    for line in cal.not_identifiable:
+        click.echo(f"  not identifiable: {line}")
+
+
+@triad.command("simulate")
+@click.option("--device", "device_name", default="default", show_default=True, help=DEVICE_HELP)
+@click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="session log (.csv/.parquet)")
+@click.option("--truth", "truth_path", default=None, type=click.Path(dir_okay=False),
+              help="write the true triad model here (the calibration file's shape)")
+@click.option("--fs", type=click.FloatRange(min=1.0), default=100.0, show_default=True, help="output rate, Hz")
+@click.option("--face-seconds", type=click.FloatRange(min=1.0), default=20.0, show_default=True)
+@click.option("--rate", "rate_dps", type=click.FloatRange(min=1.0, max=1000.0), default=45.0, show_default=True,
+              help="rotation rate, deg/s")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--noise", type=click.Choice(["on", "off"]), default="on", show_default=True)
+def triad_simulate(device_name, out_path, truth_path, fs, face_seconds, rate_dps, seed, noise):
+    """A Ferraris session of three simulated TFGs at known misalignments (labels in column 'part')."""
+    from ..log import Log
+    from ..triad.simulate import ferraris_session
+
+    dev = load_device(device_name)
+    columns, truth = ferraris_session(dev, fs, face_seconds, rate_dps, seed=seed, noise=(noise == "on"))
+    meta = {"kind": "triad ferraris session", "device": dev.name, "fs_hz": fs, "seed": seed, "noise": noise,
+            "truth": truth.document()}
+    Log(columns, meta).write(out_path)
+    if truth_path:
+        emit_json(truth.document(device=dev.name, seed=seed), truth_path, False)
+    click.echo(f"wrote {len(columns['time_s'])} rows to {out_path}; calibrate with: tfgyro triad ferraris {out_path} "
+               f"--fs {fs:g} --sections part --bias-instability {from_si(dev.bias_instability, 'deg/h'):g}", err=True)
+
+
+@triad.command("multi-position")
+@click.option("--acc", "acc_path", required=True, type=click.Path(dir_okay=False), help="accelerometer: t x y z")
+@click.option("--gyro", "gyro_path", required=True, type=click.Path(dir_okay=False), help="gyro: t x y z")
+@click.option("--fs", type=float, default=None, help="sample rate, Hz [from the timestamps]")
+@click.option("--static-init", type=float, default=50.0, show_default=True, help="initial static period, s")
+@click.option("--gravity", type=float, default=G, show_default=True, help="local gravity, m/s²")
+@click.option("--latitude", type=float, default=None, help="latitude, deg: removes the vertical Earth rate from G")
+@click.option("--hold-out", type=click.IntRange(min=0), default=0, show_default=True,
+              help="leave every k-th rotation out of the gyro fit, to check the fit on turns it has not seen")
+@click.option("--out", "out_path", default=None, type=click.Path(dir_okay=False), help="calibration file (.json)")
+@click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False), help="residuals per pose (.png/.svg)")
+@click.option("--json", "as_json", is_flag=True)
+def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, latitude, hold_out, out_path, plot_path,
+                         as_json):
+    """Hand-placed static poses separated by rotations (Tedaldi, Pretto, Menegatti 2014)."""
+    from ..triad.imu_tk import read_imu_tk
+    from ..triad.multiposition import multi_position, turn_statistics
+
+    t, acc, gyro = read_imu_tk(acc_path, gyro_path)
+    try:
+        cal = multi_position(t, acc, gyro, static_init, gravity, fs, latitude_deg=latitude, hold_out=hold_out)
+    except TfgyroError as exc:
+        if exc.file is None:
+            exc.file = acc_path
+        raise
+    out = cal.document(data=[str(acc_path), str(gyro_path)], gravity_m_s2=gravity, latitude_deg=latitude)
+    _triad_plot(cal, plot_path, f"multi-position, {Path(acc_path).name}")
+    if emit_json(out, out_path, as_json):
+        return
+    turns = [k for k in cal.residuals if k.startswith("rotation")]
+    click.echo(f"multi-position calibration: {len(cal.poses)} static poses, {len(turns)} rotations")
+    _echo_triad(cal)
+    for label, stats in turn_statistics(cal).items():
+        click.echo(f"  {label} turns over 30°: integrated against gravity-seen angle, median error "
+                   f"{100 * stats['median_error']:.2f} %, largest {100 * stats['largest_error']:.2f} % "
+                   f"({stats['turns']} turns)")
+    for line in cal.not_identifiable:
+        click.echo(f"  not identifiable: {line}")

@@ -1,0 +1,194 @@
+"""A log: its columns plus its metadata, the object every stage of tfgyro takes and returns.
+
+Columns are 1-D arrays in the field's units, named as the simulator names them (``time_s, gyro_dps,
+rate_true_dps, fx_g, fy_g, fz_g, temp_c``) or as a user's file has them. The metadata say what the
+log is: ``device``, ``test`` (the lab test, one of `TEST_KINDS`), ``seed``, ``role`` (``"heldout"``
+for validation data), the simulator's settings. A log's test kind comes from its metadata; a user's
+log without any is classified from its columns (`infer_test`). Files are read and written only at
+the edges: `read_log`, `Log.write`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+
+
+__all__ = ["Log", "TEST_KINDS", "infer_test", "read_log"]
+
+TEST_KINDS = ("rate_table", "tumble", "thermal_soak", "thermal_ramp", "centrifuge", "static", "mixed")
+"""The lab tests a log can record (IEEE Std 1431's procedures, in outline); ``mixed`` is several."""
+
+MOVING_DPS = 1.0
+"""A true rate above this (deg/s) is a rate-table rate, not Earth rate."""
+THERMAL_SPAN_C = 5.0
+"""A log whose temperature spans more than this (°C) is a thermal test."""
+CENTRIFUGE_G = 1.5
+"""Specific force above this (g) needs a centrifuge."""
+
+
+@dataclass
+class Log:
+    """A gyro log: named columns and what they are.
+
+    Parameters
+    ----------
+    columns : dict of str to numpy.ndarray
+        Columns of equal length n, field units (deg/s, g, °C, s).
+    metadata : dict
+        ``device``, ``test``, ``seed``, ``role``, settings; JSON-serialisable.
+    name : str
+        A label: the file name for a log read from disk.
+    source : str
+        The file it was read from, as given ('' for a log made in memory).
+
+    Examples
+    --------
+    >>> log = Log({"time_s": np.arange(3) / 100, "gyro_dps": np.zeros(3)}, {"test": "static"}, "bench")
+    >>> len(log), log.test, log.fs
+    (3, 'static', 100.0)
+    """
+
+    columns: dict
+    metadata: dict = field(default_factory=dict)
+    name: str = ""
+    source: str = ""
+
+    @property
+    def where(self) -> str:
+        """The file it came from, else its name: what messages call it."""
+        return self.source or self.name
+
+    def __len__(self) -> int:
+        """Return the number of rows."""
+        return len(next(iter(self.columns.values()))) if self.columns else 0
+
+    def __getitem__(self, column: str) -> np.ndarray:
+        """Return one column."""
+        return self.columns[column]
+
+    def __contains__(self, column: object) -> bool:
+        """Return whether the log has a column of that name."""
+        return column in self.columns
+
+    @property
+    def test(self) -> str:
+        """The lab test (one of `TEST_KINDS`): from the metadata, else inferred from the columns."""
+        return str(self.metadata.get("test") or infer_test(self.columns))
+
+    @property
+    def device(self) -> str | None:
+        """The device's name, when the metadata give it."""
+        return self.metadata.get("device")
+
+    @property
+    def fs(self) -> float:
+        """Sample rate, Hz, from the time column (checked: `timebase.check_time_base`)."""
+        from .timebase import sample_rate
+
+        return sample_rate(self.columns, None, self.where or None)
+
+    def with_columns(self, **columns) -> Log:
+        """Return a copy with columns added or replaced (the metadata are shared).
+
+        Parameters
+        ----------
+        **columns : numpy.ndarray
+            (n,) arrays.
+
+        Returns
+        -------
+        Log
+            The new log.
+        """
+        return Log({**self.columns, **columns}, self.metadata, self.name, self.source)
+
+    def write(self, path: str | Path) -> None:
+        """Write the log atomically: .parquet (metadata inside) or .csv (metadata in FILE.meta.json).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The file; its folder must exist.
+
+        Raises
+        ------
+        tfgyro.io.LogError
+            Unknown format, or a missing folder.
+        """
+        from .io import write_log
+
+        write_log(path, self.columns, self.metadata)
+
+
+def infer_test(columns: dict) -> str:
+    """Classify a log without metadata by what its columns show.
+
+    Parameters
+    ----------
+    columns : dict
+        The log's columns; ``rate_true_dps``, ``fx_g``, ``fz_g``, ``temp_c`` are looked at where present.
+
+    Returns
+    -------
+    str
+        One of `TEST_KINDS`.
+
+    Examples
+    --------
+    >>> infer_test({"rate_true_dps": np.repeat([0.0, 10.0, -10.0], 5)})
+    'rate_table'
+    """
+    kinds = []
+    rate = np.asarray(columns.get("rate_true_dps", []), dtype=float)
+    if rate.size and np.count_nonzero(np.abs(rate) > MOVING_DPS):
+        kinds.append("rate_table")
+    temp = np.asarray(columns.get("temp_c", []), dtype=float)
+    if temp.size and np.ptp(temp) > THERMAL_SPAN_C:
+        distinct = np.unique(np.round(temp, 3)).size
+        kinds.append("thermal_ramp" if distinct > 10 else "thermal_soak")
+    fx, fz = (np.asarray(columns.get(c, []), dtype=float) for c in ("fx_g", "fz_g"))
+    if fx.size and fz.size:
+        if np.max(np.hypot(fx, fz)) > CENTRIFUGE_G:
+            kinds.append("centrifuge")
+        elif np.unique(np.round(np.column_stack([fx, fz]), 6), axis=0).shape[0] >= 3:
+            kinds.append("tumble")
+    if not kinds:
+        return "static"
+    return kinds[0] if len(kinds) == 1 else "mixed"
+
+
+def read_log(path: str | Path) -> Log:
+    """Read a log from a file as users have them.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        CSV (also .gz, ``#`` comment lines first), Parquet, HDF5 or .npy (`io.read_table`); the metadata
+        from the Parquet schema or a ``FILE.meta.json`` sidecar, where present.
+
+    Returns
+    -------
+    Log
+        Its columns, metadata and file name.
+
+    Raises
+    ------
+    tfgyro.io.LogError
+        The file is missing or cannot be read; the message names it.
+
+    Examples
+    --------
+    >>> log = read_log("lab/tumble.parquet")  # doctest: +SKIP
+    >>> log.test  # doctest: +SKIP
+    'tumble'
+    """
+    from .io import read_metadata, read_table
+
+    path = Path(path)
+    return Log(read_table(path), read_metadata(path), path.name, str(path))
+
+

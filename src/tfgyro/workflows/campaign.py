@@ -1,0 +1,175 @@
+"""A complete simulated lab campaign: the logs a lab would record, and the truth they embody.
+
+`run_campaign(device, seed)` simulates, with noise, on the envelope method at 100 Hz:
+- rate-table sweeps (CW and CCW, Z up and Z down) at three soak temperatures;
+- an 8-position tumble about Y (45° steps, so f_x·f_z ≠ 0), Earth rate at the given latitude;
+- a thermal ramp from the coldest to the hottest soak;
+- a centrifuge run (centripetal f along X, so |f| > 1 g and f_x·f_z grows);
+- a held-out rate-table and tumble log at another temperature, for checking compensation
+  (``role = "heldout"`` in its metadata: calibration from a folder leaves it out).
+It returns the logs as objects with the truth, a `Calibration` of the coefficients the simulation
+embodies (`physics.predict` at T_ref, f = 0, Ω = 0); `Campaign.write` puts them in a folder.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from .. import physics
+from ..calib.calfile import calibration_document
+from ..calib.calibration import Calibration
+from ..device import Device
+from ..log import Log
+from ..sim import labtests, simulate
+from ..sim.profile import Profile, concatenate
+
+__all__ = ["SOAKS_C", "RATES_DPS", "Campaign", "campaign_profiles", "true_coefficients", "run_campaign"]
+
+SOAKS_C = (-40.0, 25.0, 85.0)
+RATES_DPS = (5.0, 20.0, 50.0, 100.0, 200.0, 300.0)
+OUTPUT_RATE_HZ = 100.0
+HELDOUT = "heldout"
+
+
+def campaign_profiles(latitude_deg: float = 45.0, quick: bool = False) -> dict[str, Profile]:
+    """Return the campaign's profiles by log name.
+
+    Parameters
+    ----------
+    latitude_deg : float
+        The lab's latitude, deg (Earth rate in the tumble).
+    quick : bool
+        Shorter dwells (tests, a quick demo).
+
+    Returns
+    -------
+    dict
+        {log name: Profile}, the held-out log last.
+    """
+    dwell = 4.0 if quick else 20.0
+    out = {}
+    for t in SOAKS_C:
+        up = labtests.rate_table(RATES_DPS, dwell=dwell, settle=1.0, temperature_c=t)
+        down = labtests.rate_table(RATES_DPS, dwell=dwell, settle=1.0, temperature_c=t, specific_force=(0, 0, -1))
+        out[f"rate_table_{t:+.0f}C"] = concatenate([up, down])
+    out["tumble"] = labtests.tumble(8, "y", latitude_deg, dwell=3 * dwell, settle=1.0)
+    out["thermal_ramp"] = labtests.thermal_ramp(SOAKS_C[0], SOAKS_C[-1], 20.0 if quick else 5.0, hold=2 * dwell)
+    out["centrifuge"] = labtests.centrifuge((2.0, 4.0, 6.0), "x", dwell=2 * dwell, settle=1.0)
+    held_rates = labtests.rate_table((10.0, 150.0), dwell=dwell, settle=1.0, temperature_c=50.0)
+    held_tumble = labtests.tumble(8, "y", latitude_deg, dwell=dwell, settle=1.0, temperature_c=50.0)
+    out[HELDOUT] = concatenate([held_rates, held_tumble])
+    return out
+
+
+def true_coefficients(device: Device, drive: str = "pll") -> dict:
+    """Return {term: SI value} that the simulation embodies at T_ref, f = 0, Ω = 0 (the analytic model).
+
+    Parameters
+    ----------
+    device : Device
+        The gyro.
+    drive : str
+        The drive electronics.
+
+    Returns
+    -------
+    dict
+        {term: SI value}.
+    """
+    return physics.predict(device, drive, device.reference_temperature, 0.0, 0.0, 0.0).coefficients
+
+
+@dataclass
+class Campaign:
+    """A simulated campaign.
+
+    Attributes
+    ----------
+    logs : dict
+        {log name: Log}; the held-out one has ``role = "heldout"``.
+    truth : Calibration
+        The coefficients the simulation embodies (σ = 0).
+    """
+
+    logs: dict
+    truth: Calibration
+
+    @property
+    def fit_logs(self) -> list[Log]:
+        """The logs to calibrate from (all but the held-out one)."""
+        return [log for log in self.logs.values() if log.metadata.get("role") != HELDOUT]
+
+    @property
+    def heldout(self) -> Log:
+        """The held-out validation log."""
+        return self.logs[HELDOUT]
+
+    def write(self, folder: str | Path) -> dict:
+        """Write every log as ``NAME.parquet`` and the truth as ``truth.json`` into a folder.
+
+        Parameters
+        ----------
+        folder : str or pathlib.Path
+            Created if absent.
+
+        Returns
+        -------
+        dict
+            {log name: path}.
+        """
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        paths = {}
+        for name, log in self.logs.items():
+            paths[name] = folder / f"{name}.parquet"
+            log.write(paths[name])
+        self.truth.to_file(folder / "truth.json")
+        return paths
+
+
+def run_campaign(device: Device, seed: int = 0, quick: bool = False, latitude_deg: float = 45.0, progress=None,
+                 noise: bool = True) -> Campaign:
+    """Simulate the campaign (see the module docstring).
+
+    Parameters
+    ----------
+    device : Device
+        The gyro.
+    seed : int
+        Log k is simulated with seed ``1000·seed + k``: the same seed, the same bits.
+    quick : bool
+        Shorter dwells.
+    latitude_deg : float
+        The lab's latitude, deg.
+    progress : callable, optional
+        ``progress(fraction done)`` after each log.
+    noise : bool
+        Simulate the noise.
+
+    Returns
+    -------
+    Campaign
+        The logs and the truth.
+
+    Examples
+    --------
+    >>> from tfgyro import load_device
+    >>> campaign = run_campaign(load_device(), seed=1, quick=True)  # doctest: +SKIP
+    >>> sorted(campaign.logs)[:2]  # doctest: +SKIP
+    ['centrifuge', 'heldout']
+    """
+    logs = {}
+    profiles = campaign_profiles(latitude_deg, quick)
+    for index, (name, profile) in enumerate(profiles.items()):
+        log = simulate(device, profile, "envelope", "pll", output_rate=OUTPUT_RATE_HZ, noise=noise,
+                       seed=seed * 1000 + index)
+        log.name = f"{name}.parquet"
+        if name == HELDOUT:
+            log.metadata["role"] = HELDOUT
+        logs[name] = log
+        if progress:
+            progress((index + 1) / len(profiles))
+    truth = calibration_document(device.name, {k: (v, 0.0) for k, v in true_coefficients(device).items()},
+                                 ranges=None, data=["truth: tfgyro analytic model of the simulated device"])
+    return Campaign(logs, Calibration(truth, source="truth"))
