@@ -4,12 +4,12 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install demo test bench clean
+.PHONY: install demo test lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test,bench]'
+	$(BIN)/python -m pip install -q -e '.[test,bench,lint]'
 	@command -v chromium > /dev/null || { if [ "$$(id -u)" = 0 ]; then \
 	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) > /dev/null; \
 	  else echo "note: Debian's chromium is needed by the report test (apt-get install chromium)"; fi; }
@@ -26,6 +26,10 @@ test: $(STAMP)
 	cmake -S c -B build/c -DTFGCOMP_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug > /dev/null
 	cmake --build build/c > /dev/null
 	ctest --test-dir build/c --output-on-failure
+
+lint: $(STAMP)
+	$(BIN)/ruff check src tests benchmarks scripts examples
+	$(BIN)/mypy
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py

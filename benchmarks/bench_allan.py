@@ -119,8 +119,8 @@ def main(huge: bool) -> None:
     for kind, n, repeats in (("oadev", N_MAIN, (5, 2)), ("mdev", N_MAIN, (3, 1)), ("totdev", N_MAIN // 10, (3, 2))):
         ours, theirs = run("tfgyro", n, repeats=repeats[0], kind=kind), run("allantools", n, repeats=repeats[1],
                                                                             kind=kind)
-        common = {t: d for t, d in zip(theirs["taus"], theirs["dev"])}
-        diff = max(abs(d / common[t] - 1) for t, d in zip(ours["taus"], ours["dev"]) if t in common)
+        common = {t: d for t, d in zip(theirs["taus"], theirs["dev"], strict=False)}
+        diff = max(abs(d / common[t] - 1) for t, d in zip(ours["taus"], ours["dev"], strict=False) if t in common)
         print(f"{kind}, octave τ, {n:.0e} samples ({n * 8 / 1e6:.0f} MB):")
         for r in (ours, theirs):
             print(f"  {r['which']:10s} {r['seconds']:7.2f} s (best of {' '.join(f'{t:.2f}' for t in r['times'])})   "

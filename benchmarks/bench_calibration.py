@@ -8,22 +8,12 @@ coefficient estimates within 1, 2, 3 of their σ of the truth, per term and over
 held-out RMS error against rate_true_dps before and after compensation (samples, and 1 s means).
 """
 
-import json
 import sys
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
-from tfgyro.calib.calfile import load_calibration
-from tfgyro.calib.campaign import run_campaign
-from tfgyro.calib.compensation import compensate_log
-from tfgyro.calib.procedure import calibrate
-from tfgyro.device import load_device
-from tfgyro.io import read_table
-
-FIT_LOGS = ("rate_table_-40C", "rate_table_+25C", "rate_table_+85C", "tumble", "thermal_ramp", "centrifuge")
+from tfgyro import calibrate, load_device, run_campaign
 
 
 def steady_rms(t, truth, error, average):
@@ -41,19 +31,15 @@ def main(seeds: int) -> None:
     device = load_device("default")
     z, gains, start = {}, [], time.perf_counter()
     for seed in range(seeds):
-        with tempfile.TemporaryDirectory() as folder:
-            run_campaign(device, folder, seed)
-            _, doc = calibrate([f"{folder}/{n}.parquet" for n in FIT_LOGS])
-            truth = json.loads((Path(folder) / "truth.json").read_text())["coefficients"]
-            for name, entry in doc["coefficients"].items():
-                z.setdefault(name, []).append((entry["value"] - truth.get(name, {"value": 0.0})["value"]) / entry["sigma"])
-            cal_path = Path(folder) / "cal.json"
-            cal_path.write_text(json.dumps(doc))
-            compensate_log(Path(folder) / "heldout.parquet", load_calibration(cal_path), Path(folder) / "comp.parquet")
-            before, after = read_table(Path(folder) / "heldout.parquet"), read_table(Path(folder) / "comp.parquet")
-            t, truth_rate = before["time_s"], before["rate_true_dps"]
-            gains.append([steady_rms(t, truth_rate, before["gyro_dps"] - truth_rate, avg) /
-                          steady_rms(t, truth_rate, after["gyro_comp_dps"] - truth_rate, avg) for avg in (False, True)])
+        campaign = run_campaign(device, seed)
+        cal = calibrate(campaign.fit_logs)
+        truth = campaign.truth.coefficients
+        for name, c in cal.coefficients.items():
+            z.setdefault(name, []).append((c.value - (truth[name].value if name in truth else 0.0)) / c.sigma)
+        after = cal.compensate(campaign.heldout)
+        t, truth_rate = after["time_s"], after["rate_true_dps"]
+        gains.append([steady_rms(t, truth_rate, after["gyro_dps"] - truth_rate, avg) /
+                      steady_rms(t, truth_rate, after["gyro_comp_dps"] - truth_rate, avg) for avg in (False, True)])
     allz = np.abs(np.concatenate([np.array(v) for v in z.values()]))
     print(f"{seeds} seeds ({time.perf_counter() - start:.0f} s): {allz.size} estimates, within 1σ "
           f"{np.mean(allz <= 1):.1%}, 2σ {np.mean(allz <= 2):.1%}, 3σ {np.mean(allz <= 3):.1%} "

@@ -18,11 +18,11 @@ import math
 import platform
 import time
 
+import numba
 import numpy as np
 import scipy
 from scipy.integrate import solve_ivp
 
-import numba
 from tfgyro.device import load_device
 from tfgyro.sim import Segment, build_profile, labtests, simulate
 from tfgyro.sim import kernels as K
@@ -59,7 +59,7 @@ def carrier_throughput(device):
     simulate(device, build_profile([Segment(0.01, 1.0)]), "carrier", noise=True)
     rows = []
     for noise in (False, True):
-        elapsed = best(lambda: simulate(device, profile, "carrier", noise=noise), repeat=2 if noise else 3)
+        elapsed = best(lambda: simulate(device, profile, "carrier", noise=noise), repeat=2 if noise else 3)  # noqa: B023 - called at once
         fs = simulate(device, build_profile([Segment(0.01, 1.0)]), "carrier").metadata["inner_rate_hz"]
         rows.append((noise, fs * duration / elapsed, duration / elapsed))
     # kernel alone, noise off
@@ -101,7 +101,7 @@ def ode_comparison(device, sim_time=0.02):
     results = {}
     for method in ("RK45", "DOP853"):
         def integrate():
-            return solve_ivp(rhs, (0.0, w0 * sim_time), state0, method=method, rtol=1e-8, atol=1e-20)
+            return solve_ivp(rhs, (0.0, w0 * sim_time), state0, method=method, rtol=1e-8, atol=1e-20)  # noqa: B023
         elapsed = best(integrate, repeat=1)
         sol = integrate()
         final = sol.y[:, -1]
@@ -120,7 +120,7 @@ def envelope_speed(device):
     simulate(device, build_profile([Segment(0.01, 1.0)]), "envelope", noise=True)
     rows = []
     for noise in (False, True):
-        elapsed = best(lambda: simulate(device, profile, "envelope", noise=noise), repeat=3)
+        elapsed = best(lambda: simulate(device, profile, "envelope", noise=noise), repeat=3)  # noqa: B023 - called at once
         rows.append((noise, 3600.0 / elapsed, elapsed))
     fast = best(lambda: simulate(device, profile, "envelope", envelope_rate=2000.0), repeat=3)
     return rows, 3600.0 / fast

@@ -22,7 +22,7 @@ import numpy as np
 from tfgyro import physics
 from tfgyro.device import load_device
 from tfgyro.sim import Segment, build_profile, simulate
-from tfgyro.units import G
+from tfgyro.units import G, from_si
 
 OUT = Path(__file__).resolve().parents[1] / "docs" / "figures"
 LEVEL = 20.0  # g
@@ -43,7 +43,7 @@ def run(device, before, after, ramp):
     second = Segment(2.0 if ramp else 1.0, 0.0, after, 25.0, ramp=ramp)
     profile = build_profile([Segment(hold, 0.0, before, 25.0), second, Segment(1.5, 0.0, after, 25.0)])
     result = simulate(device, profile, "carrier", "pll")
-    t, out = result.columns["time_s"], result["gyro_dps"] * 3600
+    t, out = result.columns["time_s"], from_si(np.radians(result["gyro_dps"]), "deg/h")
     return t - hold, out - out[(t > 0.1) & (t < hold)].mean()
 
 

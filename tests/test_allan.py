@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 import pytest
-
 from conftest import DATA, adis16405_log
+
 from tfgyro.allan import BLOCK, DEVIATIONS, AllanError, allan_deviation, tau_list
 
 NIST = DATA / "nist"
@@ -69,7 +69,7 @@ NBS14 = {  # NIST SP 1065, 1000-point set (frequency data, τ0 = 1 s), τ = 1, 1
 @pytest.mark.parametrize("kind", sorted(NBS14))
 def test_nbs14_1000_point_to_all_printed_digits(kind):
     result = allan_deviation(nbs14_1000(), tau0=1.0, kind=kind, taus=[1.0, 10.0, 100.0])
-    for value, printed in zip(result.deviation, NBS14[kind]):
+    for value, printed in zip(result.deviation, NBS14[kind], strict=False):
         # within one unit of the 7th significant digit: the table rounds some values and
         # truncates others (HDEV(100) = 0.0391086056 is printed 3.910860e-02)
         unit = 10.0 ** (math.floor(math.log10(printed)) - 6)
@@ -174,7 +174,7 @@ def test_modified_allan_through_the_block_pass_equals_the_exact_sum(noise):
          "ramp on an offset": 5 + 1e-3 * np.arange(n) + rng.standard_normal(n)}[noise]
     result = allan_deviation(y, tau0=tau0, kind="mdev", taus="octave")
     x = np.concatenate([[0.0], np.cumsum((y - y.mean()).astype(np.longdouble))]) * tau0
-    for m, dev in zip(result.factor, result.deviation):
+    for m, dev in zip(result.factor, result.deviation, strict=False):
         s = x[2 * m:] - 2 * x[m:-m] + x[:-2 * m]
         c = np.concatenate([[0.0], np.cumsum(s)])
         v = c[m:] - c[:-m]
@@ -195,7 +195,7 @@ def test_total_deviation_equals_its_definition_on_the_reflected_phase(noise):
     ext = np.concatenate([2 * x[0] - x[1:N - 1][::-1], x, 2 * x[-1] - x[1:N - 1][::-1]])
     centre = np.arange(1, N - 1) + (N - 2)
     assert result.factor[-1] > n // 2  # a factor whose every term sees a reflection
-    for m, dev in zip(result.factor, result.deviation):
+    for m, dev in zip(result.factor, result.deviation, strict=False):
         d = ext[centre - m] - 2 * ext[centre] + ext[centre + m]
         exact = float(np.sum(d * d) / (2 * (m * tau0) ** 2 * (N - 2)))
         assert dev**2 == pytest.approx(exact, rel=1e-10, abs=0), m
@@ -237,7 +237,7 @@ def test_fused_sums_are_the_same_bits_on_one_thread_and_two():
         one = _difference_sums(y, f, 2, True)
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    assert all(np.array_equal(a, b) for a, b in zip(one, two))
+    assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=False))
 
 
 @pytest.mark.parametrize("kind", DEVIATIONS)
@@ -379,7 +379,7 @@ def test_cli_on_the_real_adis16405_log(capsys, tmp_path):
     assert code == 0 and plot.stat().st_size > 10_000
     for key in ("tau_s", "deviation", "ci_low", "ci_high", "edf"):
         assert len(out[key]) == len(out["tau_s"]) > 10
-    assert all(lo <= d <= hi for lo, d, hi in zip(out["ci_low"], out["deviation"], out["ci_high"]))
+    assert all(lo <= d <= hi for lo, d, hi in zip(out["ci_low"], out["deviation"], out["ci_high"], strict=False))
     noise = out["noise"]
     assert set(noise) == {"quantization", "angle_random_walk", "bias_instability", "rate_random_walk", "rate_ramp"}
     assert noise["angle_random_walk"]["unit"] == "deg/sqrt(h)" and 1.5 < noise["angle_random_walk"]["value"] < 3.5

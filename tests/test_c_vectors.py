@@ -12,7 +12,7 @@ VECTORS = Path(__file__).parent / "vectors" / "compensation.txt"
 def test_vectors_match_the_python_inverse():
     lines = VECTORS.read_text().split("\n")
     header = [float(v) for v in lines[0].split()]
-    t_ref, coefficients = header[0], dict(zip(TERMS, header[1:]))
+    t_ref, coefficients = header[0], dict(zip(TERMS, header[1:], strict=False))
     assert len(header) == 1 + len(TERMS)
     rows = np.array([[float(v) for v in line.split()] for line in lines[1:] if line.strip()])
     gyro, temp_c, fx, fz, dtdt, expected = rows.T

@@ -1,12 +1,11 @@
 """The error-model fit and its identifiability verdict on designs with known answers."""
 
-import math
 
 import numpy as np
 import pytest
 
 from tfgyro.calib import fit_error_model, identifiability
-from tfgyro.errormodel import TERMS, evaluate, invert, regressors
+from tfgyro.errormodel import evaluate, invert, regressors
 from tfgyro.sim import labtests
 from tfgyro.units import G, to_si
 

@@ -133,7 +133,6 @@ def test_compensate_refuses_out_of_range_when_asked(campaign, tmp_path, capsys):
 def test_export_c_header_compiles_and_compensates_like_python(campaign, tmp_path):
     import shutil
     import subprocess
-    from pathlib import Path
 
     from tfgyro.errormodel import invert
 
@@ -159,7 +158,7 @@ def test_export_c_header_compiles_and_compensates_like_python(campaign, tmp_path
 def _log_with(tmp_path, gyro, truth):
     n = len(gyro)
     t = np.arange(n) * 0.01
-    rows = ["time_s,gyro_dps,rate_true_dps,fx_g,fz_g,temp_c"] + [f"{a},{g},{r},0,1,25" for a, g, r in zip(t, gyro, truth)]
+    rows = ["time_s,gyro_dps,rate_true_dps,fx_g,fz_g,temp_c"] + [f"{a},{g},{r},0,1,25" for a, g, r in zip(t, gyro, truth, strict=False)]
     path = tmp_path / "log.csv"
     path.write_text("\n".join(rows) + "\n")
     return path
@@ -215,12 +214,12 @@ def test_counts_and_a_users_tumble_log_without_truth(tmp_path, capsys):
     counts = np.degrees(out) * 16.4
     t = np.arange(angles.size) * 0.01
     path = tmp_path / "tumble.csv"
-    path.write_text("time_s,gyro_dps,pos,temp_c\n" + "\n".join(f"{a},{g:.17g},{p},25" for a, g, p in zip(t, counts, angles)))
+    path.write_text("time_s,gyro_dps,pos,temp_c\n" + "\n".join(f"{a},{g:.17g},{p},25" for a, g, p in zip(t, counts, angles, strict=False)))
     cal = tmp_path / "cal.json"
     code = main(["calibrate", str(path), "--units", "gyro=counts:16.4", "--tumble", "pos", "--latitude", "52",
                  "--heading", "10", "--terms", "bias,bias_fx,bias_fz,bias_fxfz", "--out", str(cal)])
     assert code == 0, capsys.readouterr().err
     fitted = Calibration.from_file(cal).to_document()["coefficients"]
-    for name, unit in (("bias", "deg/h"), ("bias_fx", "deg/h/g"), ("bias_fz", "deg/h/g"), ("bias_fxfz", "deg/h/g^2")):
+    for name, _unit in (("bias", "deg/h"), ("bias_fx", "deg/h/g"), ("bias_fz", "deg/h/g"), ("bias_fxfz", "deg/h/g^2")):
         assert fitted[name]["value"] == pytest.approx(
             {"bias": 50.0, "bias_fx": 30.0, "bias_fz": -20.0, "bias_fxfz": 10.0}[name], abs=1e-6), name

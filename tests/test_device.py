@@ -103,7 +103,8 @@ def test_temperature_dependence_eqs_14_17_19(default_device):
     assert d.sense_stiffness(dT) == pytest.approx(d.sense_stiffness0 * a * b**3, rel=1e-15)
     assert d.sense_inertia_at(dT) == pytest.approx(d.sense_inertia * b**2, rel=1e-15)
     # PHYSICS §5: ω_x² and ω_y² both scale with (1+αΔT)(1+βΔT): temperature keeps the split ratio.
-    ratio = lambda t: (d.sense_stiffness(t) / d.sense_inertia_at(t)) / (d.drive_stiffness(t) / d.proof_mass)
+    def ratio(t):
+        return (d.sense_stiffness(t) / d.sense_inertia_at(t)) / (d.drive_stiffness(t) / d.proof_mass)
     assert ratio(dT) == pytest.approx(ratio(0.0), rel=1e-14)
 
 

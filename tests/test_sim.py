@@ -4,16 +4,22 @@ import json
 import math
 
 import numpy as np
-
-from tfgyro.units import EARTH_RATE
 import pytest
 import scipy.linalg
 
 from tfgyro import physics
-from tfgyro.sim import (NoiseConfig, ProfileError, Segment, SimulationError, build_profile, labtests,
-                        load_profile, simulate)
+from tfgyro.sim import (
+    NoiseConfig,
+    ProfileError,
+    Segment,
+    SimulationError,
+    build_profile,
+    labtests,
+    load_profile,
+    simulate,
+)
 from tfgyro.sim import kernels as K
-from tfgyro.units import G
+from tfgyro.units import EARTH_RATE, G
 
 DRIVES = ("pll", "pll-agc")
 

@@ -1,7 +1,7 @@
 """Independent symbolic derivations (sympy) of the paper's equations, against the code."""
 
-import sympy as sp
 import pytest
+import sympy as sp
 
 from tfgyro import physics
 

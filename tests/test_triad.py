@@ -5,8 +5,8 @@ import math
 
 import numpy as np
 import pytest
-
 from conftest import DATA
+
 from tfgyro.cli import main
 
 IMUCAL = DATA / "imucal"

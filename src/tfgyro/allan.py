@@ -302,8 +302,7 @@ def _phase_values(y, positions, centre):
 
 @njit(cache=True)
 def _segment_sums(y, offsets, rows, coef, factors, span, start, stop, centre, non_overlapping):
-    """The stream kernel: sums of squared phase differences for positions [start, stop), for factors
-    the block pass does not serve (neither below nor a multiple of the block size, or ill-conditioned there).
+    """Return the stream kernel: sums of squared phase differences for positions [start, stop), for factors the block pass does not serve (neither below nor a multiple of the block size, or ill-conditioned there).
 
     Stream s holds the phase at positions i + offsets[s] for the block of i; all streams reach a
     position by the same chain of additions, so their values are those of one cumulative sum.
@@ -392,8 +391,7 @@ def _threaded_sums(y, offsets, rows, coef, factors, span, edges, centre, non_ove
 
 
 def _stream_sums(y, factors, coef, centre, non_overlapping, threads: int = 2):
-    """The stream kernel over ``factors``, `STREAM_GROUP` factors per pass: (overlapping sums,
-    non-overlapping sums)."""
+    """Return the stream kernel over ``factors``, `STREAM_GROUP` factors per pass: (overlapping sums, non-overlapping sums)."""
     over, non = np.zeros(factors.size), np.zeros(factors.size)
     order = coef.size - 1
     for g in range(0, factors.size, STREAM_GROUP):
@@ -415,7 +413,7 @@ a long τ list ("all") on a short record."""
 
 
 def _phase_sums(y, factors, coef, centre, non_overlapping):
-    """The same sums as `_stream_sums`, from the whole phase array, one factor at a time."""
+    """Return the same sums as `_stream_sums`, from the whole phase array, one factor at a time."""
     x = np.concatenate([[0.0], np.cumsum(y - centre)])
     order, n = coef.size - 1, y.shape[0]
     over, non = np.zeros(factors.size), np.zeros(factors.size)
@@ -432,8 +430,7 @@ class NotFinite(ArithmeticError):
 
 
 def _difference_sums(y, factors, order, non_overlapping, local=False):
-    """Overlapping and non-overlapping sums of squared phase differences of ``order`` (2: Allan,
-    3: Hadamard) for every averaging factor (ascending), in one pass over the rate samples.
+    """Overlapping and non-overlapping sums of squared phase differences of ``order`` (2: Allan, 3: Hadamard) for every averaging factor (ascending), in one pass over the rate samples.
 
     Factors below the block size and multiples of it come from `_block_pass` (the octave and decade
     lists at any length: the data are read once for all of them); any other factor, and an aligned one
@@ -505,7 +502,7 @@ CHECK_CHUNK = 1 << 22
 
 
 def _check(data: np.ndarray, what: str, finite: bool = True) -> np.ndarray:
-    """The data as one numeric column; with ``finite``, also every sample finite (one pass)."""
+    """Return the data as one numeric column; with ``finite``, also every sample finite (one pass)."""
     data = np.asarray(data)
     if data.ndim != 1:
         raise AllanError(f"{what}: expected one column of samples, got an array of shape {data.shape}")
@@ -526,12 +523,11 @@ def _check(data: np.ndarray, what: str, finite: bool = True) -> np.ndarray:
 
 
 def _drift_free_phase(rate: np.ndarray, tau0: float) -> np.ndarray:
-    """Phase x_0 = 0, x_{p+1} = x_p + τ0 (y_p − ȳ) of the rate samples, its mean frequency removed
-    (MVAR does not see it, and its rounding would); one new array, a temporary file when the rate is
-    memory-mapped, so that memory stays bounded for a log larger than memory."""
+    """Phase x_0 = 0, x_{p+1} = x_p + τ0 (y_p − ȳ) of the rate samples, its mean frequency removed (MVAR does not see it, and its rounding would); one new array, a temporary file when the rate is memory-mapped, so that memory stays bounded for a log larger than memory."""
     n = rate.size
     with np.errstate(over="ignore", invalid="ignore"):  # a sample that is not finite is found later
         mean = float(np.mean(rate))
+    x: np.ndarray
     if isinstance(rate, np.memmap):
         with tempfile.TemporaryFile(prefix="tfgyro-phase-") as handle:  # the map outlives the handle
             x = np.memmap(handle, dtype=np.float64, mode="w+", shape=(n + 1,))
@@ -548,8 +544,7 @@ EDGE_CHUNK = 1 << 20
 
 
 def _reflected(x: np.ndarray, k0: int, k1: int) -> np.ndarray:
-    """x*(k) for k in [k0, k1): x reflected about both end points, x*(−j) = 2x_0 − x_j and
-    x*(N−1+j) = 2x_{N−1} − x_{N−1−j} (NIST SP 1065 §5.2.11), from slices (1 − N < k0, k1 ≤ 2N − 2)."""
+    """x*(k) for k in [k0, k1): x reflected about both end points, x*(−j) = 2x_0 − x_j and x*(N−1+j) = 2x_{N−1} − x_{N−1−j} (NIST SP 1065 §5.2.11), from slices (1 − N < k0, k1 ≤ 2N − 2)."""
     n = x.size
     parts = []
     if k0 < 0:
@@ -563,8 +558,7 @@ def _reflected(x: np.ndarray, k0: int, k1: int) -> np.ndarray:
 
 
 def _total_edge_sum(x: np.ndarray, m: int) -> float:
-    """Σ (x*_{i−m} − 2x_i + x*_{i+m})² over the positions 1 ≤ i ≤ N−2 where a reflected point is
-    needed: i < m or i > N−1−m (all of them when 2m > N − 1)."""
+    """Σ (x*_{i−m} − 2x_i + x*_{i+m})² over the positions 1 ≤ i ≤ N−2 where a reflected point is needed: i < m or i > N−1−m (all of them when 2m > N − 1)."""
     n = x.size
     ranges = [(1, m), (n - m, n - 1)] if 2 * m <= n - 1 else [(1, n - 1)]
     total = 0.0
@@ -582,20 +576,42 @@ def allan_deviation(data, fs: float | None = None, tau0: float | None = None, ki
 
     Parameters
     ----------
-    data : 1-D array. Rate samples (e.g. gyro output in deg/s; the deviation comes out in the same
-        unit) or phase samples (angle, or time error in s).
-    fs, tau0 : sample rate (Hz) or sample interval (s); one of them.
-    kind : one of `DEVIATIONS`.
-    taus : ``"octave"``, ``"decade"``, ``"all"`` or τ values in s (whole multiples of τ0).
-    what : name of the data in messages (file and column).
+    data : array_like
+        (n,) rate samples (e.g. gyro output in deg/s; the deviation comes out in the same unit) or
+        phase samples (angle, or time error in s); a memory-mapped column is read in blocks.
+    fs, tau0 : float, optional
+        Sample rate (Hz) or sample interval (s); one of them.
+    kind : str
+        One of `DEVIATIONS`.
+    taus : {"octave", "decade", "all"} or array_like
+        τ values in s (whole multiples of τ0).
+    phase : bool
+        The samples are phase, not rate.
+    what : str
+        Name of the data in messages (file and column).
 
-    A τ too long for the data is left out and listed in ``left_out``; constant data give zeros.
+    Returns
+    -------
+    AllanResult
+        τ (s), deviation, factors and terms. A τ too long for the data is left out and listed in
+        ``left_out``; constant data give zeros.
+
+    Raises
+    ------
+    AllanError
+        An unknown kind, no or two sample rates, non-finite samples (by index), too few samples.
+
+    Examples
+    --------
+    >>> r = allan_deviation(np.random.default_rng(0).normal(size=10_000), fs=1.0, taus=[1.0])
+    >>> round(float(r.deviation[0]), 1)
+    1.0
     """
     if kind not in DEVIATIONS:
         raise AllanError(f"unknown deviation '{kind}'; choose one of {', '.join(DEVIATIONS)}")
     if (fs is None) == (tau0 is None):
         raise AllanError("give the sample rate (fs, Hz) or the sample interval (tau0, s), one of them")
-    tau0 = float(tau0) if tau0 is not None else 1.0 / float(fs)
+    tau0 = float(tau0) if tau0 is not None else 1.0 / float(fs)  # type: ignore[arg-type]  # one of them is given
     if not (tau0 > 0 and math.isfinite(tau0)):
         raise AllanError(f"sample interval {tau0:g} s must be a positive number")
     data = _check(data, what, finite=False)  # the block pass finds a sample that is not finite
@@ -696,6 +712,25 @@ def fit_noise(result: AllanResult, edf, tau_range: tuple[float, float] | None = 
     (weighting by the model instead lets an overshoot lower its own weight and run away). The
     coefficients c_j ≥ 0 (scipy.optimize.nnls, on unit-norm columns: they span many decades); a term
     the data do not show comes out 0, with its one-sigma room as its sigma.
+
+    Parameters
+    ----------
+    result : AllanResult
+        An overlapping (or plain) Allan deviation.
+    edf : array_like
+        (k,) degrees of freedom at each τ.
+    tau_range : tuple of float, optional
+        (min, max) τ fitted, s; by default from `FIT_MIN_FACTOR` τ0.
+
+    Returns
+    -------
+    NoiseFit
+        Values and sigmas of Q, N, B, K, R in the data's rate unit and seconds.
+
+    Raises
+    ------
+    AllanError
+        Fewer than 2 non-zero variances in the range.
     """
     from scipy.optimize import nnls
 
@@ -724,7 +759,7 @@ def fit_noise(result: AllanResult, edf, tau_range: tuple[float, float] | None = 
 
 
 def allan_minimum(result: AllanResult, rate_unit_in_dps: float = 1.0) -> dict:
-    """The Allan-deviation minimum and the bias instability read from it as σ_min/0.664 (deg/h).
+    """Return the Allan-deviation minimum and the bias instability read from it as σ_min/0.664 (deg/h).
 
     This is the conventional reading (IEEE Std 952 C.1). It equals the fitted B only when flicker
     noise dominates at the minimum; otherwise it is an upper bound of it.
@@ -736,7 +771,7 @@ def allan_minimum(result: AllanResult, rate_unit_in_dps: float = 1.0) -> dict:
 
 
 def noise_in_field_units(fit: NoiseFit, rate_unit_in_dps: float) -> dict:
-    """The fit in the field's units, given the data's rate unit in deg/s (1 for deg/s)."""
+    """Return the fit in the field's units, given the data's rate unit in deg/s (1 for deg/s)."""
     k = rate_unit_in_dps
     units = {  # name: (unit, factor from (deg/s)·s^p)
         "quantization": ("deg", k * 1.0),               # Q: angle, r·s

@@ -40,14 +40,14 @@ def _sw(t, alpha: int):
 
 
 def _sx(t, f: float, alpha: int):
-    """The filter of the (modified) average applied to `_sw`; F = ∞ is its long-filter limit."""
+    """Return the filter of the (modified) average applied to `_sw`; F = ∞ is its long-filter limit."""
     if math.isinf(f):
         return _sw(t, alpha + 2)
     return f * f * (2.0 * _sw(t, alpha) - _sw(t - 1.0 / f, alpha) - _sw(t + 1.0 / f, alpha))
 
 
 def _sz(t, f: float, alpha: int, d: int):
-    """The d-th difference of `_sx`: Σ_k (−1)^k C(2d, d+k) sx(t + k)."""
+    """Return the d-th difference of `_sx`: Σ_k (−1)^k C(2d, d+k) sx(t + k)."""
     t = np.asarray(t, dtype=float)
     return sum((-1) ** k * math.comb(2 * d, d + k) * _sx(t + k, f, alpha) for k in range(-d, d + 1))
 
@@ -226,9 +226,9 @@ def intervals(kind: str, factors, deviation, data, phase: bool, confidence: floa
     overlapping = kind not in ("adev", "hdev")
     modified = kind in ("mdev", "tdev")
     if kind == "totdev":
-        edf = np.array([edf_totdev(int(a), int(m), n_phase) for a, m in zip(alphas, factors)])
+        edf = np.array([edf_totdev(int(a), int(m), n_phase) for a, m in zip(alphas, factors, strict=True)])
     else:
         edf = np.array([edf_greenhall(int(a), d, int(m), n_phase, overlapping, modified)
-                        for a, m in zip(alphas, factors)])
+                        for a, m in zip(alphas, factors, strict=True)])
     low, high = confidence_interval(deviation, edf, confidence)
     return alphas, edf, low, high

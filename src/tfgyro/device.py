@@ -27,6 +27,7 @@ from pathlib import Path
 from .errors import TfgyroError
 from .units import UnitError, kelvin_to_celsius, parse_quantity
 
+
 class DeviceError(TfgyroError):
     """A device that cannot be loaded or is not physical; the message names where and why."""
 
@@ -264,8 +265,8 @@ class Device:
             },
         }
 
-    def replace(self, **changes) -> "Device":
-        """A copy with some parameters changed (SI values), validated again."""
+    def replace(self, **changes) -> Device:
+        """Return a copy with some parameters changed (SI values), validated again."""
         device = dataclasses.replace(self, **changes)
         validate(device, where=f"device '{self.name}'")
         return device
@@ -301,7 +302,13 @@ def validate(device: Device, where: str) -> None:
 
 
 def shipped_devices() -> list[str]:
-    """Names of the devices shipped with tfgyro."""
+    """Return the names of the devices shipped with tfgyro.
+
+    Returns
+    -------
+    list of str
+        Sorted names, e.g. ``["default", "matched"]``.
+    """
     folder = resources.files("tfgyro") / "devices"
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
@@ -365,9 +372,28 @@ def device_from_toml(text: str, where: str, default_name: str) -> Device:
 
 
 def load_device(name_or_path: str | Path = "default") -> Device:
-    """A shipped device by name, or a device TOML file by path.
+    """Return a shipped device by name, or a device TOML file by path.
 
-    Raises `DeviceError` for an unknown name, an unreadable file, or a device that fails validation.
+    Parameters
+    ----------
+    name_or_path : str or pathlib.Path
+        A name of `shipped_devices` or a TOML file (``base = "default"`` and a ``[parameters]`` table,
+        each dimensional value with its unit).
+
+    Returns
+    -------
+    Device
+        The validated device, SI inside.
+
+    Raises
+    ------
+    DeviceError
+        An unknown name, an unreadable file, or a device that fails validation.
+
+    Examples
+    --------
+    >>> load_device("matched").name
+    'matched'
     """
     text_name = str(name_or_path)
     path = Path(text_name)

@@ -83,7 +83,7 @@ def evaluate(coefficients: dict[str, float], rate, dT=0.0, fx=0.0, fz=0.0, dTdt=
 
 
 def regressors(rate, dT=0.0, fx=0.0, fz=0.0, dTdt=0.0) -> dict:
-    """The column of each term: Ω_out − Ω = Σ coefficient·column (SI), the model of `evaluate`."""
+    """Return the column of each term: Ω_out − Ω = Σ coefficient·column (SI), the model of `evaluate`."""
     rate, dT, fx, fz, dTdt = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (rate, dT, fx, fz, dTdt)))
     one = np.ones_like(rate)
     return {
@@ -95,7 +95,7 @@ def regressors(rate, dT=0.0, fx=0.0, fz=0.0, dTdt=0.0) -> dict:
 
 
 def invert(coefficients: dict, output, dT=0.0, fx=0.0, fz=0.0, dTdt=0.0, iterations: int = 8):
-    """True rate from gyro output, rad/s: the exact inverse of `evaluate` (Newton to convergence).
+    """Return true rate from gyro output, rad/s: the exact inverse of `evaluate` (Newton to convergence).
 
     Ω solves Ω·K(Ω) + B = Ω_out; K depends on Ω only through sf_rate2·Ω² and sf_asym·sign(Ω), both
     small, so Newton from (Ω_out − B)/K0 converges to rounding in two or three steps.

@@ -1,6 +1,4 @@
-"""Logs on disk: writing the simulator's logs (CSV, Parquet) with their metadata, atomically, and
-reading logs as users have them (`read_table`: CSV, gzip CSV with ``#`` comment lines, Parquet,
-HDF5, ``.npy`` memory-mapped).
+"""Logs on disk: writing the simulator's logs (CSV, Parquet) with their metadata, atomically, and reading logs as users have them (`read_table`: CSV, gzip CSV with ``#`` comment lines, Parquet, HDF5, ``.npy`` memory-mapped).
 
 - CSV: the columns, and the metadata in a sidecar ``FILE.meta.json``;
 - Parquet: the columns, and the metadata as JSON under the schema key ``tfgyro``.
@@ -230,7 +228,7 @@ def read_table(path: str | Path) -> dict:
         if kind in (".h5", ".hdf5"):
             import h5py
 
-            out = {}
+            out: dict = {}
             with h5py.File(path, "r") as handle:
                 handle.visititems(lambda name, obj: out.__setitem__(name, obj[()])
                                   if isinstance(obj, h5py.Dataset) and obj.ndim == 1 else None)

@@ -15,8 +15,6 @@ from pathlib import Path
 
 import numpy as np
 
-
-
 __all__ = ["Log", "TEST_KINDS", "infer_test", "read_log"]
 
 TEST_KINDS = ("rate_table", "tumble", "thermal_soak", "thermal_ramp", "centrifuge", "static", "mixed")
@@ -30,7 +28,7 @@ CENTRIFUGE_G = 1.5
 """Specific force above this (g) needs a centrifuge."""
 
 
-@dataclass
+@dataclass(eq=False)
 class Log:
     """A gyro log: named columns and what they are.
 

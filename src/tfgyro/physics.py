@@ -205,8 +205,7 @@ def disturbance_torque(device: Device, fx, fz, dT=0.0):
 
 
 def quadrature_stiffness(device: Device, dT=0.0):
-    """k_xy, N·m per m of drive displacement: gives `quadrature_rate` at T_ref; a stiffness, so
-    it follows (1 + αΔT)(1 + βΔT) like k_x (eq. 14)."""
+    """k_xy, N·m per m of drive displacement: gives `quadrature_rate` at T_ref; a stiffness, so it follows (1 + αΔT)(1 + βΔT) like k_x (eq. 14)."""
     a, b = device.temperature_factors(dT)
     gain0 = 4.0 * device.proof_mass * device.lever_arm * device.drive_omega0
     return gain0 * device.quadrature_rate * a * b
@@ -237,6 +236,7 @@ class SensePhasors:
 
     @property
     def total(self):
+        """The pick-off voltage phasor of all sources together, V."""
         return self.coriolis + self.quadrature + self.anisodamping + self.mass_mismatch + self.static_tilt
 
 
@@ -271,7 +271,7 @@ def coriolis_phase(device: Device) -> float:
 
 
 def demodulate(phasor, reference_phase):
-    """Synchronous demodulation and low-pass: the in-phase amplitude Re(P e^{−iψ}), V."""
+    """Return synchronous demodulation and low-pass: the in-phase amplitude Re(P e^{−iψ}), V."""
     return np.real(phasor * np.exp(-1j * reference_phase))
 
 
@@ -341,6 +341,7 @@ class Prediction:
     arw_brownian: float = 0.0
 
     def to_json_dict(self) -> dict:
+        """Return the prediction in field units, as `tfgyro predict --json` prints it."""
         def fmt(values):
             return {name: {"value": from_si(v, TERMS[name].unit), "unit": TERMS[name].unit} for name, v in values.items()}
 
@@ -389,6 +390,33 @@ def predict(device: Device, drive: str = "pll", temperature_k: float | None = No
     Each coefficient is the local derivative of `output_rate` at (T, f_x, f_z, Ω): e.g. sf_temp =
     ∂K/∂T, bias_fxfz = ∂²B/∂f_x∂f_z, sf_rate2 = ∂K/∂(Ω²). ``paper`` holds the same coefficients as
     the paper's eq. (12) (biases) and eq. (23) as printed (scale factor) give them.
+
+    Parameters
+    ----------
+    device : Device
+        The gyro.
+    drive : {"pll", "open-loop", "pll-agc"}
+        The drive electronics.
+    temperature_k : float, optional
+        Operating temperature, K; the device's reference by default.
+    fx, fz : float
+        Specific force along X (drive) and Z (normal), m/s².
+    rate : float
+        Input rate, rad/s.
+    lever_arm_expands : bool
+        Let l0 expand with temperature in the Coriolis prefactor too.
+
+    Returns
+    -------
+    Prediction
+        ``coefficients`` ({term: SI value}), ``paper``, frequencies, scale factor, Brownian ARW.
+
+    Examples
+    --------
+    >>> from tfgyro import load_device
+    >>> p = predict(load_device())
+    >>> sorted(p.coefficients)[:2]
+    ['bias', 'bias_fx']
     """
     _check_drive(drive)
     t_k = device.reference_temperature if temperature_k is None else float(temperature_k)

@@ -1,6 +1,6 @@
 """Calibration: identify the error model's coefficients from lab data (PHYSICS §6–§7), and remove them.
 
-    from tfgyro.calib import calibrate, Calibration
+from tfgyro.calib import calibrate, Calibration
 """
 
 from .calfile import CalibrationFileError

@@ -10,7 +10,7 @@ the device, and the data used. The coefficient names and units of the schema are
 from __future__ import annotations
 
 import json
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from importlib import resources
 from pathlib import Path
 
@@ -169,7 +169,7 @@ def calibration_document(device: str, coefficients: dict, ranges: dict | None, d
     doc = {
         "format": FORMAT, "model_version": MODEL_VERSION, "tfgyro_version": __version__, "device": device,
         "reference_temperature_c": reference_temperature_c,
-        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
         "data": list(data),
         "coefficients": {name: {"value": from_si(value, TERMS[name].unit), "unit": TERMS[name].unit,
                                 "sigma": from_si(sigma, TERMS[name].unit)}

@@ -1,5 +1,4 @@
-"""Weighted least-squares identification of the error model (PHYSICS §6), with an honest verdict on
-what the data can identify (PHYSICS §7).
+"""Weighted least-squares identification of the error model (PHYSICS §6), with an honest verdict on what the data can identify (PHYSICS §7).
 
 Holds `identifiability(columns, names)`, which names every term or combination of terms that the
 design cannot separate and the test that would; and `fit_error_model(...)`, which fits the
@@ -65,6 +64,7 @@ class Unidentifiable:
     reason: str
 
     def message(self) -> str:
+        """Return the verdict as one sentence: what the data cannot separate, and the test that would."""
         if len(self.terms) == 1:
             return f"{self.terms[0]}: {self.reason}; needs {EXCITED_BY[self.terms[0]]}"
         combo = " + ".join(f"{w:.3g}·{n}" for n, w in self.combination.items())
@@ -181,10 +181,10 @@ def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all", w
     sig = np.sqrt(np.maximum(np.diag(cov), 0.0))
     corr = cov / np.outer(sig, sig) if np.all(sig > 0) else cov
     dof = max(len(y) - len(names), 1)
-    tvals = {n: float(c / s) if s > 0 else math.inf for n, c, s in zip(names, coef, sig)}
+    tvals = {n: float(c / s) if s > 0 else math.inf for n, c, s in zip(names, coef, sig, strict=True)}
     pvals = {n: float(2 * stats.t.sf(abs(t), dof)) for n, t in tvals.items()}
     weak = [n for n in names if cond > 1 / WEAK_TOLERANCE]
-    return Fit(values=dict(zip(names, map(float, coef))), sigmas=dict(zip(names, map(float, sig))),
+    return Fit(values=dict(zip(names, map(float, coef), strict=True)), sigmas=dict(zip(names, map(float, sig), strict=True)),
                correlation=corr, names=names, t_values=tvals, p_values=pvals,
                residual_rms=float(np.sqrt(np.mean(residual**2))), samples=len(y), unidentifiable=refused, weak=weak,
                dropped=dropped, selection="BIC, backward elimination" if terms == "auto" else "none")

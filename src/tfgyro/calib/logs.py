@@ -11,7 +11,6 @@ which the true inputs change and a settle time after each change.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -20,7 +19,7 @@ from ..errors import TfgyroError
 from ..geometry import tumble_inputs, tumble_orientations
 from ..log import Log
 from ..timebase import check_time_base
-from ..units import DEG, G, HOUR, RATE_UNITS, celsius_to_kelvin
+from ..units import DEG, HOUR, RATE_UNITS, G, celsius_to_kelvin
 
 SIGMA_FLOOR = 1e-12
 """rad/s (2e-7 deg/h): the least standard error a window is given, so that the windows of a noise-free
@@ -117,7 +116,7 @@ def tumble_truth(columns: dict, position_column: str, axis: str, latitude_deg: f
     """
     angles = np.asarray(columns[position_column], dtype=float)
     unique = np.unique(angles)
-    rotations = dict(zip(unique, tumble_orientations(len(unique), axis, heading_deg, angles_deg=unique)))
+    rotations = dict(zip(unique, tumble_orientations(len(unique), axis, heading_deg, angles_deg=unique), strict=True))
     rate, fx, fz = (np.empty(angles.size) for _ in range(3))
     for angle, rot in rotations.items():
         sel = angles == angle

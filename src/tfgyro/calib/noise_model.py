@@ -1,5 +1,4 @@
-"""The covariance of a log's window means under the gyro's noise (white, flicker, rate random walk),
-for the generalised least-squares fit of the error model.
+"""The covariance of a log's window means under the gyro's noise (white, flicker, rate random walk), for the generalised least-squares fit of the error model.
 
 Noise figures N (angle random walk, rad/√s), B (bias instability, rad/s) and K (rate random walk,
 rad/s/√s), from the device or an Allan analysis (`tfgyro allan` on a static log). For window means
@@ -40,8 +39,8 @@ def window_covariance(times, window_s: float, n_arw: float, b_instability: float
 
 
 def whitener(cov: np.ndarray):
-    """A function z ↦ L⁻¹ z with L Lᵀ = cov (Cholesky), for columns and targets alike."""
-    from scipy.linalg import cho_factor, solve_triangular
+    """Return a function z ↦ L⁻¹ z with L Lᵀ = cov (Cholesky), for columns and targets alike."""
+    from scipy.linalg import solve_triangular
 
     factor = np.linalg.cholesky(cov)
 

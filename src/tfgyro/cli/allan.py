@@ -14,7 +14,7 @@ from ..units import RATE_UNITS
 
 def _range(text: str) -> tuple[float, float]:
     try:
-        low, high = (float(v) if v else default for v, default in zip(text.split(":"), (0.0, float("inf"))))
+        low, high = (float(v) if v else default for v, default in zip(text.split(":"), (0.0, float("inf")), strict=False))
     except ValueError:
         raise click.BadParameter(f"'{text}' is not MIN:MAX in seconds", param_hint="--fit-taus") from None
     return low, high
@@ -65,7 +65,7 @@ def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json
     r = result.result
     click.echo(f"{log}: column {name} ({unit}), {result.samples} samples at {result.fs:g} Hz, {kind}")
     click.echo(f"  {'tau (s)':>12s} {'deviation':>12s} {'ci low':>12s} {'ci high':>12s} {'terms':>10s}")
-    for row in zip(r.tau, r.deviation, result.low, result.high, r.terms):
+    for row in zip(r.tau, r.deviation, result.low, result.high, r.terms, strict=True):
         click.echo(f"  {row[0]:12.5g} {row[1]:12.5g} {row[2]:12.5g} {row[3]:12.5g} {row[4]:10d}")
     for t, why in r.left_out:
         click.echo(f"  τ = {t:g} s left out: {why}")

@@ -124,7 +124,8 @@ def compensate(log, cal_path, out_path, refuse_out_of_range, acc_columns, gyro_c
     except (OSError, UnicodeDecodeError, json.JSONDecodeError):
         doc = None  # Calibration.from_file gives the message
     if is_triad_document(doc):
-        split = (lambda text: [c.strip() for c in text.split(",")] if text else None)
+        def split(text):
+            return ([c.strip() for c in text.split(",")] if text else None)
         report = compensate_triad_file(log, from_document(doc, cal_path), out_path, split(acc_columns),
                                        split(gyro_columns))
     else:

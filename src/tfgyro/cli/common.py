@@ -6,6 +6,7 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -67,7 +68,7 @@ class Progress:
     def __init__(self, label: str, quiet: bool, delay: float = 2.0):
         self.label, self.quiet, self.delay = label, quiet, delay
         self.start = time.monotonic()
-        self.bar = None
+        self.bar: Any = None
         self.done = 0
 
     def __call__(self, fraction: float) -> None:

@@ -96,6 +96,6 @@ def predict(device_name, drive, temperature, fx, fz, rate, lever_arm_expands, as
     rows = [header] + _coefficient_rows(result)
     widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
     for row in rows:
-        click.echo("  " + "  ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip())
+        click.echo("  " + "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip())
     click.echo("\n  paper: eq. (12) read consistently for biases, eq. (23) as printed for scale factor;"
                " see docs/physics.md")

@@ -18,7 +18,7 @@ from .common import DEVICE_HELP, prepare_folder
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="output folder")
 @click.option("--force", is_flag=True, help="write into a folder that is not empty")
 def demo(device_name, seed, quick, out_dir, force):
-    """The whole job: simulate a lab campaign, calibrate, compensate, analyse noise, write report.html."""
+    """Return the whole job: simulate a lab campaign, calibrate, compensate, analyse noise, write report.html."""
     from ..workflows import run_demo
 
     dev = load_device(device_name)

@@ -15,7 +15,7 @@ from .common import DEVICE_HELP, emit_json
 
 
 def _echo_triad(cal) -> None:
-    """The fitted triad in readable units: scales per deg/s and m/s², biases, G in (deg/s)/g."""
+    """Return the fitted triad in readable units: scales per deg/s and m/s², biases, G in (deg/s)/g."""
     rows = (("gyro scale, raw per deg/s (rows: gyro axis, columns: rate axis)", cal.gyro_scale * DEG),
             ("g-sensitivity, (deg/s)/g in rate units", np.linalg.solve(cal.gyro_scale, cal.g_sensitivity) * G / DEG),
             ("accelerometer scale, raw per m/s²", cal.acc_scale))
@@ -119,7 +119,7 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--noise", type=click.Choice(["on", "off"]), default="on", show_default=True)
 def triad_simulate(device_name, out_path, truth_path, fs, face_seconds, rate_dps, seed, noise):
-    """A Ferraris session of three simulated TFGs at known misalignments (labels in column 'part')."""
+    """Return a Ferraris session of three simulated TFGs at known misalignments (labels in column 'part')."""
     from ..log import Log
     from ..triad.simulate import ferraris_session
 

@@ -1,5 +1,4 @@
-"""The Allan-deviation figure: deviation with its confidence band, the fitted noise lines with their
-slopes, and the identified values in the legend. PNG or SVG by the file name."""
+"""The Allan-deviation figure: deviation with its confidence band, the fitted noise lines with their slopes, and the identified values in the legend. PNG or SVG by the file name."""
 
 from __future__ import annotations
 

@@ -1,5 +1,4 @@
-"""The report of a calibration: what physics predicts, what the lab identified, what compensation
-removed, what noise is left, and where the paper's model holds.
+"""The report of a calibration: what physics predicts, what the lab identified, what compensation removed, what noise is left, and where the paper's model holds.
 
 `build_report(out, cal, logs=…, device=…, truth=…, static=…)` writes ``out`` (one self-contained
 HTML file). Every figure is drawn from the `Log` objects and the `Calibration` it is given; which
@@ -94,7 +93,7 @@ def _bias_vs_f(tumble, cal):
     c, t_ref = cal.coefficients_si, cal.reference_temperature_c
     bias = from_si(tumble.output - tumble.rate, "deg/h")
     dT = kelvin_to_celsius(tumble.temperature) - t_ref
-    for ax, (values, label) in zip(axes[:2], ((tumble.fx, "f_x"), (tumble.fz, "f_z"))):
+    for ax, (values, label) in zip(axes[:2], ((tumble.fx, "f_x"), (tumble.fz, "f_z")), strict=True):
         ax.plot(values / G, bias, ".", ms=3, color="C0", label="tumble windows (measured)")
         # f_x and f_z change together around the tumble: the model at each window's own (f_x, f_z)
         model = from_si(evaluate(c, 0.0, dT, tumble.fx, tumble.fz), "deg/h")

@@ -36,7 +36,7 @@ window.addEventListener('load', function () {
 
 
 def figure_png(fig, dpi: int = 110) -> bytes:
-    """A matplotlib figure as PNG bytes (the figure is closed)."""
+    """Return a matplotlib figure as PNG bytes (the figure is closed)."""
     import matplotlib.pyplot as plt
 
     buffer = io.BytesIO()
@@ -49,15 +49,19 @@ class Report:
     """An HTML report under construction."""
 
     def __init__(self, title: str, subtitle: str = ""):
-        self.title, self.subtitle, self.parts = title, subtitle, []
+        self.title, self.subtitle = title, subtitle
+        self.parts: list[str] = []
 
     def heading(self, text: str) -> None:
+        """Add a section heading."""
         self.parts.append(f"<h2>{html.escape(text)}</h2>")
 
     def paragraph(self, text: str) -> None:
+        """Add a paragraph of text."""
         self.parts.append(f"<p>{html.escape(text)}</p>")
 
     def table(self, header: list[str], rows: list[list], table_id: str = "") -> None:
+        """Add a table (the first column left-aligned, as names)."""
         ident = f' id="{html.escape(table_id)}"' if table_id else ""
         head = "".join(f'<th class="{"name" if i == 0 else ""}">{html.escape(str(h))}</th>' for i, h in enumerate(header))
         body = "".join("<tr>" + "".join(f'<td class="{"name" if i == 0 else ""}">{html.escape(str(c))}</td>'
@@ -65,11 +69,13 @@ class Report:
         self.parts.append(f"<table{ident}><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
 
     def figure(self, png: bytes, caption: str) -> None:
+        """Add a PNG figure with its caption, embedded."""
         data = base64.b64encode(png).decode("ascii")
         self.parts.append(f'<figure><img alt="{html.escape(caption)}" src="data:image/png;base64,{data}">'
                           f"<figcaption>{html.escape(caption)}</figcaption></figure>")
 
     def write(self, path: str | Path) -> None:
+        """Write the page atomically: a half-written report never looks complete."""
         page = (f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>{html.escape(self.title)}</title>'
                 f"<style>{STYLE}</style></head><body><h1>{html.escape(self.title)}</h1>"
                 f'<p class="meta">{html.escape(self.subtitle)}</p>' + "\n".join(self.parts) + LOAD_CHECK +

@@ -1,6 +1,6 @@
 """The time-domain simulator: profiles, lab tests, carrier-rate and envelope integration, noise.
 
-    from tfgyro.sim import simulate, load_profile, labtests
+from tfgyro.sim import simulate, load_profile, labtests
 """
 
 from . import labtests

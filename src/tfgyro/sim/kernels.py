@@ -55,8 +55,7 @@ def expm_small(a):
 
 @njit(cache=True, inline="always", fastmath={"reassoc", "contract"})
 def _biquads(c, y, z00, z01, z10, z11):
-    """One sample through two second-order sections (transposed direct form II, scipy's sos
-    layout); the state lives in scalars because the recursion is the kernels' critical path."""
+    """One sample through two second-order sections (transposed direct form II, scipy's sos layout); the state lives in scalars because the recursion is the kernels' critical path."""
     o = c[0, 0] * y + z00
     z00 = c[0, 1] * y - c[0, 4] * o + z01
     z01 = c[0, 2] * y - c[0, 5] * o

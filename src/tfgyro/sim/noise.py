@@ -33,14 +33,17 @@ class NoiseConfig:
     quantization: bool = True
 
     @classmethod
-    def off(cls) -> "NoiseConfig":
+    def off(cls) -> NoiseConfig:
+        """Return the configuration with every source off."""
         return cls(False, False, False, False, False)
 
     @property
     def any(self) -> bool:
+        """Whether any source is on."""
         return any(asdict(self).values())
 
     def to_dict(self) -> dict:
+        """Return {source: on} for the log's metadata."""
         return asdict(self)
 
 
@@ -94,9 +97,9 @@ class OutputNoise:
             self.states = rng.standard_normal(n) * math.sqrt(variance)
 
     def sample(self, n: int) -> np.ndarray:
-        """The next ``n`` samples of the summed rate noise, rad/s (quantisation is `quantize`)."""
+        """Return the next ``n`` samples of the summed rate noise, rad/s (quantisation is `quantize`)."""
         total = np.zeros(n)
-        for i, (pole, gain) in enumerate(zip(self.poles, self.gains)):
+        for i, (pole, gain) in enumerate(zip(self.poles, self.gains, strict=True)):
             white = self.rng.standard_normal(n)
             y, zf = lfilter([gain], [1.0, -pole], white, zi=[pole * self.states[i]])
             total += y

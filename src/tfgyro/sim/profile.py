@@ -77,8 +77,8 @@ class Profile:
         """Total duration, s."""
         return float(self.starts[-1] + self.durations[-1])
 
-    def evaluate(self, t):
-        """Inputs at times ``t`` (s, 1-D): (rate (n,) rad/s, specific force (n, 3) m/s², temperature (n,) K).
+    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return inputs at times ``t`` (s, 1-D): (rate (n,) rad/s, specific force (n, 3) m/s², temperature (n,) K).
 
         Times before 0 take the start values; times past the end take the last segment's values.
         """
@@ -126,7 +126,7 @@ class Profile:
         return np.concatenate(times), np.concatenate(counts)
 
     def to_segments(self) -> list[dict]:
-        """The profile as file segments (field units)."""
+        """Return the profile as file segments (field units)."""
         out = []
         for i in range(len(self.starts)):
             seg = {"duration": float(self.durations[i]), "rate": math.degrees(self.rate[i]),
@@ -185,7 +185,34 @@ def segment_from_dict(raw: dict, index: int, where: str) -> Segment:
 
 def build_profile(segments: list[Segment], reference_temperature_c: float = 25.0, source: str = "profile",
                   test: str = "") -> Profile:
-    """Resolve segments (field units) to a `Profile` in SI, carrying omitted values forward."""
+    """Resolve segments (field units) to a `Profile` in SI, carrying omitted values forward.
+
+    Parameters
+    ----------
+    segments : list of Segment
+        Durations (s), rates (deg/s), specific forces (g), temperatures (°C), ramps.
+    reference_temperature_c : float
+        The temperature before the first segment that gives one, °C.
+    source : str
+        Names the profile in messages.
+    test : str
+        The lab test it is (one of `tfgyro.log.TEST_KINDS`), or '' for a user's profile.
+
+    Returns
+    -------
+    Profile
+        The profile in SI.
+
+    Raises
+    ------
+    ProfileError
+        No segments.
+
+    Examples
+    --------
+    >>> build_profile([Segment(10.0, 5.0)]).duration
+    10.0
+    """
     if not segments:
         raise ProfileError(f"{source}: the profile has no segments")
     rate, force, temp = 0.0, (0.0, 0.0, 1.0), reference_temperature_c
@@ -209,7 +236,25 @@ def build_profile(segments: list[Segment], reference_temperature_c: float = 25.0
 
 
 def load_profile(path: str | Path, reference_temperature_c: float = 25.0) -> Profile:
-    """Read a profile file (.toml or .json); raise `ProfileError` naming the segment and key."""
+    """Read a profile file (.toml ``[[segment]]`` tables or .json ``{"segments": [...]}``).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+    reference_temperature_c : float
+        The temperature before the first segment that gives one, °C.
+
+    Returns
+    -------
+    Profile
+        The profile in SI.
+
+    Raises
+    ------
+    ProfileError
+        Unreadable, or a segment with a bad key or value (named).
+    """
     path = Path(path)
     where = str(path)
     try:

@@ -5,6 +5,7 @@ every torque taken at the masses' instantaneous positions, runs the pick-off thr
 demodulation, a low-pass filter and decimation like the electronics, and returns the log.
 
 Methods
+-------
 - ``carrier``: every drive cycle is integrated (exact matrix-exponential steps at the carrier
   sample rate, `kernels.carrier_run`). Transients, the pick-off's (1 + x/l0)θ product and the
   demodulator's 2ω ripple are all in it.
@@ -30,7 +31,7 @@ t = 0. So a log has no start-up transient.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import solve_sylvester
@@ -272,7 +273,7 @@ def simulate(device: Device, profile: Profile, method: str = "carrier", drive: s
     sos = butter(4, cutoff, fs=fs_inner, output="sos")
 
     n_out = int(math.floor(profile.duration * fs_out + 1e-9)) + 1
-    t_out = np.arange(n_out) / fs_out
+    np.arange(n_out) / fs_out
     rng_seq = np.random.SeedSequence(seed)
     rng_mech, rng_out = (np.random.Generator(np.random.PCG64(s)) for s in rng_seq.spawn(2))
     scale0 = physics.nominal_scale_factor(device)
@@ -284,7 +285,7 @@ def simulate(device: Device, profile: Profile, method: str = "carrier", drive: s
                                device.quantization if noise.quantization else 0.0, rng_out, profile.duration)
     mech_noise = noise.brownian or noise.electronic
 
-    def params_for(times):
+    def params_for(times) -> tuple[np.ndarray, np.ndarray]:
         # blocks in a constant segment share their inputs: evaluate each run once
         run_times, counts = profile.runs(times)
         b = block_inputs(device, drive, *profile.evaluate(run_times), noise, lever_arm_expands)

@@ -1,6 +1,6 @@
 """IMU triads: three gyros and three accelerometers, calibrated together from real recordings.
 
-    from tfgyro.triad import ferraris, multi_position, TriadCalibration
+from tfgyro.triad import ferraris, multi_position, TriadCalibration
 """
 
 from .ferraris import FerrarisError, ferraris

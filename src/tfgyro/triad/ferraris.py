@@ -1,5 +1,4 @@
-"""The Ferraris calibration of an IMU (Ferraris, Grimaldi, Parvis 1995): six static faces and three
-rotations of a known angle.
+"""The Ferraris calibration of an IMU (Ferraris, Grimaldi, Parvis 1995): six static faces and three rotations of a known angle.
 
 Model, in the log's raw units (counts, or whatever it holds):
     acc_raw  = M_a·f + b_a                 f: specific force, m/s² (the body at rest: +g up)
@@ -39,6 +38,35 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
     ``bias_instability_dph`` (B, deg/h, from an Allan analysis of a long static run) is added to b_g's
     uncertainty: the whole session shares a bias that differs from the long-run one by about B
     (measured on the simulated triad: 5.3 °/h for B = 5 °/h), which no statistic of the session sees.
+
+    Parameters
+    ----------
+    acc, gyro : numpy.ndarray
+        (n, 3) raw samples each.
+    fs : float
+        Sample rate, Hz.
+    sections : dict
+        {name: sample indices} of the six faces and three rotations (`sections`).
+    angle_deg : float
+        The angle of each rotation, deg.
+    gravity : float
+        Local gravity, m/s².
+    static_limit : float, optional
+        Largest rate (raw) a face may show and still be static.
+    latitude_deg : float, optional
+        Latitude, deg: removes the vertical Earth rate from G.
+    bias_instability_dph : float, optional
+        The gyros' bias instability, deg/h, added to b_g's uncertainty.
+
+    Returns
+    -------
+    TriadCalibration
+        Scales, biases, G, their sigmas, residuals per pose and the verdicts.
+
+    Raises
+    ------
+    FerrarisError
+        A missing, short, non-static, incomplete or clipped section (named).
     """
     for name in FACES + ROTATIONS:
         if name not in sections:
@@ -93,7 +121,7 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
     bias_sigma = np.sqrt(face2 / 6 + session2)
 
     def integral_sigma(n):
-        """A rotation's ∫ over n samples: b_g's error and the drift times the duration, plus the white noise's walk."""
+        """Return a rotation's ∫ over n samples: b_g's error and the drift times the duration, plus the white noise's walk."""
         duration = n / fs
         return np.sqrt((bias_sigma ** 2 + face2 - white2) * duration ** 2 + white2 * face_s * duration)
     cal.sigmas = {
@@ -125,8 +153,7 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
 
 
 def _mean_sigma(x: np.ndarray, fs: float) -> np.ndarray:
-    """One-sigma of the mean of ``x`` (n, 3) by batch means over 1 s blocks: an output filter correlates
-    neighbouring samples, so std/√n would understate it."""
+    """One-sigma of the mean of ``x`` (n, 3) by batch means over 1 s blocks: an output filter correlates neighbouring samples, so std/√n would understate it."""
     block = max(1, int(round(fs)))
     count = len(x) // block
     if count < 5:
@@ -136,10 +163,11 @@ def _mean_sigma(x: np.ndarray, fs: float) -> np.ndarray:
 
 
 def _check_complete(name: str, rate_raw: np.ndarray, force: np.ndarray, limit: float, fs: float) -> None:
-    """A rotation section must start and end near rest, with gravity where it started (a full turn).
+    """Return a rotation section must start and end near rest, with gravity where it started (a full turn).
 
     Near rest: below a quarter of the section's peak rate (hand-made sections often begin as the turn
-    starts slowly; a section cut in the middle of the turn does not)."""
+    starts slowly; a section cut in the middle of the turn does not).
+    """
     edge = max(3, int(0.1 * fs))
     peak = float(np.abs(rate_raw).max())
     for where, part in (("starts", rate_raw[:edge]), ("ends", rate_raw[-edge:])):

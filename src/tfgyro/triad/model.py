@@ -57,7 +57,7 @@ class TriadCalibration:
         return np.linalg.solve(self.gyro_scale, raw.T).T
 
     def document(self, **extra) -> dict:
-        """The calibration file's content (the issue's --json shape plus format, sigmas, residuals)."""
+        """Return the calibration file's content (the issue's --json shape plus format, sigmas, residuals)."""
         doc = {"format": FORMAT, "model_version": MODEL_VERSION, "tfgyro_version": __version__,
                "procedure": self.procedure,
                "gyro": {"scale_matrix": self.gyro_scale.tolist(), "bias": self.gyro_bias.tolist(),
@@ -75,6 +75,7 @@ class TriadCalibration:
 
 
 def is_triad_document(doc) -> bool:
+    """Return whether a parsed JSON document is a triad calibration."""
     return isinstance(doc, dict) and doc.get("format") == FORMAT
 
 
@@ -117,7 +118,7 @@ EARTH_NOTE = ("g_sensitivity (G) includes the vertical Earth rate, M_g·Ω_E·si
 
 
 def earth_rate_in_g(gyro_scale: np.ndarray, latitude_deg: float | None, gravity: float) -> np.ndarray:
-    """The part of a static fit's G that is Earth rate, raw per m/s²: M_g·(Ω_E sin φ / g)·I.
+    """Return the part of a static fit's G that is Earth rate, raw per m/s²: M_g·(Ω_E sin φ / g)·I.
 
     At rest Earth rate has the component Ω_E sin φ along the local vertical, i.e. along f/g; every
     static fit of gyro_raw = b + G·f therefore finds G + M_g·Ω_E sin φ/g. Zero when φ is not given.

@@ -1,5 +1,4 @@
-"""Multi-position calibration of an IMU from hand-placed static poses (Tedaldi, Pretto, Menegatti,
-ICRA 2014: the method of imu_tk), without any rate table.
+"""Multi-position calibration of an IMU from hand-placed static poses (Tedaldi, Pretto, Menegatti, ICRA 2014: the method of imu_tk), without any rate table.
 
 Model, the accelerometer frame as reference (raw units in, SI out):
     f = T_a K_a (a_raw − b_a)    T_a = [[1, −α_yz, α_zy], [0, 1, −α_zx], [0, 0, 1]], K_a = diag(s_a)
@@ -75,7 +74,7 @@ def static_poses(acc: np.ndarray, fs: float, init_s: float, factor: float = 6.0,
     still = var < threshold
     still[:init] = False
     edges = np.flatnonzero(np.diff(np.concatenate([[0], still.astype(np.int8), [0]])))
-    poses = [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2]) if b - a >= min_s * fs]
+    poses = [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True) if b - a >= min_s * fs]
     return poses
 
 
@@ -86,6 +85,33 @@ def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: flo
 
     ``hold_out`` = k > 1 leaves every k-th rotation out of the gyro fit (cross-validation): those
     rotations' residuals are marked ``"held_out": true`` and test the fit on turns it has not seen.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        (n,) times, s.
+    acc, gyro : numpy.ndarray
+        (n, 3) raw samples each.
+    init_s : float
+        Length of the initial static period, s.
+    gravity : float
+        Local gravity, m/s².
+    fs : float, optional
+        Sample rate, Hz; from ``t`` by default.
+    latitude_deg : float, optional
+        Latitude, deg: removes the vertical Earth rate from G.
+    hold_out : int
+        Leave every k-th rotation out of the gyro fit (0: none).
+
+    Returns
+    -------
+    TriadCalibration
+        Scales, biases, G, sigmas, residuals per pose and rotation, the poses.
+
+    Raises
+    ------
+    MultiPositionError
+        Too few static poses, or a clipped rotation.
     """
     from scipy.optimize import least_squares
 
@@ -119,12 +145,12 @@ def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: flo
     held = {k for _, _, k in moves if hold_out > 1 and k % hold_out == hold_out - 1}
 
     def fit_gyro(bias, g_sens, p0):
-        raw = [np.ascontiguousarray(gyro[a:b] - bias - f @ g_sens.T) for (a, b, _), f in zip(moves, move_forces)]
+        raw = [np.ascontiguousarray(gyro[a:b] - bias - f @ g_sens.T) for (a, b, _), f in zip(moves, move_forces, strict=True)]
 
         def residual(p, which):
             m = _gyro_matrix(p)
             return np.concatenate([_rotate(np.ascontiguousarray((m @ r.T).T), dt, gravity_dirs[k]) - gravity_dirs[k + 1]
-                                   for r, (_, _, k) in zip(raw, moves) if which(k)])
+                                   for r, (_, _, k) in zip(raw, moves, strict=True) if which(k)])
         fit = least_squares(residual, p0, x_scale="jac", args=(lambda k: k not in held,))
         return fit, (lambda p: residual(p, lambda k: True))
     # pass 1: bias from the initial period, no G; pass 2: b and G from every static period
@@ -147,7 +173,7 @@ def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: flo
                   "gyro_bias": bias_sigma, "g_sensitivity": g_sigma}
     cal.residuals = {f"pose {i + 1}": {"gravity_error_m_s2": float(r)} for i, r in enumerate(acc_residual(acc_fit.x))}
     res = gyro_residual(gyro_fit.x).reshape(-1, 3)
-    for (a, b, k), r in zip(moves, res):
+    for (_, _, k), r in zip(moves, res, strict=True):
         seen = math.degrees(math.acos(np.clip(gravity_dirs[k] @ gravity_dirs[k + 1], -1, 1)))
         predicted = r + gravity_dirs[k + 1]  # the gyro-integrated gravity direction at pose k + 1
         integrated = math.degrees(math.acos(np.clip(gravity_dirs[k] @ predicted / np.linalg.norm(predicted), -1, 1)))
@@ -205,9 +231,9 @@ def _propagated_sigma(func, p, cov) -> np.ndarray:
 
 
 def _first_guess_gyro_scale(gyro, bg, moves, dt, dirs):
-    """A scale for each axis from the largest single-axis turns (so least_squares starts close)."""
+    """Return a scale for each axis from the largest single-axis turns (so least_squares starts close)."""
     total = np.zeros(3)
-    for a, b, k in moves:
+    for a, b, _k in moves:
         total += np.abs((gyro[a:b] - bg).sum(axis=0) * dt)
     turned = sum(math.acos(np.clip(dirs[k] @ dirs[k + 1], -1, 1)) for _, _, k in moves)
     scale = turned / max(total.sum(), 1e-12) * 1.5

@@ -53,7 +53,7 @@ def _small_rotation(vector_mrad) -> np.ndarray:
 
 def gyro_frames(misalignment_mrad=MISALIGNMENT_MRAD) -> list[np.ndarray]:
     """Each gyro's frame: columns X_i, Y_i (input axis), Z_i in triad axes."""
-    return [_small_rotation(m) @ nominal for m, nominal in zip(misalignment_mrad, _NOMINAL)]
+    return [_small_rotation(m) @ nominal for m, nominal in zip(misalignment_mrad, _NOMINAL, strict=True)]
 
 
 def _face_force(name: str) -> np.ndarray:
@@ -63,7 +63,7 @@ def _face_force(name: str) -> np.ndarray:
 
 
 def _motion(face_s: float, rate_dps: float, settle_s: float):
-    """The session as (label, duration, triad rate (3,) rad/s, triad specific force (3,) m/s², ramp)."""
+    """Return the session as (label, duration, triad rate (3,) rad/s, triad specific force (3,) m/s², ramp)."""
     steps = []
     for name in FACES:
         force = _face_force(name)
@@ -94,6 +94,10 @@ def _motion(face_s: float, rate_dps: float, settle_s: float):
     return steps
 
 
+def _triple(v) -> tuple[float, float, float]:
+    return float(v[0]), float(v[1]), float(v[2])
+
+
 def ferraris_session(device: Device, fs: float = 100.0, face_s: float = 20.0, rate_dps: float = 45.0,
                      settle_s: float = 1.0, seed: int = 0, noise: bool = True, drive: str = "pll"):
     """Simulate the session: returns ({column: values}, truth `TriadCalibration`)."""
@@ -103,7 +107,7 @@ def ferraris_session(device: Device, fs: float = 100.0, face_s: float = 20.0, ra
     gyro = []
     for i, frame in enumerate(frames):
         segments = [Segment(duration=d, rate=math.degrees(float(frame[:, 1] @ w)),
-                            specific_force=tuple(float(v) for v in frame.T @ f / G), ramp=ramp)
+                            specific_force=_triple(frame.T @ f / G), ramp=ramp)
                     for _, d, w, f, ramp in steps]
         profile = build_profile(segments, kelvin_to_celsius(device.reference_temperature), source=f"triad gyro {i}")
         run = simulate(device, profile, method="envelope", drive=drive, output_rate=fs, noise=noise,
@@ -115,7 +119,7 @@ def ferraris_session(device: Device, fs: float = 100.0, face_s: float = 20.0, ra
     index = np.minimum(np.searchsorted(ends, t, side="right"), len(steps) - 1)
     labels = np.array([steps[j][0] for j in index])
     # the triad's specific force as a profile of its own: ramps interpolate as the gyros' profiles do
-    triad_profile = build_profile([Segment(duration=d, rate=0.0, specific_force=tuple(f / G), ramp=ramp)
+    triad_profile = build_profile([Segment(duration=d, rate=0.0, specific_force=_triple(f / G), ramp=ramp)
                                    for _, d, _, f, ramp in steps], source="triad specific force")
     force = triad_profile.evaluate(t)[1]
     rng = np.random.Generator(np.random.PCG64(seeds[3]))
@@ -127,7 +131,7 @@ def ferraris_session(device: Device, fs: float = 100.0, face_s: float = 20.0, ra
 
 
 def truth(device: Device, frames, drive: str = "pll") -> TriadCalibration:
-    """The triad model the physics gives (raw counts per rad/s, per m/s²)."""
+    """Return the triad model the physics gives (raw counts per rad/s, per m/s²)."""
     c = physics.predict(device, drive).coefficients
     counts_per_rad_s = np.array(GAINS) / DEG
     scale = np.array([(1.0 + c["sf_error"]) * f[:, 1] for f in frames]) * counts_per_rad_s[:, None]
