@@ -29,6 +29,9 @@ def test_every_public_name_has_a_numpydoc_docstring():
         if inspect.isfunction(obj):
             assert "Parameters\n----------" in doc or not inspect.signature(obj).parameters, name
             assert "Returns\n-------" in doc, name
+        if (inspect.isfunction(obj) or inspect.isclass(obj)) and not issubclass(type(obj), type(Exception)) \
+                and not (inspect.isclass(obj) and issubclass(obj, Exception)):
+            assert "Examples\n--------" in doc, name   # run by pytest --doctest-modules
 
 
 @pytest.mark.parametrize("constant", ["9.80665", "273.15", "7.292115e-5", "57.29577"])

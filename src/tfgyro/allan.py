@@ -61,6 +61,13 @@ class AllanResult:
 
     tau (s), deviation (the data's rate unit, or fractional frequency for phase in seconds),
     factor (m = τ/τ0), terms (number of differences summed), left_out (τ dropped, with why).
+
+    Examples
+    --------
+    >>> from tfgyro import allan_deviation
+    >>> r = allan_deviation(np.ones(100), fs=1.0, taus=[1.0])
+    >>> r.kind, float(r.deviation[0])
+    ('oadev', 0.0)
     """
 
     kind: str
@@ -691,7 +698,14 @@ def noise_model_columns(tau):
 
 @dataclass
 class NoiseFit:
-    """Identified noise coefficients (in the data's rate unit r: Q in r·s, N in r/√Hz … see `units`)."""
+    """Identified noise coefficients (in the data's rate unit r: Q in r·s, N in r/√Hz … see `units`).
+
+    Examples
+    --------
+    >>> fit = fit_noise(result, edf)  # doctest: +SKIP
+    >>> fit.values["bias_instability"]  # doctest: +SKIP
+    0.0014
+    """
 
     values: dict
     sigmas: dict
@@ -731,6 +745,14 @@ def fit_noise(result: AllanResult, edf, tau_range: tuple[float, float] | None = 
     ------
     AllanError
         Fewer than 2 non-zero variances in the range.
+
+    Examples
+    --------
+    >>> from tfgyro import allan_deviation
+    >>> r = allan_deviation(np.random.default_rng(0).normal(size=100_000), fs=1.0)
+    >>> fit = fit_noise(r, np.full(r.tau.size, 100.0), (1.0, 1000.0))
+    >>> round(fit.values["angle_random_walk"], 1)
+    1.0
     """
     from scipy.optimize import nnls
 

@@ -90,6 +90,13 @@ class AllanAnalysis:
         The noise fit (Allan deviations only).
     noise : dict
         The fitted terms in field units, with σ ({} without a fit).
+
+    Examples
+    --------
+    >>> from tfgyro import analyse
+    >>> a = analyse(np.random.default_rng(2).normal(0, 0.01, 10_000), fs=100.0)
+    >>> a.to_document()["deviation_kind"]
+    'oadev'
     """
 
     result: AllanResult

@@ -108,6 +108,12 @@ class Device:
 
     The methods give the temperature-, specific-force- and rate-dependent values of PHYSICS §5.
     ``dT`` is always the temperature difference T - T_ref in K; arguments broadcast as numpy arrays.
+
+    Examples
+    --------
+    >>> from tfgyro import load_device
+    >>> round(load_device().drive_frequency)
+    15000
     """
 
     name: str
@@ -308,6 +314,11 @@ def shipped_devices() -> list[str]:
     -------
     list of str
         Sorted names, e.g. ``["default", "matched"]``.
+
+    Examples
+    --------
+    >>> shipped_devices()
+    ['default', 'matched']
     """
     folder = resources.files("tfgyro") / "devices"
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))

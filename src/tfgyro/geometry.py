@@ -129,7 +129,7 @@ def tumble_inputs(orientation: np.ndarray, latitude_deg: float) -> tuple[float, 
     Examples
     --------
     >>> rate, force = tumble_inputs(np.eye(3), 90.0)
-    >>> round(rate * HOUR, 9), force.tolist()
+    >>> round(rate * 3600, 9), force.tolist()
     (0.0, [0.0, 0.0, 1.0])
     """
     rate = float((orientation.T @ earth_rate_enu(latitude_deg))[1])

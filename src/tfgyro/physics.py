@@ -323,6 +323,12 @@ class Prediction:
     """Predicted error-model coefficients of one device at one operating point.
 
     ``coefficients`` and ``paper`` are {name: SI value}; `field_units` converts to the field's units.
+
+    Examples
+    --------
+    >>> from tfgyro import load_device, predict
+    >>> predict(load_device()).drive
+    'pll'
     """
 
     device: str

@@ -38,6 +38,12 @@ class Coefficient:
         Value and one-sigma uncertainty, in ``unit``.
     unit : str
         The field unit (``TERMS[term].unit``).
+
+    Examples
+    --------
+    >>> c = Coefficient("bias", 3600.0, 1.0, "deg/h")
+    >>> round(c.si, 6)
+    0.017453
     """
 
     term: str

@@ -211,6 +211,13 @@ def compensate_file(log, cal, out, refuse_out_of_range: bool = False) -> Compens
     ------
     CompensationError
         Missing columns, non-finite samples, or (with ``refuse_out_of_range``) samples outside.
+
+    Examples
+    --------
+    >>> from tfgyro import Calibration
+    >>> report = compensate_file("heldout.parquet", Calibration.from_file("cal.json"), "out.parquet")  # doctest: +SKIP
+    >>> report.rows  # doctest: +SKIP
+    6401
     """
     totals = {key: 0 for key, _ in RANGE_COLUMNS if key in cal.valid_ranges}
 

@@ -217,6 +217,10 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
     -------
     dict
         ``summary`` (the table's rows) and ``noise`` (the noise terms, raw and compensated).
+
+    Examples
+    --------
+    >>> build_report("report.html", cal, campaign.fit_logs, device, campaign.truth)  # doctest: +SKIP
     """
     report = Report(f"tfgyro report: {cal.device}",
                     f"calibration {cal.source}, created {cal.created}; tfgyro {__version__}")

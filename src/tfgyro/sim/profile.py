@@ -38,7 +38,13 @@ class ProfileError(TfgyroError):
 
 @dataclass(frozen=True)
 class Segment:
-    """One segment in field units: duration s, rate deg/s, specific force g (gyro frame), °C."""
+    """One segment in field units: duration s, rate deg/s, specific force g (gyro frame), °C.
+
+    Examples
+    --------
+    >>> Segment(duration=10.0, rate=100.0).rate
+    100.0
+    """
 
     duration: float
     rate: float | None = None
@@ -50,7 +56,14 @@ class Segment:
 
 @dataclass
 class Profile:
-    """Segments resolved to SI: start times (s), end values of rate (rad/s), f (m/s²), T (K)."""
+    """Segments resolved to SI: start times (s), end values of rate (rad/s), f (m/s²), T (K).
+
+    Examples
+    --------
+    >>> from tfgyro.sim import labtests
+    >>> labtests.static(60.0).duration
+    60.0
+    """
 
     starts: np.ndarray
     durations: np.ndarray
@@ -254,6 +267,12 @@ def load_profile(path: str | Path, reference_temperature_c: float = 25.0) -> Pro
     ------
     ProfileError
         Unreadable, or a segment with a bad key or value (named).
+
+    Examples
+    --------
+    >>> profile = load_profile("rates.toml")  # doctest: +SKIP
+    >>> profile.duration  # doctest: +SKIP
+    250.0
     """
     path = Path(path)
     where = str(path)

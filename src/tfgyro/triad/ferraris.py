@@ -67,6 +67,12 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
     ------
     FerrarisError
         A missing, short, non-static, incomplete or clipped section (named).
+
+    Examples
+    --------
+    >>> cal = ferraris(acc, gyro, 204.8, sections)  # doctest: +SKIP
+    >>> cal.gyro_scale.shape  # doctest: +SKIP
+    (3, 3)
     """
     for name in FACES + ROTATIONS:
         if name not in sections:

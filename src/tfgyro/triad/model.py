@@ -31,7 +31,14 @@ class TriadError(TfgyroError):
 
 @dataclass
 class TriadCalibration:
-    """A fitted triad (raw units), one-sigma uncertainties (same shapes) and per-pose residuals."""
+    """A fitted triad (raw units), one-sigma uncertainties (same shapes) and per-pose residuals.
+
+    Examples
+    --------
+    >>> cal = TriadCalibration(np.eye(3), np.zeros(3), np.eye(3), np.zeros(3), np.zeros((3, 3)))
+    >>> cal.rate(np.ones((1, 3)), np.zeros((1, 3))).tolist()
+    [[1.0, 1.0, 1.0]]
+    """
 
     acc_scale: np.ndarray
     acc_bias: np.ndarray

@@ -112,6 +112,13 @@ def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: flo
     ------
     MultiPositionError
         Too few static poses, or a clipped rotation.
+
+    Examples
+    --------
+    >>> from tfgyro.triad import read_imu_tk
+    >>> cal = multi_position(*read_imu_tk("xsens_acc.txt", "xsens_gyro.txt"))  # doctest: +SKIP
+    >>> len(cal.poses) >= 9  # doctest: +SKIP
+    True
     """
     from scipy.optimize import least_squares
 

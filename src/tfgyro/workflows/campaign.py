@@ -90,6 +90,13 @@ class Campaign:
         {log name: Log}; the held-out one has ``role = "heldout"``.
     truth : Calibration
         The coefficients the simulation embodies (σ = 0).
+
+    Examples
+    --------
+    >>> from tfgyro import load_device, run_campaign
+    >>> campaign = run_campaign(load_device(), seed=1, quick=True)  # doctest: +SKIP
+    >>> campaign.heldout.metadata["role"]  # doctest: +SKIP
+    'heldout'
     """
 
     logs: dict

@@ -52,6 +52,13 @@ def run_demo(device, folder: str | Path, seed: int = 0, quick: bool = False, say
     -------
     DemoResult
         The paths written and the numbers the report shows.
+
+    Examples
+    --------
+    >>> from tfgyro import load_device
+    >>> result = run_demo(load_device(), "demo-out", quick=True)  # doctest: +SKIP
+    >>> result.report.name  # doctest: +SKIP
+    'report.html'
     """
     folder = Path(folder)
     logs_dir = folder / "logs"
