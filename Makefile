@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install demo test lint bench clean
+.PHONY: install demo test lint bench fuzz clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -30,6 +30,17 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks scripts examples
 	$(BIN)/mypy
+
+FUZZ_SECONDS ?= 600
+fuzz: $(STAMP)
+	@command -v clang > /dev/null || { if [ "$$(id -u)" = 0 ]; then \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq clang) > /dev/null; \
+	  else echo "make fuzz needs clang (apt-get install clang)"; exit 1; fi; }
+	mkdir -p build/fuzz/corpus
+	clang -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Ic/include \
+	  c/fuzz/fuzz_tfgcomp.c c/src/tfgcomp.c -o build/fuzz/fuzz_tfgcomp
+	build/fuzz/fuzz_tfgcomp -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 build/fuzz/corpus
+	$(BIN)/python -m pytest tests/test_properties.py -p no:cacheprovider -o addopts="" --hypothesis-profile=fuzz -q
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py

@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(tfgcomp VERSION 1.0.0 LANGUAGES C)
+project(tfgcomp VERSION 1.1.0 LANGUAGES C)
 
 set(CMAKE_C_STANDARD 99)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -27,6 +27,13 @@ foreach(test test_vectors test_status)
 endforeach()
 
 add_test(NAME vectors COMMAND test_vectors ${VECTORS} 1e-12 1e-6)
+
+# the fuzz target, driven deterministically (make test); `make fuzz` runs it under libFuzzer
+add_executable(fuzz_driver fuzz/fuzz_driver.c fuzz/fuzz_tfgcomp.c)
+target_link_libraries(fuzz_driver PRIVATE tfgcomp)
+target_compile_options(fuzz_driver PRIVATE ${WARNINGS} ${SANITIZE})
+target_link_options(fuzz_driver PRIVATE ${SANITIZE})
+add_test(NAME fuzz_smoke COMMAND fuzz_driver 200000)
 add_test(NAME status COMMAND test_status)
 
 # the header is usable from C++ (extern "C"), where a C++ compiler exists

@@ -4,8 +4,15 @@ import os
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 from tfgyro import load_device
+
+# property-based tests (test_properties.py): a few dozen examples in `make test`, thousands in `make fuzz`
+for _name, _examples in (("default", 40), ("fuzz", 3000)):
+    settings.register_profile(_name, max_examples=_examples, deadline=None,
+                              suppress_health_check=[HealthCheck.function_scoped_fixture])
+settings.load_profile("default")
 
 DATA = Path(__file__).resolve().parent / "data"
 """Reference data vendored with their licences (tests/data/README.md)."""

@@ -244,7 +244,7 @@ def test_fused_sums_are_the_same_bits_on_one_thread_and_two():
 def test_a_late_bad_sample_is_named_and_overflow_is_said(kind):
     y = np.random.default_rng(5).standard_normal(50_000)
     y[41_234] = np.inf
-    with pytest.raises(AllanError, match=r"sample 41234 \(0-based\) is inf"):
+    with pytest.raises(AllanError, match=r"row 41235 is inf"):
         allan_deviation(y, tau0=1.0, kind=kind)
     with pytest.raises(AllanError, match="overflow"):
         allan_deviation(np.full(10_000, 1e306) * (-1.0) ** np.arange(10_000), tau0=1.0, kind=kind)
@@ -271,7 +271,7 @@ def test_constant_data_give_zeros():
 
 
 @pytest.mark.parametrize("data, message", [
-    (np.array([1.0, np.nan, 2.0, 3.0]), r"sample 1 \(0-based\) is nan"),
+    (np.array([1.0, np.nan, 2.0, 3.0]), r"row 2 is nan"),
     (np.array([1.0]), "at least 2 are needed"),
     (np.array(["a", "b", "c"]), "not numbers"),
     (np.ones((3, 3)), "one column"),
@@ -389,7 +389,7 @@ def test_cli_on_the_real_adis16405_log(capsys, tmp_path):
 
 @pytest.mark.parametrize("content, args, message", [
     ("time_s,gyro\n0,1\n0.01,2\n0.03,3\n0.04,1\n", [], "is not regular: a gap of 0.02 s before row 3"),
-    ("time_s,gyro\n0,1\n0.01,nan\n0.02,3\n", [], "sample 1 (0-based) is nan"),
+    ("time_s,gyro\n0,1\n0.01,nan\n0.02,3\n", [], "row 2 is nan"),
     ("time_s,gyro\n0,a\n0.01,b\n0.02,c\n", [], "is not numeric"),
     ("gyro_x,gyro_y\n1,2\n3,4\n", ["--fs", "10"], "choose the rate column; candidates: gyro_x, gyro_y; see --column"),
     ("gyro\n1\n2\n3\n", [], "give its sample rate; see --fs"),

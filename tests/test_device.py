@@ -53,10 +53,10 @@ def _toml(**overrides):
 
 
 @pytest.mark.parametrize("override, message", [
-    ({"proof_mass": '"-5e-9 kg"'}, "'proof_mass' = -5e-09 kg: must be > 0"),
+    ({"proof_mass": '"-5e-9 kg"'}, "'proof_mass' = -5e-09 kg: must be > 0 and <= 1"),
     ({"drive_q": "0.4"}, "'drive_q' = 0.4 1: must be > 0.5"),
     ({"sense_q": "0.5"}, "'sense_q' = 0.5 1: must be > 0.5"),
-    ({"drive_frequency": '"0 Hz"'}, "'drive_frequency' = 0 Hz: must be > 0"),
+    ({"drive_frequency": '"0 Hz"'}, "'drive_frequency' = 0 Hz: must be > 1 and <= 1e+09"),
     ({"proof_mass": "5e-9"}, "has no unit"),
     ({"proof_mass": '"5e-9 m"'}, "not a quantity of the kind of kg"),
     ({"proof_mas": '"5e-9 kg"'}, "did you mean 'proof_mass'"),

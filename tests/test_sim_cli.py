@@ -66,7 +66,7 @@ def test_interrupted_run_leaves_no_file(capsys, tmp_path, rate_profile, monkeypa
     monkeypatch.setattr(sim, "simulate", interrupted)
     out = tmp_path / "never.parquet"
     code, _, err = run(capsys, "simulate", "--profile", str(rate_profile), "--out", str(out))
-    assert code == 130 and "no output was written" in err
+    assert code == 130 and "no unfinished output was left" in err
     assert list(tmp_path.glob("never*")) == [] and list(tmp_path.glob(".never*")) == []
 
 

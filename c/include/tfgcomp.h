@@ -24,9 +24,9 @@ extern "C" {
 
 /** Library version, major.minor.patch; the major number changes with the API or the coefficient order. */
 #define TFGCOMP_VERSION_MAJOR 1
-#define TFGCOMP_VERSION_MINOR 0
+#define TFGCOMP_VERSION_MINOR 1
 #define TFGCOMP_VERSION_PATCH 0
-#define TFGCOMP_VERSION "1.0.0"
+#define TFGCOMP_VERSION "1.1.0"
 
 /**
  * Order of the coefficient vector (that of tfgyro.errormodel.TERMS). Units: SI, i.e. rad/s for
@@ -43,8 +43,24 @@ typedef enum {
     TFG_OK = 0,                 /**< done */
     TFG_ERROR_NULL = -1,        /**< a required pointer is NULL */
     TFG_ERROR_SIZE = -2,        /**< n = 0 */
-    TFG_ERROR_NONFINITE = -3    /**< a coefficient or the reference temperature is NaN or infinite */
+    TFG_ERROR_NONFINITE = -3,   /**< a coefficient, the reference temperature or an input sample is NaN or infinite */
+    TFG_ERROR_DOMAIN = -4       /**< the model has no unique inverse there (see "Domain" below) */
 } tfg_status;
+
+/**
+ * @par Domain
+ * The model Ω_out = f(Ω) = Ω·(k + sf_asym·sign(Ω)/2 + sf_rate2·Ω²) + B, with
+ * k = 1 + sf_error + sf_temp·ΔT + sf_temp2·ΔT² + sf_fz·f_z, has one inverse where f rises:
+ * k − |sf_asym|/2 > 0 (a positive scale factor on both sides of zero rate) and, when sf_rate2 < 0,
+ * 3·|sf_rate2|·Ω² < k ± sf_asym/2 (below the turning point of the cubic). Init refuses coefficients
+ * whose scale factor at the reference conditions (ΔT = 0, f_z = 0) is not positive; process checks
+ * every sample, since k moves with temperature and f_z.
+ *
+ * @par Pointers
+ * Every pointer argument must be non-NULL (dtdt excepted) and point to at least n values; an
+ * instance must have been filled by a successful init. A NULL pointer returns TFG_ERROR_NULL and
+ * writes nothing.
+ */
 
 /** One gyro's compensation in float32: its coefficients and the temperature ΔT is counted from. */
 typedef struct {
@@ -63,7 +79,9 @@ typedef struct {
  * @param[out] s                        the instance (left unchanged on error)
  * @param[in]  coefficients             TFG_NUM_COEFFS SI values, order tfg_term
  * @param[in]  reference_temperature_c  the temperature ΔT is counted from, °C
- * @return TFG_OK; TFG_ERROR_NULL if s or coefficients is NULL; TFG_ERROR_NONFINITE if a value is not finite
+ * @return TFG_OK; TFG_ERROR_NULL if s or coefficients is NULL; TFG_ERROR_NONFINITE if a value is not finite;
+ *         TFG_ERROR_DOMAIN if the scale factor at the reference conditions, 1 + sf_error − |sf_asym|/2,
+ *         is not positive (the model cannot be inverted)
  */
 tfg_status tfg_comp_init_f32(tfg_comp_instance_f32 *s, const float coefficients[TFG_NUM_COEFFS],
                              float reference_temperature_c);
@@ -81,7 +99,10 @@ tfg_status tfg_comp_init_f64(tfg_comp_instance_f64 *s, const double coefficients
  * @param[in]  dtdt    temperature rate, K/s (n values), or NULL: taken as 0
  * @param[out] rate    true rate, rad/s (n values; may be the same array as gyro)
  * @param[in]  n       number of samples, at least 1
- * @return TFG_OK; TFG_ERROR_NULL if a pointer other than dtdt is NULL; TFG_ERROR_SIZE if n = 0
+ * @return TFG_OK; TFG_ERROR_NULL if a pointer other than dtdt is NULL; TFG_ERROR_SIZE if n = 0;
+ *         TFG_ERROR_NONFINITE if an input sample is not finite; TFG_ERROR_DOMAIN if a sample lies outside
+ *         the model's domain (see "Domain"). Every sample is processed; a refused sample's rate is NaN,
+ *         and the status is that of the first refused sample.
  */
 tfg_status tfg_comp_process_f32(const tfg_comp_instance_f32 *s, const float *gyro, const float *temp_c,
                                 const float *fx, const float *fz, const float *dtdt, float *rate, size_t n);

@@ -2,6 +2,7 @@
 #include "tfgcomp.h"
 
 #include <float.h>
+#include <math.h> /* HUGE_VAL only: no libm function is called */
 
 #define TFG_T float
 #define TFG_NAME(x) x##_f32

@@ -21,6 +21,9 @@ tfg_status TFG_NAME(tfg_comp_init)(TFG_NAME(tfg_comp_instance) *s, const TFG_T c
             return TFG_ERROR_NONFINITE;
         }
     }
+    if (!(1 + coefficients[TFG_SF_ERROR] - TFG_NAME(tfg_abs)(coefficients[TFG_SF_ASYM]) / 2 > 0)) {
+        return TFG_ERROR_DOMAIN;
+    }
     for (i = 0; i < TFG_NUM_COEFFS; ++i) {
         s->c[i] = coefficients[i];
     }
@@ -32,6 +35,8 @@ tfg_status TFG_NAME(tfg_comp_process)(const TFG_NAME(tfg_comp_instance) *s, cons
                                       const TFG_T *fx, const TFG_T *fz, const TFG_T *dtdt, TFG_T *rate, size_t n)
 {
     const TFG_T *c;
+    const TFG_T nan = (TFG_T)0 * (TFG_T)HUGE_VAL;
+    tfg_status status = TFG_OK;
     size_t i;
     if (!s || !gyro || !temp_c || !fx || !fz || !rate) {
         return TFG_ERROR_NULL;
@@ -49,20 +54,50 @@ tfg_status TFG_NAME(tfg_comp_process)(const TFG_NAME(tfg_comp_instance) *s, cons
         const TFG_T base = 1 + c[TFG_SF_ERROR] + c[TFG_SF_TEMP] * t + c[TFG_SF_TEMP2] * t * t + c[TFG_SF_FZ] * z;
         const TFG_T b = c[TFG_BIAS] + c[TFG_BIAS_TEMP] * t + c[TFG_BIAS_TEMP2] * t * t + c[TFG_BIAS_TEMP_RATE] * td
                         + c[TFG_BIAS_FX] * x + c[TFG_BIAS_FZ] * z + c[TFG_BIAS_FXFZ] * x * z;
-        TFG_T w = (out - b) / base;
-        int k;
+        const TFG_T half = c[TFG_SF_ASYM] / 2;
+        TFG_T w, slope, residual;
+        int k, rising = 1;
+        /* one test for the usual case: a sum of finite numbers is finite unless it overflows */
+        if (!TFG_NAME(tfg_finite)(out + t + x + z + td)
+            && (!TFG_NAME(tfg_finite)(out) || !TFG_NAME(tfg_finite)(t) || !TFG_NAME(tfg_finite)(x)
+                || !TFG_NAME(tfg_finite)(z) || !TFG_NAME(tfg_finite)(td))) {
+            rate[i] = nan;
+            status = status ? status : TFG_ERROR_NONFINITE;
+            continue;
+        }
+        if (!(base - TFG_NAME(tfg_abs)(half) > 0)) {
+            rate[i] = nan;   /* no positive scale factor at this temperature and f_z */
+            status = status ? status : TFG_ERROR_DOMAIN;
+            continue;
+        }
+        w = (out - b) / base;
         /* Newton on w·K(w) + B = out; K depends on w only through sf_rate2·w² and sf_asym·sign(w) */
         for (k = 0; k < 8; ++k) {
-            const TFG_T half = c[TFG_SF_ASYM] / 2;
-            const TFG_T slope = base + (w > 0 ? half : (w < 0 ? -half : 0));
             const TFG_T w2 = w * w;
-            const TFG_T step = (w * (slope + c[TFG_SF_RATE2] * w2) + b - out) / (slope + 3 * c[TFG_SF_RATE2] * w2);
+            TFG_T derivative, step;
+            slope = base + (w > 0 ? half : (w < 0 ? -half : 0));
+            derivative = slope + 3 * c[TFG_SF_RATE2] * w2;
+            if (!(derivative > 0)) {
+                rising = 0;   /* past the cubic's turning point: f does not rise here */
+                break;
+            }
+            step = (w * (slope + c[TFG_SF_RATE2] * w2) + b - out) / derivative;
             w -= step;
             if (TFG_NAME(tfg_abs)(step) <= 4 * TFG_EPS * TFG_NAME(tfg_abs)(w)) {
                 break;
             }
         }
+        /* solved: on the rising branch, and f(w) equal to the output to rounding */
+        slope = base + (w > 0 ? half : (w < 0 ? -half : 0));
+        residual = w * (slope + c[TFG_SF_RATE2] * w * w) + b - out;
+        if (!rising || !(slope + 3 * c[TFG_SF_RATE2] * w * w > 0)
+            || !(TFG_NAME(tfg_abs)(residual) <= 16 * TFG_EPS * (TFG_NAME(tfg_abs)(out) + TFG_NAME(tfg_abs)(b)
+                                                                 + TFG_NAME(tfg_abs)(w) * TFG_NAME(tfg_abs)(slope)))) {
+            rate[i] = nan;
+            status = status ? status : TFG_ERROR_DOMAIN;
+            continue;
+        }
         rate[i] = w;
     }
-    return TFG_OK;
+    return status;
 }

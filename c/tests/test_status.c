@@ -14,6 +14,48 @@ static void expect(int condition, const char *what)
     }
 }
 
+static int is_nan(double x) { return x != x; }
+
+/* the domain: a positive scale factor on both sides of zero rate, below the cubic's turning point */
+static void domain_checks(void)
+{
+    double c[TFG_NUM_COEFFS] = {0}, zero = 0.0;
+    double gyro[4] = {0.1, 0.2, 0.3, 0.4}, temp[4] = {25, 25, 25, 25}, fx[4] = {0}, fz[4] = {0, 0, 0, 0};
+    double rate[4];
+    tfg_comp_instance_f64 s;
+    c[TFG_SF_ERROR] = -1.0;   /* K = 0 */
+    expect(tfg_comp_init_f64(&s, c, 25) == TFG_ERROR_DOMAIN, "init refuses K = 0");
+    c[TFG_SF_ERROR] = -2.0;   /* K < 0 */
+    expect(tfg_comp_init_f64(&s, c, 25) == TFG_ERROR_DOMAIN, "init refuses K < 0");
+    c[TFG_SF_ERROR] = 0.0;
+    c[TFG_SF_ASYM] = 2.0;     /* K - |sf_asym|/2 = 0: zero scale factor for negative rates */
+    expect(tfg_comp_init_f64(&s, c, 25) == TFG_ERROR_DOMAIN, "init refuses a scale factor of zero on one side");
+    c[TFG_SF_ASYM] = 0.0;
+    c[TFG_SF_FZ] = -0.1;      /* K = 1 - 0.1 f_z: zero at f_z = 10 m/s^2 */
+    expect(tfg_comp_init_f64(&s, c, 25) == TFG_OK, "init accepts K > 0 at the reference");
+    fz[2] = 10.0;
+    fz[3] = 20.0;
+    expect(tfg_comp_process_f64(&s, gyro, temp, fx, fz, NULL, rate, 4) == TFG_ERROR_DOMAIN,
+           "process refuses samples where K <= 0");
+    expect(!is_nan(rate[0]) && !is_nan(rate[1]) && is_nan(rate[2]) && is_nan(rate[3]),
+           "the refused samples are NaN, the others compensated");
+    c[TFG_SF_FZ] = 0.0;
+    c[TFG_SF_RATE2] = -1.0;   /* f(w) = w - w^3 rises for |w| < 1/sqrt(3) (0.577), to f = 0.385 */
+    expect(tfg_comp_init_f64(&s, c, 25) == TFG_OK, "init with sf_rate2 < 0");
+    fz[2] = fz[3] = 0.0;
+    gyro[2] = 0.3;
+    gyro[3] = 0.5;            /* above the cubic's maximum: no solution on the rising branch */
+    expect(tfg_comp_process_f64(&s, gyro, temp, fx, fz, NULL, rate, 4) == TFG_ERROR_DOMAIN,
+           "process refuses an output past the turning point");
+    expect(!is_nan(rate[2]) && rate[2] < 0.5774 && is_nan(rate[3]), "below the turning point is solved, above is not");
+    gyro[1] = zero / zero;
+    c[TFG_SF_RATE2] = 0.0;
+    expect(tfg_comp_init_f64(&s, c, 25) == TFG_OK, "init");
+    expect(tfg_comp_process_f64(&s, gyro, temp, fx, fz, NULL, rate, 4) == TFG_ERROR_NONFINITE,
+           "process reports a NaN input");
+    expect(is_nan(rate[1]) && rate[0] == gyro[0], "only the NaN sample is refused");
+}
+
 int main(void)
 {
     double c[TFG_NUM_COEFFS] = {0}, gyro[2] = {0.1, -0.2}, temp[2] = {25, 30}, fx[2] = {0, 0}, fz[2] = {9.8, 9.8};
@@ -42,7 +84,8 @@ int main(void)
     expect(tfg_comp_process_f64(&s, gyro, temp, fx, fz, NULL, NULL, 2) == TFG_ERROR_NULL, "process, NULL rate");
     expect(tfg_comp_process_f64(&s, gyro, temp, fx, fz, NULL, rate, 2) == TFG_OK, "process without dtdt");
     expect(rate[0] == gyro[0] - 1e-4 && rate[1] == gyro[1] - 1e-4, "a pure bias is subtracted");
-    expect(strcmp(TFGCOMP_VERSION, "1.0.0") == 0 && TFGCOMP_VERSION_MAJOR == 1, "version macros agree");
+    expect(strcmp(TFGCOMP_VERSION, "1.1.0") == 0 && TFGCOMP_VERSION_MAJOR == 1, "version macros agree");
+    domain_checks();
     if (failures == 0) {
         printf("status checks passed\n");
     }

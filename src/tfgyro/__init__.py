@@ -13,7 +13,7 @@ Examples
 True
 """
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 from .allan import AllanError, AllanResult, NoiseFit, allan_deviation, fit_noise  # noqa: E402
 from .allan_analysis import AllanAnalysis, analyse  # noqa: E402
@@ -28,10 +28,10 @@ from .calib import (  # noqa: E402
 )
 from .device import Device, DeviceError, load_device, shipped_devices  # noqa: E402
 from .errormodel import TERMS  # noqa: E402
-from .errors import TfgyroError  # noqa: E402
+from .errors import TfgyroError, TfgyroWarning  # noqa: E402
 from .io import LogError  # noqa: E402
 from .log import Log, read_log  # noqa: E402
-from .physics import Prediction, predict  # noqa: E402
+from .physics import PhysicsError, Prediction, predict  # noqa: E402
 from .report.build import build_report  # noqa: E402
 from .sim import Profile, ProfileError, Segment, SimulationError, build_profile, labtests, load_profile, simulate  # noqa: E402
 from .timebase import TimeBaseError  # noqa: E402
@@ -57,5 +57,6 @@ __all__ = [
     "build_report", "run_demo",
     # errors
     "TfgyroError", "DeviceError", "UnitError", "ProfileError", "SimulationError", "LogError", "TimeBaseError",
-    "CalibrationLogError", "CalibrationFileError", "CompensationError", "AllanError", "TriadError",
+    "CalibrationLogError", "CalibrationFileError", "CompensationError", "AllanError", "TriadError", "PhysicsError",
+    "TfgyroWarning",
 ]

@@ -496,7 +496,7 @@ def tau_list(n_points: int, tau0: float, taus="octave") -> np.ndarray:
         raise AllanError(f"unknown τ choice '{taus}'; use octave, decade, all, or a list of τ in seconds")
     values = np.asarray(taus, dtype=float)
     if values.size == 0 or not np.all(np.isfinite(values)) or np.any(values <= 0):
-        raise AllanError("τ values must be positive numbers of seconds")
+        raise AllanError(f"τ values must be positive numbers of seconds, not {values.tolist()}", parameter="taus")
     factors = np.rint(values / tau0).astype(np.int64)
     if np.any(np.abs(factors * tau0 - values) > 1e-9 * values) or np.any(factors < 1):
         bad = values[(np.abs(factors * tau0 - values) > 1e-9 * values) | (factors < 1)][0]
@@ -524,7 +524,7 @@ def _check(data: np.ndarray, what: str, finite: bool = True) -> np.ndarray:
             first = start + int(bad[0])
         count += bad.size
     if count:
-        raise AllanError(f"{what}: sample {first} (0-based) is {data[first]}; {count} samples are NaN or "
+        raise AllanError(f"{what}: row {(first or 0) + 1} is {data[first or 0]}; {count} samples are NaN or "
                          "infinite; remove or fill them (a gap changes the statistics, it is not skipped silently)")
     return data
 

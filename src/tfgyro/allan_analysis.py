@@ -210,6 +210,9 @@ def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", p
     if not np.issubdtype(np.asarray(samples[:1]).dtype, np.number):
         raise AllanError(f"{what} is not numeric", parameter="column")
     result = allan_deviation(samples, fs=rate_hz, kind=kind, taus=taus, phase=phase, what=what)
+    if not np.any(result.deviation > 0):
+        raise AllanError(f"{what}: every deviation is zero (the rate does not vary at all): a dead sensor or the "
+                         "wrong column", parameter="column")
     d = 3 if kind in ("hdev", "ohdev") else 2
     alphas, clamped = noise_types_clamped(samples, result.factor, phase, d_max=d)
     _, edf, low, high = intervals(kind, result.factor, result.deviation, samples, phase, CONFIDENCE, alphas=alphas)

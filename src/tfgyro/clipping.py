@@ -70,20 +70,61 @@ def find_clipping(values, rest_level: float | None = None, rest_noise: float | N
     0.9
     """
     values = np.asarray(values, dtype=float)
-    if values.size < min_run or np.ptp(values) == 0:
+    n = values.size
+    if n < min_run:
+        return None
+    high, low = float(values.max()), float(values.min())
+    if high == low:
         return None
     if rest_level is None:
-        chunks = values[: (values.size // min_run) * min_run].reshape(-1, min_run)
-        if np.median(np.ptp(chunks, axis=1)) == 0:
+        # a noise-free column: most runs of min_run samples do not change (the median of their spans is 0)
+        usable = (n // min_run) * min_run
+        still = sum(int(np.count_nonzero(np.ptp(values[a:b].reshape(-1, min_run), axis=1) == 0))
+                    for a, b in _spans(usable, min_run))
+        if still > (usable // min_run) / 2:
             return None
     best = None
-    for value in (float(values.max()), float(values.min())):
+    for value in (high, low):
         if rest_level is not None and abs(value - rest_level) <= REST_SIGMAS * (rest_noise or 0.0):
             continue
-        at = np.concatenate([[0], (values == value).astype(np.int8), [0]])
-        edges = np.flatnonzero(np.diff(at))
-        lengths = edges[1::2] - edges[::2]
-        k = int(np.argmax(lengths))
-        if lengths[k] >= min_run and (best is None or lengths[k] > best.length):
-            best = Clipping(int(edges[2 * k]), int(edges[2 * k + 1] - 1), value)
+        first, length = _longest_run(values, value)
+        if length >= min_run and (best is None or length > best.length):
+            best = Clipping(first, first + length - 1, value)
     return best
+
+
+CHUNK = 1 << 22
+"""Samples scanned at a time: the column may be a memory-mapped log of 1e9 samples."""
+
+
+def _spans(n: int, multiple: int = 1):
+    step = max(multiple, (CHUNK // multiple) * multiple)
+    for start in range(0, n, step):
+        yield start, min(n, start + step)
+
+
+def _longest_run(values: np.ndarray, value: float) -> tuple[int, int]:
+    """(first index, length) of the first longest run of ``value`` in ``values``, chunk by chunk."""
+    best_first, best_length = 0, 0
+    run_first, run_length = 0, 0   # a run still open at the end of the chunks seen so far
+    for start, stop in _spans(values.size):
+        hit = values[start:stop] == value
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], hit.astype(np.int8), [0]])))
+        firsts, lengths = start + edges[::2], edges[1::2] - edges[::2]
+        if run_length and (not firsts.size or firsts[0] != start):   # the open run ended at the boundary
+            if run_length > best_length:
+                best_first, best_length = run_first, run_length
+            run_length = 0
+        if not firsts.size:
+            continue
+        if run_length:   # the open run goes on into this chunk
+            firsts[0], lengths[0] = run_first, lengths[0] + run_length
+        open_at_end = bool(hit[-1])
+        closed = lengths[:-1] if open_at_end else lengths
+        if closed.size and closed.max() > best_length:
+            k = int(np.argmax(closed))
+            best_first, best_length = int(firsts[k]), int(closed[k])
+        run_first, run_length = (int(firsts[-1]), int(lengths[-1])) if open_at_end else (0, 0)
+    if run_length > best_length:
+        best_first, best_length = run_first, run_length
+    return best_first, best_length

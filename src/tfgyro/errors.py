@@ -9,9 +9,10 @@ never names a command-line flag. Any other exception is a bug in tfgyro.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
-__all__ = ["TfgyroError"]
+__all__ = ["TfgyroError", "TfgyroWarning", "check_number"]
 
 
 class TfgyroError(Exception):
@@ -55,3 +56,76 @@ class TfgyroError(Exception):
         if self.file and not self.message.startswith(self.file):
             return f"{self.file}: {self.message}"
         return self.message
+
+
+class TfgyroWarning(UserWarning):
+    """Something in the user's input that tfgyro worked around, or that looks wrong but may be right.
+
+    Rows left out, say, or a specific force of 10 g throughout; the command line prints each as
+    ``tfgyro: warning: …``.
+    """
+
+
+def check_number(value, what: str, parameter: str | None = None, *, low: float = -math.inf, high: float = math.inf,
+                 low_open: bool = False, nonzero: bool = False, unit: str = "", file=None,
+                 error: type[TfgyroError] = TfgyroError) -> float:
+    """Return ``value`` as a float if it is a finite number in its domain, else raise ``error``.
+
+    Parameters
+    ----------
+    value : object
+        The number to check.
+    what : str
+        What it is, for the message ("the rotation angle").
+    parameter : str, optional
+        The library argument that sets it (`TfgyroError.parameter`).
+    low, high : float
+        The closed domain [low, high] (``low_open``: (low, high]).
+    low_open : bool
+        Whether ``low`` itself is outside the domain.
+    nonzero : bool
+        Whether 0 is outside the domain.
+    unit : str
+        The value's unit, for the message.
+    file : str or pathlib.Path, optional
+        The file it came from.
+    error : type
+        The `TfgyroError` subclass to raise.
+
+    Returns
+    -------
+    float
+        The value.
+
+    Raises
+    ------
+    TfgyroError
+        Of type ``error``: not a number, not finite, or outside the domain.
+
+    Examples
+    --------
+    >>> check_number(9.81, "gravity", "gravity", low=0.0, low_open=True)
+    9.81
+    >>> check_number(float("nan"), "gravity", "gravity")
+    Traceback (most recent call last):
+    ...
+    tfgyro.errors.TfgyroError: gravity must be a finite number, not nan
+    """
+    suffix = f" {unit}" if unit else ""
+    try:
+        number = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise error(f"{what} must be a number, not {value!r}", file=file, parameter=parameter) from None
+    if isinstance(value, bool) or not math.isfinite(number):
+        raise error(f"{what} must be a finite number, not {value!r}", file=file, parameter=parameter)
+    below = number <= low if low_open else number < low
+    if below or number > high or (nonzero and number == 0):
+        parts = []
+        if low > -math.inf:
+            parts.append(f"{'>' if low_open else '>='} {low:g}{suffix}")
+        if high < math.inf:
+            parts.append(f"<= {high:g}{suffix}")
+        if nonzero:
+            parts.append("not 0")
+        raise error(f"{what} must be {' and '.join(parts)}, not {number:g}{suffix}", file=file, parameter=parameter)
+    return number

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Mapping
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +21,7 @@ import pyarrow as pa
 
 from .errors import TfgyroError
 
-__all__ = ["LogError", "atomic_path", "log_format", "write_log", "read_metadata", "read_table", "column_names",
+__all__ = ["LogError", "FolderBusyError", "FileColumns", "text_layout", "abandon_writes", "atomic_path", "writing_folder", "check_complete", "INCOMPLETE", "log_format", "write_log", "read_metadata", "read_table", "column_names",
            "iter_batches", "stream_to_memmap", "READ_FORMATS", "STREAM_ROWS"]
 
 LOG_FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
@@ -30,9 +32,50 @@ class LogError(TfgyroError):
     """A log that cannot be written or read; the message names the file and the fix."""
 
 
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _remove_stale_partials(path: Path) -> None:
+    """Remove ``.NAME.partial-PID`` files beside ``path`` left by processes that were killed."""
+    prefix = f".{path.name}.partial-"
+    try:
+        candidates = list(path.parent.glob(prefix + "*"))
+    except OSError:
+        return
+    for stale in candidates:
+        pid = stale.name[len(prefix):]
+        if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
+            stale.unlink(missing_ok=True)
+
+
+_UNFINISHED: set = set()
+"""Temporary files and folder locks of this process's writes in progress (`abandon_writes`)."""
+
+
+def abandon_writes() -> None:
+    """Remove this process's unfinished temporary files and release its folder locks, at once.
+
+    For a handler of SIGTERM that ends the process without unwinding: the outputs that were being
+    written never appear, and an incomplete folder keeps its `INCOMPLETE` marker.
+    """
+    for path in list(_UNFINISHED):
+        Path(path).unlink(missing_ok=True)
+    _UNFINISHED.clear()
+
+
 @contextmanager
 def atomic_path(path: Path):
     """Yield a temporary path beside ``path``; rename it to ``path`` only if the block succeeds.
+
+    Debris of a writer that was killed (its process is gone) is removed first. An error writing the
+    temporary file names ``path``, not the temporary name.
 
     Parameters
     ----------
@@ -43,15 +86,110 @@ def atomic_path(path: Path):
     ------
     pathlib.Path
         ``.NAME.partial-PID`` in the same folder; removed if the block fails.
+
+    Raises
+    ------
+    LogError
+        The folder is missing or cannot be written.
     """
     path = Path(path)
+    if not path.parent.is_dir():
+        raise LogError(f"cannot write it: the folder {path.parent} does not exist; create it first", file=path,
+                       parameter="out")
+    _remove_stale_partials(path)
     tmp = path.with_name(f".{path.name}.partial-{os.getpid()}")
+    _UNFINISHED.add(tmp)
     try:
         yield tmp
         os.replace(tmp, path)
+    except OSError as exc:
+        if str(tmp) not in f"{exc} {exc.filename}":
+            raise
+        reason = (exc.strerror or str(exc).splitlines()[0]).replace(str(tmp), str(path))
+        raise LogError(f"cannot write it ({reason})", file=path) from None
     finally:
+        _UNFINISHED.discard(tmp)
         if tmp.exists():
             tmp.unlink()
+
+
+INCOMPLETE = ".tfgyro-incomplete"
+"""The marker a folder carries while it is being written (and after its writer was killed)."""
+LOCK = ".tfgyro-lock"
+"""The lock file of a folder's one writer: its process id."""
+
+
+class FolderBusyError(LogError):
+    """A folder that another process is writing."""
+
+
+@contextmanager
+def writing_folder(folder: str | Path, what: str):
+    """Hold a folder as its one writer while the block writes it; mark it incomplete until the block ends.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        Created if absent.
+    what : str
+        The writer, for the marker and messages ("campaign").
+
+    Yields
+    ------
+    pathlib.Path
+        The folder.
+
+    Raises
+    ------
+    FolderBusyError
+        Another live process holds the folder (a lock left by a killed process is taken over).
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    lock = folder / LOCK
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            text = lock.read_text(errors="replace").strip()
+            if text.isdigit() and _alive(int(text)):
+                raise FolderBusyError(f"another {what} (process {text}) is writing this folder; wait for it or "
+                                      "choose another folder", file=folder) from None
+            lock.unlink(missing_ok=True)  # its writer was killed
+            continue
+        with os.fdopen(fd, "w") as handle:
+            handle.write(f"{os.getpid()}\n")
+        _UNFINISHED.add(lock)
+        break
+    else:
+        raise FolderBusyError(f"cannot take the folder's lock {LOCK}", file=folder)
+    marker = folder / INCOMPLETE
+    marker.write_text(f"{what} started by process {os.getpid()}; not complete until this file is gone\n")
+    try:
+        yield folder
+        marker.unlink()
+    finally:
+        _UNFINISHED.discard(lock)
+        lock.unlink(missing_ok=True)
+
+
+def check_complete(folder: str | Path) -> None:
+    """Refuse a folder whose writer has not finished (or was killed).
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        A folder of logs.
+
+    Raises
+    ------
+    LogError
+        The folder carries the `INCOMPLETE` marker.
+    """
+    marker = Path(folder) / INCOMPLETE
+    if marker.exists():
+        raise LogError(f"the folder is incomplete ({marker.read_text(errors='replace').strip()}); run its writer "
+                       "again to the end before using it", file=folder)
 
 
 def log_format(path: str | Path) -> str:
@@ -78,13 +216,13 @@ def log_format(path: str | Path) -> str:
     return LOG_FORMATS[suffix]
 
 
-def _table(columns: dict) -> pa.Table:
+def _table(columns: Mapping) -> pa.Table:
     """Numeric columns as float64; text columns (labels) as strings."""
     return pa.table({name: pa.array(values if np.asarray(values).dtype.kind in "UO" else np.asarray(values, dtype=np.float64))
                      for name, values in columns.items()})
 
 
-def write_log(path: str | Path, columns: dict, metadata: dict) -> None:
+def write_log(path: str | Path, columns: Mapping, metadata: dict) -> None:
     """Write a log's columns and metadata atomically (.csv with a .meta.json sidecar, or .parquet).
 
     Parameters
@@ -106,8 +244,6 @@ def write_log(path: str | Path, columns: dict, metadata: dict) -> None:
 
     path = Path(path)
     fmt = log_format(path)
-    if not path.parent.exists():
-        raise LogError(f"the folder {path.parent} does not exist", file=path)
     table = _table(columns)
     meta_text = json.dumps(metadata, indent=1, default=_json_default)
     if fmt == "parquet":
@@ -144,6 +280,7 @@ def read_metadata(path: str | Path) -> dict:
     path = Path(path)
     try:
         if _suffix(path) in (".parquet", ".pq"):
+            _check_readable(path)
             raw = pq.read_schema(path).metadata or {}
             doc = json.loads(raw.get(METADATA_KEY, b"{}"))
         else:
@@ -176,17 +313,121 @@ def _suffix(path: Path) -> str:
     return path.suffix.lower()
 
 
-def _comment_lines(path: Path) -> int:
+TEXT_KINDS = (".csv", ".csv.gz", ".txt")
+DELIMITERS = (",", "\t", ";", " ")
+"""Column separators a text log may use, sniffed from its header row in this order."""
+
+
+@dataclass(frozen=True)
+class TextLayout:
+    """How a text log is laid out: lines before the header, the separator, the column names."""
+
+    skip: int
+    delimiter: str
+    names: list
+
+
+def _open_text(path: Path):
     import gzip
 
-    opener = gzip.open if path.name.lower().endswith(".gz") else open
-    count = 0
-    with opener(path, "rt", encoding="utf-8", errors="replace") as handle:
-        for line in handle:
-            if not line.startswith("#"):
-                break
-            count += 1
-    return count
+    return gzip.open(path, "rb") if path.name.lower().endswith(".gz") else open(path, "rb")
+
+
+def text_layout(path: str | Path) -> TextLayout:
+    """Read a text log's head: ``#`` comment lines, the header row, its separator and column names.
+
+    A UTF-8 byte-order mark is skipped; UTF-16/32 and binary files are refused, as are duplicate or
+    empty column names.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A .csv, .csv.gz or .txt log.
+
+    Returns
+    -------
+    TextLayout
+        Lines to skip before the data (comments and the header), separator, names.
+
+    Raises
+    ------
+    LogError
+        Not UTF-8 text, no header row, or a header whose names repeat or are empty.
+    """
+    path = Path(path)
+    with _arrow_errors(path, "text"), _open_text(path) as handle:
+        head = handle.read(1 << 16)
+        if head.startswith((b"\xff\xfe", b"\xfe\xff")) or head[:200].count(b"\x00") > 2:
+            kind = "UTF-16 or UTF-32 text" if head.startswith((b"\xff\xfe", b"\xfe\xff")) else "binary data"
+            raise LogError(f"the file holds {kind}, not a UTF-8 text log; save it as UTF-8 CSV", file=path)
+        handle.seek(0)
+        skip = 0
+        for raw in handle:
+            line = raw.decode("utf-8", errors="strict").lstrip("\ufeff").rstrip("\r\n")
+            skip += 1
+            if line.startswith("#") or not line.strip():
+                continue
+            delimiter = next((d for d in DELIMITERS if d in line.strip()), ",")
+            parts = line.strip().split() if delimiter == " " else line.split(delimiter)
+            names = [name.strip().strip('"') for name in parts]
+            break
+        else:
+            raise LogError("no header row (a line of column names) in the file", file=path)
+    if delimiter == " " and "  " in line.strip():
+        raise LogError("the columns are separated by runs of spaces; separate them by one comma or one tab",
+                       file=path)
+    empty = [k + 1 for k, name in enumerate(names) if not name]
+    if empty:
+        raise LogError(f"column {empty[0]} of the header has no name; name every column", file=path)
+    repeated = sorted({name for name in names if names.count(name) > 1})
+    if repeated:
+        raise LogError(f"column name '{repeated[0]}' appears {names.count(repeated[0])} times in the header; each "
+                       "column needs a name of its own", file=path, column=repeated[0])
+    return TextLayout(skip, delimiter, names)
+
+
+def _csv_options(layout: TextLayout, columns=None, block_size: int | None = None):
+    import pyarrow.csv as pacsv
+
+    read = pacsv.ReadOptions(skip_rows=layout.skip, column_names=layout.names,
+                             **({"block_size": block_size} if block_size else {}))
+    parse = pacsv.ParseOptions(delimiter=layout.delimiter)
+    convert = pacsv.ConvertOptions(include_columns=columns) if columns else pacsv.ConvertOptions()
+    return {"read_options": read, "parse_options": parse, "convert_options": convert}
+
+
+@contextmanager
+def _arrow_errors(path: Path, kind: str):
+    """Turn what a reader raises on a damaged file into one `LogError` naming the file."""
+    try:
+        yield
+    except LogError:
+        raise
+    except UnicodeDecodeError as exc:
+        raise LogError(f"not UTF-8 text (byte {exc.start} of a line); save it as UTF-8", file=path) from None
+    except FileNotFoundError:
+        raise LogError("no such file", file=path) from None
+    except IsADirectoryError:
+        raise LogError("is a folder, not a log file; give a log file", file=path) from None
+    except (OSError, ValueError, KeyError, EOFError, pa.ArrowException) as exc:
+        first = (str(exc).splitlines() or [type(exc).__name__])[0]
+        where = _row_of(first)
+        raise LogError(f"cannot read it as {kind} ({first}){where}", file=path) from None
+
+
+def _row_of(message: str) -> str:
+    """Pyarrow's "Row #N" in a CSV error, told as a data row."""
+    import re
+
+    match = re.search(r"[Rr]ow #(\d+)", message)
+    return f"; look at line {match.group(1)} of the file" if match else ""
+
+
+def _check_readable(path: Path) -> None:
+    if not path.exists():
+        raise LogError("no such file", file=path)
+    if path.is_dir():
+        raise LogError("is a folder, not a log file; give a log file", file=path)
 
 
 def read_table(path: str | Path) -> dict:
@@ -195,9 +436,10 @@ def read_table(path: str | Path) -> dict:
     Parameters
     ----------
     path : str or pathlib.Path
-        CSV (also ``.gz``) with a header row, after any leading ``#`` comment lines; Parquet; HDF5
-        (each 1-D dataset is a column); ``.npy`` (memory-mapped; a 1-D array is the column ``data``,
-        a 2-D array's columns are ``column_0`` …).
+        Text (.csv, .csv.gz, .txt) with a header row after any ``#`` comment lines, separated by
+        commas, tabs, semicolons or single spaces (`text_layout`); Parquet; HDF5 (each 1-D dataset is a
+        column); ``.npy`` (memory-mapped; a 1-D array is the column ``data``, a 2-D array's columns
+        are ``column_0`` …).
 
     Returns
     -------
@@ -207,23 +449,22 @@ def read_table(path: str | Path) -> dict:
     Raises
     ------
     LogError
-        Missing, unreadable or of an unknown format; names the file and what is wrong.
+        Missing, unreadable, damaged or of an unknown format; names the file and what is wrong.
     """
     path = Path(path)
-    if not path.exists():
-        raise LogError(f"{path}: no such file")
+    _check_readable(path)
     kind = _suffix(path)
-    try:
-        if kind in (".csv", ".csv.gz", ".txt"):
+    with _arrow_errors(path, kind):
+        if kind in TEXT_KINDS:
             import pyarrow.csv as pacsv
 
-            skip = _comment_lines(path)
-            table = pacsv.read_csv(path, read_options=pacsv.ReadOptions(skip_rows=skip))
+            table = pacsv.read_csv(path, **_csv_options(text_layout(path)))
             return {name: table.column(name).to_numpy() for name in table.column_names}
         if kind in (".parquet", ".pq"):
             import pyarrow.parquet as pq
 
             table = pq.read_table(path)
+            _check_unique(table.column_names, path)
             return {name: table.column(name).to_numpy() for name in table.column_names}
         if kind in (".h5", ".hdf5"):
             import h5py
@@ -233,7 +474,7 @@ def read_table(path: str | Path) -> dict:
                 handle.visititems(lambda name, obj: out.__setitem__(name, obj[()])
                                   if isinstance(obj, h5py.Dataset) and obj.ndim == 1 else None)
             if not out:
-                raise LogError(f"{path}: no 1-D datasets (columns) in the HDF5 file")
+                raise LogError("no 1-D datasets (columns) in the HDF5 file", file=path)
             return out
         if kind == ".npy":
             array = np.load(path, mmap_mode="r")
@@ -241,12 +482,15 @@ def read_table(path: str | Path) -> dict:
                 return {"data": array}
             if array.ndim == 2:
                 return {f"column_{j}": array[:, j] for j in range(array.shape[1])}
-            raise LogError(f"{path}: a .npy log must be 1-D or 2-D, this one has shape {array.shape}")
-    except LogError:
-        raise
-    except (OSError, ValueError, KeyError) as exc:
-        raise LogError(f"{path}: cannot read it as {kind} ({str(exc).splitlines()[0]})") from None
-    raise LogError(f"{path}: unknown log format; use one of {', '.join(READ_FORMATS)}")
+            raise LogError(f"a .npy log must be 1-D or 2-D, this one has shape {array.shape}", file=path)
+    raise LogError(f"unknown log format; use one of {', '.join(READ_FORMATS)}", file=path)
+
+
+def _check_unique(names, path: Path) -> None:
+    repeated = sorted({name for name in names if list(names).count(name) > 1})
+    if repeated:
+        raise LogError(f"column name '{repeated[0]}' appears more than once; each column needs a name of its own",
+                       file=path, column=repeated[0])
 
 
 STREAM_ROWS = 1 << 20
@@ -254,7 +498,7 @@ STREAM_ROWS = 1 << 20
 
 
 def column_names(path: str | Path) -> list[str]:
-    """Return the column names of a log without reading its data (CSV header, Parquet schema; else all).
+    """Return the column names of a log without reading its data (text header, Parquet schema; else all).
 
     Parameters
     ----------
@@ -269,65 +513,62 @@ def column_names(path: str | Path) -> list[str]:
     Raises
     ------
     LogError
-        No header row, or a file `read_table` cannot read.
+        No header row, repeated names, or a file `read_table` cannot read.
     """
     path = Path(path)
+    _check_readable(path)
     kind = _suffix(path)
-    if kind in (".csv", ".csv.gz", ".txt"):
-        import gzip
-
-        opener = gzip.open if path.name.lower().endswith(".gz") else open
-        with opener(path, "rt", encoding="utf-8", errors="replace") as handle:
-            for line in handle:
-                if not line.startswith("#"):
-                    return [name.strip().strip('"') for name in line.rstrip("\n").split(",")]
-        raise LogError(f"{path}: no header row")
+    if kind in TEXT_KINDS:
+        return text_layout(path).names
     if kind in (".parquet", ".pq"):
         import pyarrow.parquet as pq
 
-        return list(pq.read_schema(path).names)
+        with _arrow_errors(path, "Parquet"):
+            names = list(pq.read_schema(path).names)
+        _check_unique(names, path)
+        return names
     return list(read_table(path))
 
 
 def iter_batches(path: str | Path, columns: list[str] | None = None):
-    """Yield a CSV or Parquet log in record batches, in order, with bounded memory.
+    """Yield a text or Parquet log in record batches, in order, with bounded memory.
 
     Parameters
     ----------
     path : str or pathlib.Path
-        A CSV (also .gz) or Parquet log.
+        A text (`text_layout`) or Parquet log.
     columns : list of str, optional
         Read only these columns (all by default).
 
     Yields
     ------
     pyarrow.RecordBatch
-        About `STREAM_ROWS` rows of CSV, or one Parquet row group (a property of the file; writers
+        About `STREAM_ROWS` rows of text, or one Parquet row group (a property of the file; writers
         use about 1e6 rows), at a time.
 
     Raises
     ------
     LogError
-        Any other format.
+        Any other format, or a damaged file (named, with the line where pyarrow says).
     """
     path = Path(path)
+    _check_readable(path)
     kind = _suffix(path)
-    if kind in (".csv", ".csv.gz", ".txt"):
-        import pyarrow.csv as pacsv
+    with _arrow_errors(path, kind.lstrip(".")):
+        if kind in TEXT_KINDS:
+            import pyarrow.csv as pacsv
 
-        convert = pacsv.ConvertOptions(include_columns=columns) if columns else None
-        yield from pacsv.open_csv(path, read_options=pacsv.ReadOptions(skip_rows=_comment_lines(path),
-                                                                       block_size=STREAM_ROWS * 16),
-                                  convert_options=convert)
-    elif kind in (".parquet", ".pq"):
-        import pyarrow.parquet as pq
+            yield from pacsv.open_csv(path, **_csv_options(text_layout(path), columns, STREAM_ROWS * 16))
+        elif kind in (".parquet", ".pq"):
+            import pyarrow.parquet as pq
 
-        parquet = pq.ParquetFile(path, pre_buffer=False)
-        # one row group at a time: iter_batches reads ahead and its memory grows with the file
-        for group in range(parquet.num_row_groups):
-            yield from parquet.read_row_group(group, columns=columns, use_threads=False).to_batches()
-    else:
-        raise LogError("only CSV and Parquet logs are streamed", file=path)
+            parquet = pq.ParquetFile(path, pre_buffer=False)
+            _check_unique(parquet.schema_arrow.names, path)
+            # one row group at a time: iter_batches reads ahead and its memory grows with the file
+            for group in range(parquet.num_row_groups):
+                yield from parquet.read_row_group(group, columns=columns, use_threads=False).to_batches()
+        else:
+            raise LogError("only text and Parquet logs are streamed", file=path)
 
 
 def stream_to_memmap(path: str | Path, names: list[str], folder: str | Path) -> dict:
@@ -379,3 +620,53 @@ def stream_to_memmap(path: str | Path, names: list[str], folder: str | Path) -> 
         raise LogError(f"{path}: the log has no rows")
     return {name: np.memmap(Path(folder) / f"{index}.f64", dtype=np.float64, mode="r", shape=(rows,))
             for index, name in enumerate(names)}
+
+
+class FileColumns(Mapping):
+    """The columns of a text or Parquet log as a read-only mapping, each streamed on first use.
+
+    A column is read once, with bounded memory (`stream_to_memmap`), into a float64 file in ``folder``
+    and memory-mapped: a `Log` over it holds logs of any length. `prefetch` reads several columns in
+    one pass over the file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The log.
+    folder : str or pathlib.Path
+        A temporary folder that outlives the columns' use.
+
+    Examples
+    --------
+    >>> columns = FileColumns("long.parquet", tmp)  # doctest: +SKIP
+    >>> columns.prefetch(["time_s", "gyro_dps"]); columns["gyro_dps"][:3]  # doctest: +SKIP
+    memmap([0.01, 0.02, 0.0])
+    """
+
+    def __init__(self, path: str | Path, folder: str | Path):
+        self.path, self.folder = Path(path), Path(folder)
+        self.names = column_names(path)
+        self._cache: dict = {}
+
+    def prefetch(self, names) -> None:
+        """Stream the columns ``names`` (those the log has) in one pass."""
+        import tempfile
+
+        todo = [n for n in dict.fromkeys(names) if n in self.names and n not in self._cache]
+        if todo:
+            self._cache.update(stream_to_memmap(self.path, todo, tempfile.mkdtemp(dir=self.folder)))
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """Return one column, memory-mapped (streamed now if it was not yet)."""
+        if name not in self.names:
+            raise KeyError(name)
+        self.prefetch([name])
+        return self._cache[name]
+
+    def __iter__(self):
+        """Iterate over the column names, in file order."""
+        return iter(self.names)
+
+    def __len__(self) -> int:
+        """Return the number of columns."""
+        return len(self.names)

@@ -10,6 +10,7 @@ the edges: `read_log`, `Log.write`.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -50,7 +51,7 @@ class Log:
     (3, 'static', 100.0)
     """
 
-    columns: dict
+    columns: Mapping[str, np.ndarray]
     metadata: dict = field(default_factory=dict)
     name: str = ""
     source: str = ""
@@ -122,7 +123,7 @@ class Log:
         write_log(path, self.columns, self.metadata)
 
 
-def infer_test(columns: dict) -> str:
+def infer_test(columns: Mapping) -> str:
     """Classify a log without metadata by what its columns show.
 
     Parameters

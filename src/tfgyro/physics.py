@@ -425,6 +425,101 @@ def predict(device: Device, drive: str = "pll", temperature_k: float | None = No
     ['bias', 'bias_fx']
     """
     _check_drive(drive)
+    check_conditions(device, fx, fz, rate)
+    with overflow_as_error(device):
+        return _predict(device, drive, temperature_k, fx, fz, rate, lever_arm_expands)
+
+
+class PhysicsError(TfgyroError):
+    """Conditions outside the range where the gyro (and its model) work, or a device whose physics overflows."""
+
+
+def check_conditions(device: Device, fx: float | np.ndarray, fz: float | np.ndarray,
+                     rate: float | np.ndarray) -> None:
+    """Refuse inputs under which the gyro does not work as a gyro (so neither does its model).
+
+    - |Ω| must stay below the sense mode's natural frequency: at Ω = ω_y centrifugal softening
+      cancels the sense stiffness.
+    - The static deflection of the resonator along Z, m_res·|f_z|/k_z, must be smaller than the sense
+      gap z0: beyond it the masses touch the electrodes.
+    - The static deflection of the masses along X, |f_x|/ω_x², must be smaller than the drive
+      amplitude X: the comb drive's force is linearised about the rest position over ±X.
+
+    Parameters
+    ----------
+    device : Device
+        The gyro.
+    fx, fz : float or array_like
+        Specific force, m/s².
+    rate : float or array_like
+        Input rate, rad/s.
+
+    Raises
+    ------
+    PhysicsError
+        Naming the input (``parameter`` ``"fx"``, ``"fz"`` or ``"rate"``) and its limit.
+    """
+    for value, name in ((fx, "fx"), (fz, "fz"), (rate, "rate")):
+        if not np.all(np.isfinite(value)):
+            raise PhysicsError(f"the {name} input must be finite", parameter=name)
+    rate_max = float(np.max(np.abs(rate)))
+    if rate_max >= device.sense_omega0:
+        raise PhysicsError(f"an input rate of {math.degrees(rate_max):.4g} deg/s reaches the sense mode's natural "
+                           f"frequency ({math.degrees(device.sense_omega0):.4g} deg/s), where the sense stiffness "
+                           "vanishes: no gyro of this design measures it", parameter="rate")
+    fz_max = float(np.max(np.abs(fz)))
+    if device.resonator_mass * fz_max / device.suspension_stiffness_z >= device.sense_gap:
+        limit = device.suspension_stiffness_z * device.sense_gap / device.resonator_mass / G
+        raise PhysicsError(f"a specific force f_z of {fz_max / G:.4g} g deflects the resonator by more than the sense "
+                           f"gap (at {limit:.4g} g the masses touch the electrodes)", parameter="fz")
+    fx_max = float(np.max(np.abs(fx)))
+    if fx_max / device.drive_omega0 ** 2 >= device.drive_amplitude:
+        limit = device.drive_amplitude * device.drive_omega0 ** 2 / G
+        raise PhysicsError(f"a specific force f_x of {fx_max / G:.4g} g deflects the masses by more than the drive "
+                           f"amplitude (limit {limit:.4g} g): the comb drive's linear model no longer holds",
+                           parameter="fx")
+
+
+class overflow_as_error:  # noqa: N801 - used as a context manager, like numpy's errstate
+    """Turn a floating-point overflow or division by zero in the physics into a `PhysicsError`.
+
+    It names the device's parameters furthest (in decades) from the shipped default device's: such a
+    device's values are in range one by one, but not together.
+    """
+
+    def __init__(self, device: Device):
+        self.device = device
+        self.state = np.errstate(over="raise", divide="raise")
+
+    def __enter__(self):
+        """Raise floating-point overflow and division by zero from here on."""
+        self.state.__enter__()
+        return self
+
+    def __exit__(self, kind, exc, tb):
+        """Restore the error state; turn an overflow into a `PhysicsError`."""
+        self.state.__exit__(kind, exc, tb)
+        if kind is None or not issubclass(kind, (OverflowError, ZeroDivisionError, FloatingPointError)):
+            return False
+        raise PhysicsError(f"the physics of device '{self.device.name}' overflows ({exc}); the parameters furthest "
+                           f"from the default device's: {_outliers(self.device)}", file=self.device.source or None)
+
+
+def _outliers(device: Device) -> str:
+    from .device import PARAMETERS, load_device
+
+    default = load_device("default")
+    spread = []
+    for key, spec in PARAMETERS.items():
+        mine, theirs = abs(getattr(device, key)), abs(getattr(default, key))
+        if mine > 0 and theirs > 0:
+            spread.append((abs(math.log10(mine / theirs)), key, getattr(device, key), spec.unit))
+    spread.sort(reverse=True)
+    return ", ".join(f"{key} = {value:g} {unit}" for _, key, value, unit in spread[:2])
+
+
+def _predict(device: Device, drive: str, temperature_k: float | None, fx: float, fz: float, rate: float,
+             lever_arm_expands: bool) -> Prediction:
     t_k = device.reference_temperature if temperature_k is None else float(temperature_k)
     dT = device.delta_t(t_k)
 

@@ -8,13 +8,15 @@ many, and is refused with its row.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import TfgyroError
 
-__all__ = ["TIME_COLUMNS", "GAP_FACTOR", "TimeBase", "TimeBaseError", "time_column", "check_time_base",
+__all__ = ["TIME_COLUMNS", "GAP_FACTOR", "TimeBase", "TimeBaseChecker", "TimeBaseError", "time_column",
+           "check_time_base",
            "sample_rate"]
 
 TIME_COLUMNS = ("time_s", "time", "t", "timestamp")
@@ -80,8 +82,107 @@ def time_column(names) -> str | None:
     return next((name for name in TIME_COLUMNS if name in present), None)
 
 
+class TimeBaseChecker:
+    """The one time-base check, fed a time column block by block (a streamed log), rows in order.
+
+    The nominal step is the median step of the first block (at least `CHUNK` rows when there are
+    that many). `feed` refuses the first bad row; `result` gives the `TimeBase` of all rows fed.
+
+    Parameters
+    ----------
+    file : str or pathlib.Path, optional
+        The log, for the message.
+    column : str
+        The column's name, for the message.
+
+    Examples
+    --------
+    >>> checker = TimeBaseChecker()
+    >>> checker.feed([0.0, 0.01]); checker.feed([0.02, 0.03])
+    >>> checker.result().rows
+    4
+    """
+
+    def __init__(self, file=None, column: str = "time_s"):
+        self.file, self.column = file, column
+        self.rows = 0
+        self.nominal = float("nan")
+        self.jitter = 0.0
+        self.last: float | None = None
+
+    def _error(self, message: str, row: int) -> TimeBaseError:
+        return TimeBaseError(message, file=self.file, row=row, column=self.column)
+
+    def feed(self, block) -> None:
+        """Check the next rows of the time column.
+
+        Parameters
+        ----------
+        block : array_like
+            (k,) times, s, following those fed before.
+
+        Raises
+        ------
+        TimeBaseError
+            A non-finite time, a time that repeats or goes back, or a gap; names the 1-based row.
+        """
+        block = np.asarray(block, dtype=float)
+        start = self.rows
+        bad_time = np.flatnonzero(~np.isfinite(block))
+        if bad_time.size:
+            row = start + int(bad_time[0]) + 1
+            raise self._error(f"column '{self.column}' row {row} is {block[bad_time[0]]}: every time must be a finite "
+                              "number of seconds", row)
+        joined = block if self.last is None else np.concatenate([[self.last], block])
+        offset = start if self.last is None else start - 1  # row index of joined[0]
+        with np.errstate(over="ignore", invalid="ignore"):
+            step = np.diff(joined)
+        huge = np.flatnonzero(~np.isfinite(step))
+        if huge.size:
+            row = offset + int(huge[0]) + 2
+            raise self._error(f"column '{self.column}': the step before row {row} overflows (times near ±1e308 s); "
+                              "give times in seconds", row)
+        if np.isnan(self.nominal) and step.size:
+            positive = step[step > 0]
+            self.nominal = float(np.median(positive)) if positive.size else 0.0
+        back = np.flatnonzero(step <= 0)
+        if back.size:
+            k = int(back[0])
+            row = offset + k + 2
+            what = "repeats" if step[k] == 0 else "goes back"
+            raise self._error(f"time {what} at row {row} (t = {joined[k + 1]:g} s in column '{self.column}'); rows "
+                              f"must be in time order, each once ({np.count_nonzero(step <= 0)} such rows here)", row)
+        nominal = self.nominal
+        off = np.flatnonzero((step > GAP_FACTOR * nominal) | (step < nominal / GAP_FACTOR))
+        if off.size:
+            k = int(off[0])
+            row = offset + k + 2
+            kind = "a gap of" if step[k] > nominal else "a step of only"
+            raise self._error(f"column '{self.column}' is not regular: {kind} {step[k]:g} s before row {row} (the "
+                              f"sample interval is {nominal:g} s; {off.size} such steps here); split the log at its "
+                              "gaps", row)
+        if step.size:
+            self.jitter = max(self.jitter, float(np.max(np.abs(step / nominal - 1.0))))
+        if block.size:
+            self.last = float(block[-1])
+        self.rows += block.size
+
+    def result(self) -> TimeBase:
+        """Return the time base of the rows fed.
+
+        Raises
+        ------
+        TimeBaseError
+            Fewer than 2 rows.
+        """
+        if self.rows < 2:
+            raise TimeBaseError(f"column '{self.column}' has {self.rows} samples; a time base needs at least 2",
+                                file=self.file, column=self.column)
+        return TimeBase(self.nominal, self.rows, self.jitter)
+
+
 def check_time_base(t, file=None, column: str = "time_s") -> TimeBase:
-    """Check a time column and return its nominal step.
+    """Check a time column and return its nominal step (`TimeBaseChecker` over the whole column).
 
     Parameters
     ----------
@@ -108,44 +209,13 @@ def check_time_base(t, file=None, column: str = "time_s") -> TimeBase:
     >>> check_time_base([0.0, 0.01, 0.02, 0.03]).fs
     100.0
     """
-    n = len(t)
-    if n < 2:
-        raise TimeBaseError(f"column '{column}' has {n} samples; a time base needs at least 2", file=file,
-                            column=column)
-    first = np.asarray(t[:CHUNK + 1], dtype=float)
-    steps = np.diff(first)
-    finite = steps[np.isfinite(steps)]
-    nominal = float(np.median(finite)) if finite.size else float("nan")
-    jitter = 0.0
-    for start in range(0, n - 1, CHUNK):
-        block = np.asarray(t[start:start + CHUNK + 1], dtype=float)
-        step = np.diff(block)
-        bad_time = np.flatnonzero(~np.isfinite(block))
-        if bad_time.size:
-            row = start + int(bad_time[0]) + 1
-            raise TimeBaseError(f"column '{column}' row {row} is {block[bad_time[0]]}: every time must be a finite "
-                                "number of seconds", file=file, row=row, column=column)
-        back = np.flatnonzero(step <= 0)
-        if back.size:
-            k = int(back[0])
-            row = start + k + 2
-            what = "repeats" if step[k] == 0 else "goes back"
-            raise TimeBaseError(f"time {what} at row {row} (t = {block[k + 1]:g} s in column '{column}'); rows must "
-                                f"be in time order, each once ({np.count_nonzero(step <= 0)} such rows)",
-                                file=file, row=row, column=column)
-        off = np.flatnonzero((step > GAP_FACTOR * nominal) | (step < nominal / GAP_FACTOR))
-        if off.size:
-            k = int(off[0])
-            row = start + k + 2
-            kind = "a gap of" if step[k] > nominal else "a step of only"
-            raise TimeBaseError(f"column '{column}' is not regular: {kind} {step[k]:g} s before row {row} (the "
-                                f"sample interval is {nominal:g} s; {off.size} such steps); split the log at its gaps",
-                                file=file, row=row, column=column)
-        jitter = max(jitter, float(np.max(np.abs(step / nominal - 1.0))))
-    return TimeBase(nominal, n, jitter)
+    checker = TimeBaseChecker(file, column)
+    for start in range(0, max(len(t), 1), CHUNK):
+        checker.feed(t[start:start + CHUNK])
+    return checker.result()
 
 
-def sample_rate(columns: dict, fs: float | None = None, file=None) -> float:
+def sample_rate(columns: Mapping, fs: float | None = None, file=None) -> float:
     """Return a log's sample rate from its time column, or the one given.
 
     Parameters

@@ -235,9 +235,8 @@ def parse_quantity(value, si_unit: str) -> float:
             quantity = ureg.Quantity(float(match.group(1)), unit_text)
         else:
             quantity = ureg.Quantity(_normalise(value, absolute))
-    except (pint.UndefinedUnitError, pint.errors.DefinitionSyntaxError, AttributeError, TypeError,
-            ValueError, SyntaxError) as exc:
-        raise UnitError(f"cannot read {value!r} as a quantity ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - pint's parser raises what its tokenizer meets; all mean "not a quantity"
+        raise UnitError(f"cannot read {value!r} as a quantity ({type(exc).__name__}: {exc})") from None
     if not isinstance(quantity, ureg.Quantity):
         quantity = ureg.Quantity(quantity)
     if quantity.unitless and not dimensionless:
@@ -246,6 +245,11 @@ def parse_quantity(value, si_unit: str) -> float:
     try:
         # 15 significant digits: a decimal input times a decimal prefix stays the decimal it was
         # (10 um is 1e-05 m, not 9.999999999999999e-06), far inside any physical tolerance.
-        return float(f"{float(quantity.to(target).magnitude):.15g}")
+        number = float(f"{float(quantity.to(target).magnitude):.15g}")
     except pint.DimensionalityError:
         raise UnitError(f"{value!r} is not a quantity of the kind of {si_unit}") from None
+    except (OverflowError, ValueError, TypeError, ZeroDivisionError) as exc:
+        raise UnitError(f"cannot convert {value!r} to {si_unit} ({exc})") from None
+    if not math.isfinite(number):
+        raise UnitError(f"{value!r} is not a finite quantity")
+    return number

@@ -99,8 +99,18 @@ class Calibration:
         if sf is not None and to_si(sf["value"], sf["unit"]) <= -1.0:
             raise CalibrationFileError(f"sf_error = {sf['value']:g} ppm makes the scale factor zero or negative; "
                                        "recalibrate", file=source, term="sf_error")
+        asym = document["coefficients"].get("sf_asym")
+        k0 = 1.0 + (to_si(sf["value"], sf["unit"]) if sf is not None else 0.0)
+        if asym is not None and not k0 - abs(to_si(asym["value"], asym["unit"])) / 2 > 0:
+            raise CalibrationFileError(f"sf_asym = {asym['value']:g} ppm makes the scale factor zero or negative on one "
+                                       "side of zero rate, where the model has no inverse; recalibrate", file=source,
+                                       term="sf_asym")
         if not math.isfinite(document["reference_temperature_c"]):
             raise CalibrationFileError("reference_temperature_c is not finite", file=source)
+        for key, (low, high) in document.get("valid_ranges", {}).items():
+            if not (math.isfinite(low) and math.isfinite(high) and low <= high):
+                raise CalibrationFileError(f"valid_ranges/{key} is [{low}, {high}]: a range is two finite numbers, "
+                                           "the lower first; recalibrate", file=source)
         self._doc = copy.deepcopy(document)
         self.fit = fit
         self.source = source

@@ -11,6 +11,7 @@ does the same for an IMU triad (`triad.model`).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,11 +19,14 @@ import numpy as np
 import pyarrow as pa
 
 from ..errors import TfgyroError
-from ..io import LogError, atomic_path, iter_batches
-from ..units import DEG, G
+from ..io import FileColumns, LogError, atomic_path, iter_batches, read_metadata
+from ..log import Log
+from ..timebase import TimeBaseChecker, check_time_base
+from ..units import DEG, ZERO_CELSIUS, G
 from .kernel import coefficient_vector, invert_kernel
 
 __all__ = ["CompensationError", "CompensationReport", "compensated_rate", "count_outside", "compensate_file",
+           "compensate_streamed",
            "compensate_triad_file", "NEEDED"]
 
 
@@ -56,7 +60,7 @@ class CompensationReport:
         return max(self.outside.values(), default=0)
 
 
-def _finite_columns(columns: dict, names, where, first_row: int = 0) -> dict:
+def _finite_columns(columns: Mapping, names, where, first_row: int = 0) -> dict:
     out = {}
     for name in names:
         if name not in columns:
@@ -71,7 +75,7 @@ def _finite_columns(columns: dict, names, where, first_row: int = 0) -> dict:
     return out
 
 
-def compensated_rate(cal, columns: dict, where=None, first_row: int = 0) -> np.ndarray:
+def compensated_rate(cal, columns: Mapping, where=None, first_row: int = 0, time_checked: bool = False) -> np.ndarray:
     """Return the true rate of log columns under a calibration.
 
     Parameters
@@ -85,6 +89,9 @@ def compensated_rate(cal, columns: dict, where=None, first_row: int = 0) -> np.n
         The log, for messages.
     first_row : int
         Rows before these (a batch of a streamed file), for messages.
+    time_checked : bool
+        The caller has checked ``time_s`` (`timebase.TimeBaseChecker`, a streamed file); otherwise a
+        ``time_s`` column is checked here.
 
     Returns
     -------
@@ -94,11 +101,17 @@ def compensated_rate(cal, columns: dict, where=None, first_row: int = 0) -> np.n
     Raises
     ------
     CompensationError
-        A missing column, a non-finite sample (by row), or no time column where dT/dt is needed.
+        A missing column, a non-finite sample (by row), a temperature column in kelvin, or no time
+        column where dT/dt is needed.
+    tfgyro.timebase.TimeBaseError
+        A time column that repeats, goes back or has gaps (by row).
     """
     si = cal.coefficients_si
     col = _finite_columns(columns, NEEDED, where, first_row)
     n = col["gyro_dps"].size
+    if "time_s" in columns and not time_checked:
+        check_time_base(np.asarray(columns["time_s"], dtype=float), where, "time_s")
+    _check_kelvin(cal, col["temp_c"], where, first_row)
     dtdt = np.zeros(n)
     if si.get("bias_temp_rate", 0.0):
         if "time_s" not in columns:
@@ -110,10 +123,33 @@ def compensated_rate(cal, columns: dict, where=None, first_row: int = 0) -> np.n
     rate = np.empty(n)
     invert_kernel(coefficient_vector(si), col["gyro_dps"] * DEG, col["temp_c"] - cal.reference_temperature_c,
                   col["fx_g"] * G, col["fz_g"] * G, dtdt, rate)
+    outside = np.flatnonzero(np.isnan(rate))
+    if outside.size:
+        row = first_row + int(outside[0]) + 1
+        raise CompensationError(f"row {row} (and {outside.size - 1} more) lies outside the region where the "
+                                "calibration's model can be inverted (no positive scale factor at its temperature and "
+                                "f_z, or an output past the turning point of sf_rate2); calibrate over those conditions",
+                                file=where, row=row)
     return rate / DEG
 
 
-def count_outside(cal, columns: dict) -> dict:
+def _check_kelvin(cal, temp_c: np.ndarray, where, first_row: int) -> None:
+    """Refuse a temperature column that holds kelvin.
+
+    Kelvin: every value above the calibrated range, and inside it once 0 °C in kelvin is taken away.
+    """
+    if "temperature_c" not in cal.valid_ranges or not temp_c.size:
+        return
+    low, high = cal.valid_ranges["temperature_c"]
+    slack = max(1.0, 0.05 * (high - low))
+    lowest, highest = float(temp_c.min()), float(temp_c.max())
+    if lowest > high + slack and low - slack <= lowest - ZERO_CELSIUS and highest - ZERO_CELSIUS <= high + slack:
+        raise CompensationError(f"column 'temp_c' holds {lowest:.5g} … {highest:.5g} (near row {first_row + 1}): that "
+                                f"is kelvin (K), not °C (the calibration covers {low:g} … {high:g} °C); convert it to "
+                                "°C", file=where, column="temp_c", row=first_row + 1)
+
+
+def count_outside(cal, columns: Mapping) -> dict:
     """Count the samples outside each of the calibration's valid ranges.
 
     Parameters
@@ -221,7 +257,11 @@ def compensate_file(log, cal, out, refuse_out_of_range: bool = False) -> Compens
     """
     totals = {key: 0 for key, _ in RANGE_COLUMNS if key in cal.valid_ranges}
 
+    clock = TimeBaseChecker(log, "time_s")
+
     def transform(columns, first_row):
+        if "time_s" in columns:
+            clock.feed(np.asarray(columns["time_s"], dtype=float))
         for key, count in count_outside(cal, columns).items():
             if count and refuse_out_of_range:
                 low, high = cal.valid_ranges[key]
@@ -229,10 +269,35 @@ def compensate_file(log, cal, out, refuse_out_of_range: bool = False) -> Compens
                                         f"(near row {first_row + 1}); calibrate over that range", file=log,
                                         row=first_row + 1)
             totals[key] += count
-        return {"gyro_comp_dps": compensated_rate(cal, columns, log, first_row)}
+        return {"gyro_comp_dps": compensated_rate(cal, columns, log, first_row, time_checked=True)}
 
     rows = rewrite_log(log, out, transform)
     return CompensationReport(rows, {k: v for k, v in totals.items() if v})
+
+
+def compensate_streamed(log, cal, folder) -> tuple[Log, CompensationReport]:
+    """Return a log file compensated, its columns memory-mapped: bounded memory for a log of any length.
+
+    Parameters
+    ----------
+    log : str or pathlib.Path
+        A CSV or Parquet log (`compensate_file`).
+    cal : tfgyro.calib.calibration.Calibration
+        The calibration.
+    folder : str or pathlib.Path
+        A temporary folder that outlives the returned log's use.
+
+    Returns
+    -------
+    Log
+        The log's columns plus ``gyro_comp_dps`` (deg/s), streamed on use (`io.FileColumns`).
+    CompensationReport
+        Rows written and samples outside the ranges.
+    """
+    log = Path(log)
+    out = Path(folder) / "compensated.parquet"
+    report = compensate_file(log, cal, out)
+    return Log(FileColumns(out, folder), read_metadata(log), log.name, str(log)), report
 
 
 def compensate_triad_file(log, cal, out, acc_columns=None, gyro_columns=None) -> CompensationReport:

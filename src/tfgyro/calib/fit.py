@@ -88,7 +88,11 @@ def identifiability(columns: dict, names: list[str]):
     while active:
         x = np.column_stack([columns[n] for n in active])
         x = x / np.linalg.norm(x, axis=0)
-        _, sv, vt = np.linalg.svd(x, full_matrices=False)
+        try:
+            _, sv, vt = np.linalg.svd(x, full_matrices=False)
+        except np.linalg.LinAlgError:
+            raise FitError("the windows' inputs do not determine the terms (their regressors are degenerate); "
+                           "add tests that vary rate, temperature and specific force", parameter="terms") from None
         small = np.flatnonzero(sv < RANK_TOLERANCE * sv[0])
         if small.size == 0:
             break
@@ -124,7 +128,10 @@ def _solve(columns, names, y, w, known_covariance=False):
     x = np.column_stack([columns[n] for n in names]) * w[:, None]
     scale = np.linalg.norm(x, axis=0)
     xs = x / scale
-    coef, *_ = np.linalg.lstsq(xs, y * w, rcond=None)
+    try:
+        coef, *_ = np.linalg.lstsq(xs, y * w, rcond=None)
+    except np.linalg.LinAlgError:
+        raise FitError("the least-squares problem has no solution (degenerate data)", parameter="terms") from None
     resid = y * w - xs @ coef
     dof = max(len(y) - len(names), 1)
     s2 = 1.0 if known_covariance else float(resid @ resid) / dof

@@ -22,7 +22,11 @@ def coefficient_vector(coefficients: dict) -> np.ndarray:
 
 @njit(cache=True, parallel=True)
 def invert_kernel(c, output, dT, fx, fz, dtdt, rate):
-    """rate[i] = the true rate of sample i (rad/s); inputs SI, as in `errormodel.invert`."""
+    """rate[i] = the true rate of sample i (rad/s); inputs SI, as in `errormodel.invert`.
+
+    A sample outside the model's domain (as libtfgcomp's: no positive scale factor at its
+    temperature and f_z, or an output past the turning point of a negative sf_rate2) gets NaN.
+    """
     bias, b_t, b_t2, b_tr, b_fx, b_fz, b_fxfz, s_err, s_t, s_t2, s_fz, s_r2, s_asym = (
         c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12])
     eps = 4.0 * 2.220446049250313e-16
@@ -30,11 +34,24 @@ def invert_kernel(c, output, dT, fx, fz, dtdt, rate):
         t, x, z = dT[i], fx[i], fz[i]
         base = 1.0 + s_err + s_t * t + s_t2 * t * t + s_fz * z
         b = bias + b_t * t + b_t2 * t * t + b_tr * dtdt[i] + b_fx * x + b_fz * z + b_fxfz * x * z
+        if not base - 0.5 * abs(s_asym) > 0.0:
+            rate[i] = np.nan
+            continue
         w = (output[i] - b) / base
+        rising = True
         for _ in range(8):
             slope = base + (0.5 * s_asym if w > 0 else (-0.5 * s_asym if w < 0 else 0.0))
-            step = (w * (slope + s_r2 * w * w) + b - output[i]) / (slope + 3.0 * s_r2 * w * w)
+            derivative = slope + 3.0 * s_r2 * w * w
+            if not derivative > 0.0:
+                rising = False
+                break
+            step = (w * (slope + s_r2 * w * w) + b - output[i]) / derivative
             w -= step
             if abs(step) <= eps * abs(w):
                 break
-        rate[i] = w
+        # solved: on the rising branch, and f(w) equal to the output to rounding
+        slope = base + (0.5 * s_asym if w > 0 else (-0.5 * s_asym if w < 0 else 0.0))
+        residual = w * (slope + s_r2 * w * w) + b - output[i]
+        scale = abs(output[i]) + abs(b) + abs(w) * abs(slope) + 1e-300
+        solved = rising and slope + 3.0 * s_r2 * w * w > 0.0 and abs(residual) <= 16.0 * eps * scale
+        rate[i] = w if solved else np.nan

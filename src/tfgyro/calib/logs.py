@@ -10,38 +10,106 @@ which the true inputs change and a settle time after each change.
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..clipping import find_clipping
-from ..errors import TfgyroError
+from ..errors import TfgyroError, TfgyroWarning
 from ..geometry import tumble_inputs, tumble_orientations
 from ..log import Log
 from ..timebase import check_time_base
-from ..units import DEG, HOUR, RATE_UNITS, G, celsius_to_kelvin
+from ..units import DEG, HOUR, RATE_UNITS, ZERO_CELSIUS, G, celsius_to_kelvin
 
 SIGMA_FLOOR = 1e-12
 """rad/s (2e-7 deg/h): the least standard error a window is given, so that the windows of a noise-free
 log, whose scatter is rounding (1e-16), still weigh alike instead of over 20 decades."""
 REQUIRED = ("time_s", "gyro_dps", "rate_true_dps", "fx_g", "fz_g", "temp_c")
+POLICIES = ("refuse", "drop")
+"""What to do with non-finite samples and outliers: refuse the log (naming rows), or leave their windows out."""
+
+LIMITS = {"gyro_dps": 1e6, "rate_true_dps": 1e6, "fx_g": 1e5, "fy_g": 1e5, "fz_g": 1e5}
+"""|value| above which a sample is not a measurement (deg/s, g): far beyond any gyro's range or any shock test."""
+TEMPERATURE_MAX_C = 500.0
+"""°C above which no gyro runs: a temp_c sample beyond it is not a temperature."""
+OUTLIER_Z = 10.0
+"""A sample more than this many robust standard deviations (1.4826·MAD) from its window's median is an
+outlier: for Gaussian noise one in 1e23 samples."""
+OUTLIER_FLOOR = 1e-4 * DEG
+"""rad/s (1e-4 deg/s, 0.36 deg/h): the least robust sigma of a window. A real gyro's sample noise is far
+above it (0.3 deg/√h at 1 kHz is 0.1 deg/s); a noise-free simulated log's deterministic wiggles are not
+outliers."""
 
 
 class CalibrationLogError(TfgyroError):
     """A log that cannot be calibrated from; the message names the file, column or row, and the fix."""
 
 
+CHUNK = 1 << 20
+"""Rows handled at a time by the checks and the windows: memory stays bounded whatever a log's length
+(its columns may be memory-mapped files, `io.FileColumns`)."""
+
+
 @dataclass
 class SILog:
-    """One log in SI: time (s), measured and true rate (rad/s), f_x, f_z (m/s²), temperature (K)."""
+    """One checked log, read in SI: time (s), measured and true rate (rad/s), f_x, f_z (m/s²), temperature (K).
+
+    The columns stay as the log has them (field units, possibly memory-mapped); `block` converts a
+    range of rows, and the properties convert the whole log. ``valid`` is False for the rows left out
+    (non-finite samples with ``nonfinite="drop"``); their windows are left out of the fit.
+    ``outliers`` is the policy for outliers (`windows`).
+    """
 
     name: str
     time: np.ndarray
-    output: np.ndarray
-    rate: np.ndarray
-    fx: np.ndarray
-    fz: np.ndarray
-    temperature: np.ndarray
+    columns: dict
+    gyro_factor: float
+    force_factor: float
+    valid: np.ndarray | None = None
+    outliers: str = "refuse"
+
+    def __len__(self) -> int:
+        """Return the number of rows."""
+        return int(self.time.size)
+
+    def block(self, start: int, stop: int) -> dict:
+        """Return rows ``start:stop`` in SI: ``output``, ``rate`` (rad/s), ``fx``, ``fz`` (m/s²), ``temperature`` (K)."""
+        c = self.columns
+        return {"output": np.asarray(c["gyro_dps"][start:stop], dtype=float) * self.gyro_factor,
+                "rate": np.asarray(c["rate_true_dps"][start:stop], dtype=float) * DEG,
+                "fx": np.asarray(c["fx_g"][start:stop], dtype=float) * self.force_factor,
+                "fz": np.asarray(c["fz_g"][start:stop], dtype=float) * self.force_factor,
+                "temperature": celsius_to_kelvin(np.asarray(c["temp_c"][start:stop], dtype=float))}
+
+    def _whole(self, key: str) -> np.ndarray:
+        return self.block(0, len(self))[key]
+
+    @property
+    def output(self) -> np.ndarray:
+        """Measured rate, rad/s."""
+        return self._whole("output")
+
+    @property
+    def rate(self) -> np.ndarray:
+        """True rate, rad/s."""
+        return self._whole("rate")
+
+    @property
+    def fx(self) -> np.ndarray:
+        """Specific force along X, m/s²."""
+        return self._whole("fx")
+
+    @property
+    def fz(self) -> np.ndarray:
+        """Specific force along Z, m/s²."""
+        return self._whole("fz")
+
+    @property
+    def temperature(self) -> np.ndarray:
+        """Temperature, K."""
+        return self._whole("temperature")
 
 
 def parse_units(text: str | None) -> tuple[float, float, str]:
@@ -92,7 +160,7 @@ def parse_units(text: str | None) -> tuple[float, float, str]:
     return gyro, force, name
 
 
-def tumble_truth(columns: dict, position_column: str, axis: str, latitude_deg: float, heading_deg: float) -> dict:
+def tumble_truth(columns: Mapping, position_column: str, axis: str, latitude_deg: float, heading_deg: float) -> dict:
     """Return the true rate and specific force of a tumble log from its position angles.
 
     The geometry of `geometry.tumble_orientations`: Z up and Y at ``heading`` at 0°, rotated about the
@@ -125,7 +193,8 @@ def tumble_truth(columns: dict, position_column: str, axis: str, latitude_deg: f
     return {"rate_true_dps": rate, "fx_g": fx, "fz_g": fz}
 
 
-def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumble: dict | None = None) -> SILog:
+def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumble: dict | None = None,
+          nonfinite: str = "refuse", outliers: str = "refuse") -> SILog:
     """Check a calibration log and return it in SI (see the module docstring).
 
     Parameters
@@ -139,6 +208,11 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
     tumble : dict, optional
         {"column", "axis", "latitude_deg", "heading_deg"} to compute the true rate and specific force
         of a tumble log from its position column (`tumble_truth`) instead of reading them.
+    nonfinite : {"refuse", "drop"}
+        A NaN or infinite sample: refuse the log naming the row, or leave its windows out (counted, in a
+        `TfgyroWarning`). Non-finite times are always refused.
+    outliers : {"refuse", "drop"}
+        The policy `windows` applies to outliers.
 
     Returns
     -------
@@ -148,10 +222,15 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
     Raises
     ------
     CalibrationLogError
-        A missing, non-numeric or non-finite column, too few rows, clipping, mixed units.
+        A missing, non-numeric or non-finite column, a sample beyond `LIMITS`, too few rows, a dead
+        gyro, clipping, mixed units (gyro in rad/s or deg/h, temperature in kelvin, specific force in
+        m/s²).
     tfgyro.timebase.TimeBaseError
         A time column that repeats, goes back or has gaps.
     """
+    for policy, name in ((nonfinite, "nonfinite"), (outliers, "outliers")):
+        if policy not in POLICIES:
+            raise CalibrationLogError(f"{name} must be one of {', '.join(POLICIES)}, not {policy!r}", parameter=name)
     path = log.where
     table = log.columns
     if tumble:
@@ -162,6 +241,8 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
                                             tumble["heading_deg"]))
     k, force_unit, gyro_unit = parse_units(units)
     mapping = dict(mapping or {})
+    if hasattr(table, "prefetch"):  # a file's columns streamed on use (io.FileColumns): read them in one pass
+        table.prefetch([mapping.get(n, n) for n in (*REQUIRED, "fy_g")])
     rows = len(next(iter(table.values()))) if table else 0
     if rows < 2:
         raise CalibrationLogError(f"the log has {rows} rows; a calibration needs data", file=path)
@@ -172,25 +253,127 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
             raise CalibrationLogError(f"missing column '{source}' ({name}); the log has {', '.join(table)}; map "
                                       f"{name} onto one of them", file=path, column=source, parameter="mapping",
                                       suggestion=f"{name}=COLUMN")
-        values = np.asarray(table[source])
-        if not np.issubdtype(values.dtype, np.number):
+        values = table[source]
+        if not np.issubdtype(np.asarray(values[:1]).dtype, np.number):
             raise CalibrationLogError(f"column '{source}' is not numeric", file=path, column=source)
-        values = values.astype(float)
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
-            raise CalibrationLogError(f"column '{source}' row {bad[0] + 1} is {values[bad[0]]}; {bad.size} rows are "
-                                      "NaN or infinite; remove or fill them", file=path, column=source,
-                                      row=int(bad[0]) + 1)
         columns[name] = values
-    check_time_base(columns["time_s"], path, mapping.get("time_s", "time_s"))
-    clip = find_clipping(columns["gyro_dps"])
+    fy = mapping.get("fy_g", "fy_g")
+    if fy in table and np.issubdtype(np.asarray(table[fy][:1]).dtype, np.number):
+        columns["fy_g"] = table[fy]
+    time = np.asarray(columns["time_s"], dtype=float)
+    check_time_base(time, path, mapping.get("time_s", "time_s"))
+    valid = _finite_rows(columns, mapping, path, nonfinite)
+    _check_plausible(columns, mapping, path, valid, k)
+    _check_force_unit(columns, mapping, path, force_unit, valid)
+    low, high = _extremes(columns["gyro_dps"], valid)
+    if low == high:
+        source = mapping.get("gyro_dps", "gyro_dps")
+        raise CalibrationLogError(f"column '{source}' is {low:g} in every row, zero variation: a dead gyro or the "
+                                  "wrong column", file=path, column=source)
+    kept = np.flatnonzero(valid) if not valid.all() else None
+    clip = find_clipping(columns["gyro_dps"] if kept is None else np.asarray(columns["gyro_dps"])[kept])
     if clip is not None:
-        raise CalibrationLogError(f"column 'gyro_dps' is clipped at {clip.value:g} from row {clip.first + 1} "
+        first = clip.first if kept is None else int(kept[clip.first])
+        raise CalibrationLogError(f"column 'gyro_dps' is clipped at {clip.value:g} from row {first + 1} "
                                   f"({clip.length} samples): the gyro's range was exceeded; remove those segments or "
-                                  "lower the test's rate", file=path, column="gyro_dps", row=clip.first + 1)
+                                  "lower the test's rate", file=path, column="gyro_dps", row=first + 1)
     _check_units(path, columns["gyro_dps"], columns["rate_true_dps"], gyro_unit, k)
-    return SILog(path, columns["time_s"], columns["gyro_dps"] * k, columns["rate_true_dps"] * DEG,
-                 columns["fx_g"] * force_unit, columns["fz_g"] * force_unit, celsius_to_kelvin(columns["temp_c"]))
+    return SILog(path, time, columns, k, force_unit, None if valid.all() else valid, outliers)
+
+
+def _chunks(n: int):
+    for start in range(0, n, CHUNK):
+        yield start, min(n, start + CHUNK)
+
+
+def _extremes(values, valid: np.ndarray) -> tuple[float, float]:
+    """(min, max) of the valid rows of a column, chunk by chunk."""
+    low, high = np.inf, -np.inf
+    for start, stop in _chunks(len(values)):
+        part = np.asarray(values[start:stop], dtype=float)[valid[start:stop]]
+        if part.size:
+            low, high = min(low, float(part.min())), max(high, float(part.max()))
+    return low, high
+
+
+def _rows(rows: np.ndarray) -> str:
+    """Rows (0-based indices) as a message names them: 1-based, the first few and how many."""
+    shown = ", ".join(str(int(r) + 1) for r in rows[:3])
+    return f"row {shown}" + (f" and {rows.size - 3} more" if rows.size > 3 else "") if rows.size else ""
+
+
+def _finite_rows(columns: dict, mapping: dict, path: str, policy: str) -> np.ndarray:
+    """Return the mask of rows whose samples are all finite; non-finite ones are refused or (``drop``) counted."""
+    n = len(columns["time_s"])
+    valid = np.ones(n, dtype=bool)
+    for name in REQUIRED[1:]:
+        for start, stop in _chunks(n):
+            values = np.asarray(columns[name][start:stop], dtype=float)
+            bad = np.flatnonzero(~np.isfinite(values))
+            if bad.size and policy == "refuse":
+                source = mapping.get(name, name)
+                row = start + int(bad[0]) + 1
+                raise CalibrationLogError(f"column '{source}' row {row} is {values[bad[0]]}; {bad.size} rows here are "
+                                          "NaN or infinite; remove or fill them, or leave their windows out (drop)",
+                                          file=path, column=source, row=row, parameter="nonfinite")
+            valid[start + bad] = False
+    dropped = np.flatnonzero(~valid)
+    if dropped.size:
+        warnings.warn(TfgyroWarning(f"{path}: {dropped.size} row{'s' * (dropped.size > 1)} with a NaN or infinite "
+                                    f"sample ({_rows(dropped)}) left out with their windows"), stacklevel=3)
+    return valid
+
+
+def _check_plausible(columns: dict, mapping: dict, path: str, valid: np.ndarray, gyro_factor: float) -> None:
+    """Refuse a sample that is not a measurement (beyond `LIMITS`), and a temperature column in kelvin."""
+    n = len(columns["time_s"])
+    for name, limit in LIMITS.items():
+        if name not in columns:
+            continue
+        scale = gyro_factor / DEG if name == "gyro_dps" else 1.0
+        for start, stop in _chunks(n):
+            values = np.asarray(columns[name][start:stop], dtype=float) * scale
+            bad = np.flatnonzero((np.abs(values) > limit) & valid[start:stop])
+            if bad.size:
+                source = mapping.get(name, name)
+                unit = "deg/s" if name.endswith("dps") else "g"
+                raise CalibrationLogError(f"column '{source}' {_rows(start + bad)} is {values[bad[0]]:.4g} {unit}, "
+                                          f"beyond {limit:g} {unit}: not a measurement; remove the row", file=path,
+                                          column=source, row=start + int(bad[0]) + 1)
+    source = mapping.get("temp_c", "temp_c")
+    low, high = _extremes(columns["temp_c"], valid)
+    if low > 150.0 and low - ZERO_CELSIUS > -80.0 and high - ZERO_CELSIUS < 200.0:
+        raise CalibrationLogError(f"column '{source}' holds {low:.5g} … {high:.5g}: that is kelvin (K), not °C; "
+                                  "convert it to °C", file=path, column=source)
+    for start, stop in _chunks(n):
+        temp = np.asarray(columns["temp_c"][start:stop], dtype=float)
+        bad = np.flatnonzero(((temp < -ZERO_CELSIUS) | (temp > TEMPERATURE_MAX_C)) & valid[start:stop])
+        if bad.size:
+            raise CalibrationLogError(f"column '{source}' {_rows(start + bad)} is {temp[bad[0]]:.4g} °C, outside "
+                                      f"[{-ZERO_CELSIUS:g}, {TEMPERATURE_MAX_C:g}] °C: not a temperature; remove the "
+                                      "row", file=path, column=source, row=start + int(bad[0]) + 1)
+
+
+def _check_force_unit(columns: dict, mapping: dict, path: str, factor: float, valid: np.ndarray) -> None:
+    """Catch specific force in m/s² read as g: at rest or turning slowly, |f| is 1 g; 9.8 'g' is m/s²."""
+    names = ("fx_g", "fy_g", "fz_g")
+    if factor != G or not all(n in columns for n in names):
+        return
+    smallest = np.inf
+    for start, stop in _chunks(len(columns["time_s"])):
+        f = np.sqrt(sum(np.asarray(columns[n][start:stop], dtype=float) ** 2 for n in names))[valid[start:stop]]
+        if f.size:
+            smallest = min(smallest, float(f.min()))
+    if not np.isfinite(smallest):
+        return
+    shown = ", ".join(mapping.get(n, n) for n in names)
+    if abs(smallest / G - 1.0) < 0.03:
+        raise CalibrationLogError(f"the specific force ({shown}) is {smallest:.4g} g or more, never 1 g: it is in m/s², "
+                                  "not g; declare its units as f=m/s2", file=path, column=mapping.get("fx_g", "fx_g"),
+                                  parameter="units", suggestion="f=m/s2")
+    if smallest > 0.9 * G:
+        warnings.warn(TfgyroWarning(f"{path}: the specific force is {smallest:.4g} g or more throughout; if it is in "
+                                    "m/s², declare f=m/s2"), stacklevel=3)
 
 
 @dataclass
@@ -226,30 +409,136 @@ def windows(log: SILog, seconds: float = 1.0, settle: float = 1.0) -> Windows:
     -------
     Windows
         The steady windows' means (SI), standard errors and times.
+
+    Raises
+    ------
+    CalibrationLogError
+        An outlier in a steady window (``log.outliers == "refuse"``): a sample more than `OUTLIER_Z`
+        robust standard deviations from its window's median, named by row. With ``"drop"`` the
+        windows holding outliers are left out, and a `TfgyroWarning` names the rows.
     """
-    dt = float(np.median(np.diff(log.time)))
+    n = len(log)
+    dt = float(np.median(np.diff(log.time[: CHUNK + 1])))
     per = max(2, int(round(seconds / dt)))
-    count = log.time.size // per
-    shape = (count, per)
-
-    def view(a):
-        return a[: count * per].reshape(shape)
-
-    rate, fx, fz = view(log.rate), view(log.fx), view(log.fz)
-    steady = (np.ptp(rate, axis=1) <= 1e-12) & (np.ptp(fx, axis=1) <= 1e-9) & (np.ptp(fz, axis=1) <= 1e-9)
-    change_times = log.time[1:][(np.diff(log.rate) != 0) | (np.diff(log.fx) != 0) | (np.diff(log.fz) != 0)]
-    starts = view(log.time)[:, 0]
-    if change_times.size:
-        last_change = np.concatenate([[-np.inf], change_times])[np.searchsorted(change_times, starts, side="right")]
-        steady &= starts - last_change >= settle
-    temperature = view(log.temperature).mean(axis=1)
+    count = n // per
+    group = max(1, CHUNK // per)
+    temperature = np.empty(count)
+    keep: list = []
+    output: list = []
+    sigma: list = []
+    rate: list = []
+    fx: list = []
+    fz: list = []
+    mid: list = []
+    last_change = -np.inf
+    previous = None
+    found: list = []   # outliers: (global sample rows, first value, its window's median, scale)
+    for w0 in range(0, count, group):
+        w1 = min(count, w0 + group)
+        r0, r1 = w0 * per, w1 * per
+        b = log.block(r0, r1)
+        shape = (w1 - w0, per)
+        time = np.asarray(log.time[r0:r1], dtype=float)
+        inputs = [b["rate"], b["fx"], b["fz"]]
+        steady = ((np.ptp(b["rate"].reshape(shape), axis=1) <= 1e-12) & (np.ptp(b["fx"].reshape(shape), axis=1) <= 1e-9)
+                  & (np.ptp(b["fz"].reshape(shape), axis=1) <= 1e-9))
+        joined = [np.concatenate([[p], x]) if previous is not None else x for p, x in zip(previous or [0, 0, 0],
+                                                                                            inputs, strict=True)]
+        changed = np.zeros(time.size - (previous is None), dtype=bool)
+        for x in joined:
+            changed |= np.diff(x) != 0
+        change_times = time[(previous is None):][changed]
+        starts = time[::per]
+        if change_times.size or np.isfinite(last_change):
+            before = np.concatenate([[last_change], change_times])
+            steady &= starts - before[np.searchsorted(change_times, starts, side="right")] >= settle
+        if change_times.size:
+            last_change = float(change_times[-1])
+        previous = [x[-1] for x in inputs]
+        valid = None if log.valid is None else log.valid[r0:r1].reshape(shape)
+        if valid is not None:
+            steady &= valid.all(axis=1)
+            temperature[w0:w1] = _window_means(b["temperature"].reshape(shape), valid)
+        else:
+            temperature[w0:w1] = b["temperature"].reshape(shape).mean(axis=1)
+        out = b["output"].reshape(shape)
+        steady &= ~_outliers(out, steady, r0, found)
+        rows = np.flatnonzero(steady)
+        keep.append(w0 + rows)
+        output.append(out[rows].mean(axis=1))
+        sigma.append(out[rows].std(axis=1, ddof=1) / np.sqrt(per))
+        for values, into in ((b["rate"], rate), (b["fx"], fx), (b["fz"], fz), (time, mid)):
+            into.append(values.reshape(shape)[rows].mean(axis=1))
+    _report_outliers(found, log)
+    missing = np.isnan(temperature)
+    if missing.any() and not missing.all():
+        index = np.arange(count)
+        temperature[missing] = np.interp(index[missing], index[~missing], temperature[~missing])
     dtdt = np.gradient(temperature, per * dt) if count > 1 else np.zeros(count)
-    out = view(log.output)
-    keep = np.flatnonzero(steady)
-    sigma = out[keep].std(axis=1, ddof=1) / np.sqrt(per)
-    return Windows(out[keep].mean(axis=1), rate[keep].mean(axis=1), fx[keep].mean(axis=1), fz[keep].mean(axis=1),
-                   temperature[keep], dtdt[keep], np.maximum(sigma, SIGMA_FLOOR), [log.name] * keep.size,
-                   view(log.time).mean(axis=1)[keep] - log.time[0], float(log.time[-1] - log.time[0]))
+    kept = np.concatenate(keep) if keep else np.zeros(0, dtype=int)
+
+    def cat(parts):
+        return np.concatenate(parts) if parts else np.zeros(0)
+    return Windows(cat(output), cat(rate), cat(fx), cat(fz), temperature[kept], dtdt[kept],
+                   np.maximum(cat(sigma), SIGMA_FLOOR), [log.name] * kept.size, cat(mid) - float(log.time[0]),
+                   float(log.time[-1] - log.time[0]))
+
+
+def _window_means(values: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Window means of the valid samples; NaN for a window with none (interpolated by the caller)."""
+    counts = valid.sum(axis=1)
+    sums = np.where(valid, values, 0.0).sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
+
+
+def _outliers(out: np.ndarray, steady: np.ndarray, first_row: int, found: list) -> np.ndarray:
+    """Flag the steady windows of ``out`` (windows × samples) that hold an outlier; add them to ``found``.
+
+    The scale is the robust standard deviation 1.4826·MAD, but never below the data's resolution (the
+    smallest step between distinct values of the window) nor `OUTLIER_FLOOR`, so that quantised data
+    whose MAD is 0 keep their one-count flicker.
+    """
+    per = out.shape[1]
+    flagged = np.zeros(out.shape[0], dtype=bool)
+    rows = np.flatnonzero(steady)
+    if not rows.size:
+        return flagged
+    block = out[rows]
+    ordered = np.sort(block, axis=1)
+    median = np.median(ordered, axis=1)
+    deviation = np.abs(block - median[:, None])
+    mad = np.median(deviation, axis=1)
+    steps = np.diff(ordered, axis=1)
+    resolution = np.where(steps > 0, steps, np.inf).min(axis=1)
+    resolution[~np.isfinite(resolution)] = 0.0
+    scale = np.maximum(np.maximum(1.4826 * mad, resolution), OUTLIER_FLOOR)
+    far = deviation > OUTLIER_Z * scale[:, None]
+    hits = np.flatnonzero(far.any(axis=1))
+    if hits.size:
+        samples = np.concatenate([first_row + rows[h] * per + np.flatnonzero(far[h]) for h in hits])
+        first = int(np.flatnonzero(far[hits[0]])[0])
+        found.append((samples, float(block[hits[0], first]), float(median[hits[0]]), float(scale[hits[0]]),
+                      hits.size))
+        flagged[rows[hits]] = True
+    return flagged
+
+
+def _report_outliers(found: list, log: SILog) -> None:
+    """Refuse the log or warn, per ``log.outliers``, naming the outliers' rows."""
+    if not found:
+        return
+    samples = np.concatenate([f[0] for f in found])
+    _, value, median, scale, _ = found[0]
+    windows_out = sum(f[4] for f in found)
+    what = (f"{samples.size} outlier{'s' * (samples.size > 1)} in the gyro output ({_rows(samples)}: "
+            f"{value / DEG:.6g} deg/s against a window median of {median / DEG:.6g} deg/s, "
+            f"{abs(value - median) / scale:.3g} robust sigmas)")
+    if log.outliers == "refuse":
+        raise CalibrationLogError(f"{what}; remove the rows, or leave their windows out (drop)", file=log.name,
+                                  column="gyro_dps", row=int(samples[0]) + 1, parameter="outliers", suggestion="drop")
+    warnings.warn(TfgyroWarning(f"{log.name}: {what}: {windows_out} window{'s' * (windows_out > 1)} left out"),
+                  stacklevel=3)
 
 
 def _check_units(path: str, gyro: np.ndarray, truth: np.ndarray, gyro_unit: str, factor: float) -> None:
@@ -258,10 +547,13 @@ def _check_units(path: str, gyro: np.ndarray, truth: np.ndarray, gyro_unit: str,
     With the gyro read as rad/s (``gyro·factor``) and the truth as deg/s, a ratio near π/180 means the
     gyro holds rad/s, 3600 that it holds deg/h; 180/π that the truth holds rad/s, 1/3600 deg/h.
     """
-    moving = np.abs(truth) > 1e-3 * max(np.abs(truth).max(), 1e-300)
+    stride = max(1, len(truth) // CHUNK)  # a long log is judged on an even subsample of CHUNK rows
+    gyro = np.asarray(gyro[::stride], dtype=float)
+    truth = np.asarray(truth[::stride], dtype=float)
+    moving = np.abs(truth) > 1e-3 * max(np.nanmax(np.abs(truth), initial=0.0), 1e-300)
     if moving.sum() < 3:
         return
-    ratio = float(np.median(gyro[moving] * factor / (truth[moving] * DEG)))
+    ratio = float(np.nanmedian(gyro[moving] * factor / (truth[moving] * DEG)))
     for expected, column, unit in ((DEG, "gyro", "rad/s"), (HOUR, "gyro", "deg/h"),
                                    (1 / DEG, "truth", "rad/s"), (1 / HOUR, "truth", "deg/h")):
         if abs(ratio / expected - 1) < 0.05:

@@ -10,13 +10,16 @@ held out for validation (``role = "heldout"``).
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from ..errormodel import regressors
+from ..errors import check_number
+from ..io import FileColumns, check_complete, read_metadata
 from ..log import Log, read_log
-from ..units import G, celsius_to_kelvin, from_si, kelvin_to_celsius
+from ..units import ZERO_CELSIUS, G, celsius_to_kelvin, from_si, kelvin_to_celsius
 from .calfile import calibration_document
 from .calibration import Calibration
 from .fit import fit_error_model
@@ -26,9 +29,11 @@ from .noise_model import whitener, window_covariance
 __all__ = ["calibrate", "resolve_logs"]
 
 LOG_SUFFIXES = (".parquet", ".csv")
+STREAMED = (".parquet", ".pq", ".csv", ".csv.gz", ".txt")
+"""Logs streamed into memory-mapped columns rather than read whole (`resolve_logs`)."""
 
 
-def resolve_logs(inputs) -> list[Log]:
+def resolve_logs(inputs, stream_folder=None) -> list[Log]:
     """Return the logs named: `Log` objects as they are, files read, folders expanded.
 
     Parameters
@@ -36,6 +41,9 @@ def resolve_logs(inputs) -> list[Log]:
     inputs : iterable
         `Log` objects, log files, or folders (their .parquet and .csv files, sorted, without the
         held-out ones).
+    stream_folder : str or pathlib.Path, optional
+        A temporary folder: text and Parquet logs are then not read into memory but streamed, column
+        by column as they are used, into memory-mapped files there (`io.FileColumns`).
 
     Returns
     -------
@@ -45,8 +53,13 @@ def resolve_logs(inputs) -> list[Log]:
     Raises
     ------
     CalibrationLogError
-        A name that is neither a file nor a folder.
+        A name that is neither a file nor a folder, or a folder without logs.
     """
+    def read(path: Path) -> Log:
+        if stream_folder is not None and path.name.lower().endswith(STREAMED):
+            return Log(FileColumns(path, stream_folder), read_metadata(path), path.name, str(path))
+        return read_log(path)
+
     out = []
     for item in inputs:
         if isinstance(item, Log):
@@ -54,13 +67,18 @@ def resolve_logs(inputs) -> list[Log]:
             continue
         path = Path(item)
         if path.is_dir():
+            check_complete(path)
+            found = len(out)
             for q in sorted(path.iterdir()):
                 if q.suffix in LOG_SUFFIXES and not q.name.startswith("."):
-                    log = read_log(q)
+                    log = read(q)
                     if log.metadata.get("role") != "heldout":
                         out.append(log)
+            if len(out) == found:
+                raise CalibrationLogError(f"the folder holds no calibration logs ({', '.join(sorted(LOG_SUFFIXES))} "
+                                          "files other than held-out ones); it is empty of data", file=path)
         elif path.is_file():
-            out.append(read_log(path))
+            out.append(read(path))
         else:
             raise CalibrationLogError("no such log file or folder", file=path)
     return out
@@ -105,7 +123,7 @@ def _block_whitener(parts, window_seconds, n_arw, b_instability, k_rrw):
 
 def calibrate(logs, terms="all", mapping=None, units=None, reference_temperature_c=None,
               window_seconds: float = 1.0, device: str | None = None, noise_figures=None,
-              tumble: dict | None = None) -> Calibration:
+              tumble: dict | None = None, nonfinite: str = "refuse", outliers: str = "refuse") -> Calibration:
     """Identify the error model from lab logs, with uncertainties and an identifiability verdict.
 
     Parameters
@@ -130,6 +148,10 @@ def calibrate(logs, terms="all", mapping=None, units=None, reference_temperature
         weighted least squares with white noise between windows, whose sigmas are then lower bounds.
     tumble : dict, optional
         {"column", "axis", "latitude_deg", "heading_deg"}: truth of a tumble log from its position column.
+    nonfinite : {"refuse", "drop"}
+        NaN or infinite samples: refuse (naming the row) or leave their windows out (`logs.to_si`).
+    outliers : {"refuse", "drop"}
+        Outliers in a steady window: refuse (naming the rows) or leave their windows out (`logs.windows`).
 
     Returns
     -------
@@ -150,11 +172,33 @@ def calibrate(logs, terms="all", mapping=None, units=None, reference_temperature
     >>> cal.coefficients["bias"].sigma  # doctest: +SKIP
     0.41
     """
-    logs = resolve_logs(logs)
+    if reference_temperature_c is not None:
+        check_number(reference_temperature_c, "the reference temperature", "reference_temperature_c",
+                     low=-ZERO_CELSIUS, unit="°C", error=CalibrationLogError)
+    for value in noise_figures or ():
+        check_number(value, "a noise figure (N, B, K)", "noise_figures", low=0.0, error=CalibrationLogError)
+    if tumble:
+        check_number(tumble["latitude_deg"], "the latitude", "latitude", low=-90.0, high=90.0, unit="deg",
+                     error=CalibrationLogError)
+        check_number(tumble["heading_deg"], "the heading", "heading", unit="deg", error=CalibrationLogError)
+    with tempfile.TemporaryDirectory(prefix="tfgyro-calibrate-") as folder:
+        return _calibrate(resolve_logs(logs, folder), terms, mapping, units, reference_temperature_c, window_seconds,
+                          device, noise_figures, tumble, nonfinite, outliers)
+
+
+def _calibrate(logs, terms, mapping, units, reference_temperature_c, window_seconds, device, noise_figures, tumble,
+               nonfinite, outliers) -> Calibration:
     if not logs:
         raise CalibrationLogError("no logs given (or the folders hold no .parquet/.csv logs)", parameter="logs")
     t_ref = _reference_temperature(logs) if reference_temperature_c is None else reference_temperature_c
-    parts = [windows(to_si(log, mapping, units, tumble), window_seconds) for log in logs]
+    parts = []
+    for log in logs:
+        si = to_si(log, mapping, units, tumble, nonfinite, outliers)
+        parts.append(windows(si, window_seconds))
+        if parts[-1].output.size == 0:
+            raise CalibrationLogError(f"the log gives no steady window of {window_seconds:g} s ({len(si)} rows over "
+                                      f"{parts[-1].duration:g} s): it would contribute nothing; leave it out or record "
+                                      "longer dwells", file=log.where)
     cat = {k: np.concatenate([getattr(w, k) for w in parts]) for k in ("output", "rate", "fx", "fz", "temperature",
                                                                        "dtdt", "sigma")}
     if cat["output"].size == 0:

@@ -8,13 +8,16 @@ tfgyro: its traceback is shown with a request to report it, and the exit status 
 
 from __future__ import annotations
 
+import os
+import signal
 import sys
 import traceback
+import warnings
 
 import click
 
 from .. import __version__
-from ..errors import TfgyroError
+from ..errors import TfgyroError, TfgyroWarning
 from .allan import allan
 from .calibrate import calibrate, campaign, compensate, export_c
 from .common import hint
@@ -54,11 +57,18 @@ def main(argv=None) -> int:
         0 done, 2 a user's mistake, 130 interrupted, 70 a bug in tfgyro.
     """
     try:
-        cli.main(args=argv, prog_name="tfgyro", standalone_mode=False)
+        previous = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not the main thread: leave signals to the caller
+        previous = None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", TfgyroWarning)
+            warnings.showwarning = _show_warning
+            cli.main(args=argv, prog_name="tfgyro", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return exc.exit_code
     except (click.exceptions.Abort, KeyboardInterrupt):
-        click.echo("tfgyro: interrupted; no output was written", err=True)
+        click.echo("tfgyro: interrupted; no unfinished output was left", err=True)
         return 130
     except click.ClickException as exc:
         click.echo(f"tfgyro: error: {exc.format_message()}", err=True)
@@ -75,7 +85,35 @@ def main(argv=None) -> int:
         click.echo(f"tfgyro {__version__}: internal error (a bug in tfgyro, not in your input); please report it "
                    "with the command line and the traceback above", err=True)
         return BUG_EXIT
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return 0
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    if issubclass(category, TfgyroWarning):
+        click.echo(f"tfgyro: warning: {message}", err=True)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+TERMINATED_EXIT = 143
+"""Exit status after SIGTERM (128 + 15)."""
+
+
+def _terminate(signum, frame):
+    """End the process on SIGTERM, after removing its unfinished outputs.
+
+    It ends at once: an exception raised here could be swallowed by a C callback (numba's compiler
+    has one) and the run would go on.
+    """
+    from ..io import abandon_writes
+
+    abandon_writes()
+    sys.stderr.write("tfgyro: terminated; no unfinished output was left\n")
+    sys.stderr.flush()
+    os._exit(TERMINATED_EXIT)
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ import click
 
 from ..allan import DEVIATIONS
 from ..units import RATE_UNITS
+from .common import check_output, force_option
 
 
 def _range(text: str) -> tuple[float, float]:
@@ -32,7 +33,8 @@ def _range(text: str) -> tuple[float, float]:
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None, help="figure file, .png or .svg")
 @click.option("--fit-taus", default=None, help="τ range of the noise fit, MIN:MAX in s [default: from 10 τ0]")
 @click.option("--json", "as_json", is_flag=True, help="print JSON")
-def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json):
+@force_option
+def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json, force):
     """Allan-family deviation of a gyro log, and its noise terms (IEEE Std 952 Annex C)."""
     from ..allan_analysis import analyse, rate_column
     from ..io import column_names, read_table, stream_to_memmap
@@ -42,6 +44,7 @@ def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json
     tau_choice = taus if taus in ("octave", "decade", "all") else floats(taus, "--taus")
     if plot_path and not plot_path.lower().endswith((".png", ".svg")):
         raise click.UsageError(f"{plot_path}: the plot must be a .png or .svg file")
+    check_output(plot_path, force, [log])
     names = column_names(log)
     name = rate_column(names, column, log)
     time_name = time_column(names)

@@ -10,7 +10,7 @@ import click
 from ..device import load_device
 from ..errormodel import TERMS
 from ..units import to_si
-from .common import DEVICE_HELP, Progress, emit_json, floats
+from .common import DEVICE_HELP, Progress, check_output, emit_json, floats, force_option
 
 
 def _mapping(text: str | None) -> dict:
@@ -41,11 +41,18 @@ def _mapping(text: str | None) -> dict:
 @click.option("--noise", "noise_text", default=None,
               help="gyro noise N,B,K in deg/sqrt(h), deg/h, deg/h/sqrt(h) (from `tfgyro allan` on a static log) "
                    "[from the logs' metadata; without it the fit assumes white noise]")
+@click.option("--drop-nonfinite", is_flag=True,
+              help="leave out the windows of rows with a NaN or infinite sample (counted) instead of refusing the log")
+@click.option("--outliers", type=click.Choice(["refuse", "drop"]), default="refuse", show_default=True,
+              help="a sample far outside its window's spread: refuse the log (naming the rows) or leave its window out")
 @click.option("--json", "as_json", is_flag=True, help="print the calibration file")
+@force_option
 def calibrate(logs, terms, out_path, mapping, units, tumble_column, axis, latitude, heading, reference_temperature,
-              noise_text, as_json):
+              noise_text, drop_nonfinite, outliers, as_json, force):
     """Identify the error model from lab logs (files or folders), with uncertainties and a verdict."""
     from ..calib import calibrate as run_calibration
+
+    check_output(out_path, force, logs)
 
     term_choice = terms if terms in ("all", "auto") else [t.strip() for t in terms.split(",")]
     noise = None
@@ -60,7 +67,7 @@ def calibrate(logs, terms, out_path, mapping, units, tumble_column, axis, latitu
             raise click.UsageError("--tumble needs --latitude (the Earth rate seen in each position)")
         tumble = {"column": tumble_column, "axis": axis, "latitude_deg": latitude, "heading_deg": heading}
     cal = run_calibration(logs, term_choice, _mapping(mapping), units, reference_temperature, noise_figures=noise,
-                          tumble=tumble)
+                          tumble=tumble, nonfinite="drop" if drop_nonfinite else "refuse", outliers=outliers)
     doc, fit = cal.to_document(), cal.fit
     if emit_json(cal.to_json(), out_path, as_json):
         return
@@ -87,18 +94,20 @@ def calibrate(logs, terms, out_path, mapping, units, tumble_column, axis, latitu
 @click.option("--force", is_flag=True, help="write into a folder that is not empty")
 def campaign(device_name, seed, quick, noise, out_dir, force):
     """Simulate a complete lab campaign: logs plus truth.json (the coefficients they embody)."""
+    from ..io import writing_folder
     from ..workflows import run_campaign
 
     dev = load_device(device_name)
     folder = Path(out_dir)
     if folder.exists() and any(folder.iterdir()) and not force:
         raise click.UsageError(f"{folder} exists and is not empty; choose another folder or add --force")
-    progress = Progress("campaign", quiet=False)
-    try:
-        result = run_campaign(dev, seed, quick, progress=progress, noise=(noise == "on"))
-    finally:
-        progress.close()
-    paths = result.write(folder)
+    with writing_folder(folder, "campaign"):
+        progress = Progress("campaign", quiet=False)
+        try:
+            result = run_campaign(dev, seed, quick, progress=progress, noise=(noise == "on"))
+        finally:
+            progress.close()
+        paths = result.write(folder)
     click.echo(f"wrote {len(paths)} logs and truth.json to {folder}", err=True)
 
 
@@ -110,7 +119,8 @@ def campaign(device_name, seed, quick, noise, out_dir, force):
 @click.option("--refuse-out-of-range", is_flag=True, help="fail if a sample lies outside the calibrated ranges")
 @click.option("--acc-columns", default=None, help="triad: raw accelerometer columns [those of the calibration]")
 @click.option("--gyro-columns", default=None, help="triad: raw gyro columns [those of the calibration]")
-def compensate(log, cal_path, out_path, refuse_out_of_range, acc_columns, gyro_columns):
+@force_option
+def compensate(log, cal_path, out_path, refuse_out_of_range, acc_columns, gyro_columns, force):
     """Remove the calibrated error model from a log, every row kept in order.
 
     A single gyro's calibration adds gyro_comp_dps; a triad's adds gyro_comp_x_dps … (deg/s) and
@@ -119,6 +129,7 @@ def compensate(log, cal_path, out_path, refuse_out_of_range, acc_columns, gyro_c
     from ..calib import Calibration, compensate_file, compensate_triad_file
     from ..triad.model import from_document, is_triad_document
 
+    check_output(out_path, force, [log, cal_path])
     try:
         doc = json.loads(Path(cal_path).read_text(encoding="utf-8")) if Path(cal_path).is_file() else None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError):
@@ -140,15 +151,18 @@ def compensate(log, cal_path, out_path, refuse_out_of_range, acc_columns, gyro_c
 @click.command("export-c")
 @click.argument("cal_path", type=click.Path(dir_okay=False))
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="folder for the header")
-def export_c(cal_path, out_dir):
+@force_option
+def export_c(cal_path, out_dir, force):
     """Write tfgcomp_coefficients.h: a calibration's coefficients for the C library (c/)."""
     from ..calib import Calibration
     from ..io import atomic_path
 
-    cal = Calibration.from_file(cal_path)
     folder = Path(out_dir)
-    folder.mkdir(parents=True, exist_ok=True)
     target = folder / "tfgcomp_coefficients.h"
+    if folder.is_dir():
+        check_output(target, force, [cal_path])
+    cal = Calibration.from_file(cal_path)
+    folder.mkdir(parents=True, exist_ok=True)
     with atomic_path(target) as tmp:
         tmp.write_text(cal.c_header(Path(cal_path).name), encoding="utf-8")
     click.echo(f"wrote {target}", err=True)

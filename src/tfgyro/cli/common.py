@@ -11,13 +11,22 @@ from typing import Any
 import click
 
 from ..device import shipped_devices
+from ..errors import TfgyroError
 
 DEVICE_HELP = f"shipped device name ({', '.join(shipped_devices())}) or a device .toml file"
 
 FLAGS = {"units": "--units", "mapping": "--map", "fs": "--fs", "terms": "--terms", "column": "--column",
          "fit_taus": "--fit-taus", "latitude": "--latitude", "angle": "--angle", "unit": "--units",
          "refuse_out_of_range": "--refuse-out-of-range", "axis": "--axis", "positions": "--positions",
-         "ramp_c_per_min": "--ramp-rate", "logs": "LOGS", "drive": "--drive"}
+         "ramp_c_per_min": "--ramp-rate", "logs": "LOGS", "drive": "--drive", "gravity": "--gravity",
+         "bias_instability": "--bias-instability", "output_rate": "--output-rate", "carrier_rate": "--carrier-rate",
+         "dwell": "--dwell", "hold": "--dwell", "duration": "--duration", "rates_dps": "--rates",
+         "temperatures_c": "--temperatures", "temperature_c": "--temperature", "levels_g": "--levels",
+         "start_c": "--start", "end_c": "--end", "latitude_deg": "--latitude", "heading_deg": "--heading",
+         "profile_out": "--out", "force": "--force", "outliers": "--outliers", "nonfinite": "--drop-nonfinite",
+         "out": "--out", "fx": "--fx", "fz": "--fz", "rate": "--rate", "temperature": "--temperature",
+         "taus": "--taus", "static_init": "--static-init", "reference_temperature_c": "--reference-temperature",
+         "noise_figures": "--noise", "heading": "--heading"}
 """The flag that sets each library parameter an error names (`TfgyroError.parameter`)."""
 
 
@@ -50,6 +59,48 @@ def emit_json(doc: dict | str, out_path: str | None, as_json: bool) -> bool:
     return as_json
 
 
+force_option = click.option("--force", is_flag=True, help="replace an output that exists")
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve() or (a.exists() and b.exists() and a.samefile(b))
+    except OSError:
+        return False
+
+
+def check_output(path: str | Path | None, force: bool, inputs=()) -> None:
+    """Refuse an output that is one of the command's inputs, or that exists without ``--force``.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path or None
+        The output file (None: nothing to check).
+    force : bool
+        Whether an existing output may be replaced.
+    inputs : iterable of str or pathlib.Path
+        The command's input files and folders (a folder's files count as inputs).
+    """
+    from ..io import READ_FORMATS
+
+    if path is None:
+        return
+    out = Path(path)
+    for item in inputs:
+        source = Path(item)
+        candidates = ([q for q in source.iterdir() if q.name.lower().endswith(READ_FORMATS)] if source.is_dir()
+                      else [source])
+        if any(_same(out, q) for q in candidates):
+            raise TfgyroError(f"the output {out} is an input of this command ({source}); write the output elsewhere",
+                              file=out, parameter="out")
+    if out.is_dir():
+        raise TfgyroError("the output is a folder; give a file name", file=out, parameter="out")
+    if out.exists() and not force:
+        raise TfgyroError("the output exists; choose another name or add --force to replace it", file=out)
+    if not out.parent.is_dir():
+        raise TfgyroError(f"the output's folder {out.parent} does not exist; create it first", file=out)
+
+
 def prepare_folder(folder: Path, force: bool) -> None:
     """Create an output folder; refuse one that is not empty without ``force``."""
     if folder.exists() and not folder.is_dir():
@@ -57,9 +108,6 @@ def prepare_folder(folder: Path, force: bool) -> None:
     if folder.exists() and any(folder.iterdir()) and not force:
         raise click.UsageError(f"{folder} exists and is not empty; choose another folder or add --force")
     folder.mkdir(parents=True, exist_ok=True)
-    stale = folder / "report.html"
-    if stale.exists():
-        stale.unlink()  # a report from an earlier run must not look like this run's
 
 
 class Progress:

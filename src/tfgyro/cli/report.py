@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tempfile
 import time
 from pathlib import Path
 
@@ -41,15 +42,17 @@ def demo(device_name, seed, quick, out_dir, force):
 def report(cal_path, logs, device_name, truth_path, static_path, out_dir, force):
     """Build report.html from any calibration and logs (without truth, the truth column is left out)."""
     from ..calib import Calibration
+    from ..calib.compensation import compensate_streamed
     from ..log import read_log
     from ..report.build import build_report
 
     cal = Calibration.from_file(cal_path)
     truth = Calibration.from_file(truth_path) if truth_path else None
     loaded = [read_log(p) for p in logs]
-    static = cal.compensate(read_log(static_path)) if static_path else None
     device = load_device(device_name) if device_name else None
     folder = Path(out_dir)
-    prepare_folder(folder, force)
-    build_report(folder / "report.html", cal, loaded, device, truth, static, paper_figure=device is not None)
+    with tempfile.TemporaryDirectory(prefix="tfgyro-report-") as scratch:
+        static = compensate_streamed(static_path, cal, scratch)[0] if static_path else None
+        prepare_folder(folder, force)
+        build_report(folder / "report.html", cal, loaded, device, truth, static, paper_figure=device is not None)
     click.echo(f"wrote {folder / 'report.html'}", err=True)

@@ -6,7 +6,7 @@ import click
 
 from ..device import load_device
 from ..units import kelvin_to_celsius
-from .common import DEVICE_HELP, Progress, floats
+from .common import DEVICE_HELP, Progress, check_output, floats, force_option
 
 
 @click.command()
@@ -22,13 +22,16 @@ from .common import DEVICE_HELP, Progress, floats
 @click.option("--carrier-rate", type=float, default=None, help="carrier sample rate, Hz [default: 12 per drive cycle]")
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="log file: .csv or .parquet")
 @click.option("--quiet", is_flag=True, help="no progress bar")
-def simulate(device_name, profile_path, method, drive, output_rate, noise, seed, carrier_rate, out_path, quiet):
+@force_option
+def simulate(device_name, profile_path, method, drive, output_rate, noise, seed, carrier_rate, out_path, quiet,
+             force):
     """Simulate the gyro and its electronics over a profile; write the log."""
     from ..io import log_format
     from ..sim import load_profile
     from ..sim import simulate as run_simulation
 
     log_format(out_path)
+    check_output(out_path, force, [profile_path, device_name])
     dev = load_device(device_name)
     profile = load_profile(profile_path, kelvin_to_celsius(dev.reference_temperature))
     progress = Progress("simulating", quiet)
@@ -48,7 +51,7 @@ PROFILE_KINDS = ("rate-table", "tumble", "thermal-soak", "thermal-ramp", "centri
 
 @click.command("profile")
 @click.argument("kind", type=click.Choice(PROFILE_KINDS))
-@click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="profile file (.json)")
+@click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="profile file (.json or .toml)")
 @click.option("--rates", default="1,10,50,100,200,300", show_default=True, help="rate-table: rates, deg/s")
 @click.option("--positions", type=int, default=8, show_default=True, help="tumble: number of positions")
 @click.option("--axis", default=None, help="tumble: x|y|z [y]; centrifuge: x|z [x]")
@@ -62,10 +65,13 @@ PROFILE_KINDS = ("rate-table", "tumble", "thermal-soak", "thermal-ramp", "centri
 @click.option("--dwell", type=float, default=None, help="seconds per position, rate, level or plateau")
 @click.option("--duration", type=float, default=3600.0, show_default=True, help="static: seconds")
 @click.option("--temperature", type=float, default=25.0, show_default=True, help="°C where the test holds one")
+@force_option
 def profile_command(kind, out_path, rates, positions, axis, latitude, heading, temperatures, start, end,
-                    ramp_rate, levels, dwell, duration, temperature):
-    """Write the profile of a standard lab test."""
+                    ramp_rate, levels, dwell, duration, temperature, force):
+    """Write the profile of a standard lab test (.json or .toml)."""
     from ..sim import labtests
+
+    check_output(out_path, force)
 
     extra = {} if dwell is None else {"dwell": dwell}
     if kind == "rate-table":

@@ -11,7 +11,7 @@ import numpy as np
 from ..device import load_device
 from ..errors import TfgyroError
 from ..units import DEG, G, from_si
-from .common import DEVICE_HELP, emit_json
+from .common import DEVICE_HELP, check_output, emit_json, force_option
 
 
 def _echo_triad(cal) -> None:
@@ -56,13 +56,16 @@ def triad():
 @click.option("--out", "out_path", default=None, type=click.Path(dir_okay=False), help="calibration file (.json)")
 @click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False), help="residuals per pose (.png/.svg)")
 @click.option("--json", "as_json", is_flag=True)
+@force_option
 def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns, latitude, bias_instability, out_path,
-                   plot_path, as_json):
+                   plot_path, as_json, force):
     """Six static faces and three rotations of a known angle (Ferraris et al. 1995)."""
     from ..io import read_table
     from ..triad.ferraris import ferraris
     from ..triad.sections import sections_from_labels, sections_from_ranges
 
+    for target in (out_path, plot_path):
+        check_output(target, force, [log, sections])
     table = read_table(log)
 
     def columns(text, flag):
@@ -78,7 +81,9 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
         raise click.UsageError(f"{log}: row {bad[0] + 1} has a NaN or infinite sample")
     if sections in table:
         parts = sections_from_labels(table[sections])
+        where = f"{log} (sections from its column '{sections}')"
     else:
+        where = f"{log} (sections from {sections})"
         try:
             ranges = json.loads(Path(sections).read_text())
         except (OSError, ValueError) as exc:
@@ -90,7 +95,7 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
                        bias_instability_dph=bias_instability)
     except TfgyroError as exc:
         if exc.file is None:
-            exc.file = log
+            exc.file = where
         raise
     cal.columns = {"acc": [c.strip() for c in acc_columns.split(",")], "gyro": [c.strip() for c in gyro_columns.split(",")]}
     out = cal.document(data=[str(log)], fs_hz=fs, gravity_m_s2=gravity, latitude_deg=latitude)
@@ -118,11 +123,14 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
               help="rotation rate, deg/s")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--noise", type=click.Choice(["on", "off"]), default="on", show_default=True)
-def triad_simulate(device_name, out_path, truth_path, fs, face_seconds, rate_dps, seed, noise):
+@force_option
+def triad_simulate(device_name, out_path, truth_path, fs, face_seconds, rate_dps, seed, noise, force):
     """Return a Ferraris session of three simulated TFGs at known misalignments (labels in column 'part')."""
     from ..log import Log
     from ..triad.simulate import ferraris_session
 
+    for target in (out_path, truth_path):
+        check_output(target, force, [device_name])
     dev = load_device(device_name)
     columns, truth = ferraris_session(dev, fs, face_seconds, rate_dps, seed=seed, noise=(noise == "on"))
     meta = {"kind": "triad ferraris session", "device": dev.name, "fs_hz": fs, "seed": seed, "noise": noise,
@@ -146,12 +154,15 @@ def triad_simulate(device_name, out_path, truth_path, fs, face_seconds, rate_dps
 @click.option("--out", "out_path", default=None, type=click.Path(dir_okay=False), help="calibration file (.json)")
 @click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False), help="residuals per pose (.png/.svg)")
 @click.option("--json", "as_json", is_flag=True)
+@force_option
 def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, latitude, hold_out, out_path, plot_path,
-                         as_json):
+                         as_json, force):
     """Hand-placed static poses separated by rotations (Tedaldi, Pretto, Menegatti 2014)."""
     from ..triad.imu_tk import read_imu_tk
     from ..triad.multiposition import multi_position, turn_statistics
 
+    for target in (out_path, plot_path):
+        check_output(target, force, [acc_path, gyro_path])
     t, acc, gyro = read_imu_tk(acc_path, gyro_path)
     try:
         cal = multi_position(t, acc, gyro, static_init, gravity, fs, latitude_deg=latitude, hold_out=hold_out)

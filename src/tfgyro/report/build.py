@@ -257,9 +257,13 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
     shown = {"summary": rows}
     if static is not None:
         report.heading("Noise left after compensation")
-        truth_rate = np.asarray(static["rate_true_dps"]) if "rate_true_dps" in static else 0.0
-        png, summary = _allan(np.asarray(static["gyro_dps"]) - truth_rate,
-                              np.asarray(static["gyro_comp_dps"]) - truth_rate, static.fs)
+        raw, comp = static["gyro_dps"], static["gyro_comp_dps"]
+        if "rate_true_dps" in static and np.ptp(static["rate_true_dps"]) > 0:
+            truth_rate = np.asarray(static["rate_true_dps"])
+            raw, comp = raw - truth_rate, comp - truth_rate
+        # a constant true rate (Earth rate, or none) is left in: Allan deviations do not see a constant, and
+        # the columns of a long log (memory-mapped) are then analysed without a copy
+        png, summary = _allan(raw, comp, static.fs)
         report.figure(png, "Overlapping Allan deviation (deg/s) of the raw and compensated static log, with the "
                       "fitted noise terms and their 68.3 % confidence band.")
         report.table(["noise term", "raw", "compensated", "unit"],

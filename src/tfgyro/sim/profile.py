@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import TfgyroError
-from ..units import G, celsius_to_kelvin, kelvin_to_celsius
+from ..errors import TfgyroError, check_number
+from ..units import ZERO_CELSIUS, G, celsius_to_kelvin, kelvin_to_celsius
 
 KEYS = ("duration", "rate", "specific_force", "temperature", "ramp", "name")
 
@@ -52,6 +52,21 @@ class Segment:
     temperature: float | None = None
     ramp: bool = False
     name: str = ""
+
+    def __post_init__(self):
+        """Refuse what no test can run.
+
+        A duration that is not a finite positive time, a value that is not finite, a temperature
+        below absolute zero.
+        """
+        check_number(self.duration, "'duration'", "duration", low=0.0, low_open=True, unit="s", error=ProfileError)
+        if self.rate is not None:
+            check_number(self.rate, "'rate'", "rate", unit="deg/s", error=ProfileError)
+        for value in self.specific_force or ():
+            check_number(value, "'specific_force'", "specific_force", unit="g", error=ProfileError)
+        if self.temperature is not None:
+            check_number(self.temperature, "'temperature'", "temperature", low=-ZERO_CELSIUS, unit="°C",
+                         error=ProfileError)
 
 
 @dataclass
@@ -153,8 +168,32 @@ class Profile:
         return out
 
     def save(self, path: str | Path) -> None:
-        """Write the profile as JSON ``{"segments": [...]}``."""
-        Path(path).write_text(json.dumps({"segments": self.to_segments()}, indent=1), encoding="utf-8")
+        """Write the profile atomically: JSON ``{"segments": [...]}`` (.json) or TOML ``[[segment]]`` (.toml).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The file, ``.json`` or ``.toml``; `load_profile` reads both.
+
+        Raises
+        ------
+        ProfileError
+            Any other suffix.
+        """
+        import tomli_w
+
+        from ..io import atomic_path
+
+        path = Path(path)
+        suffix = path.suffix.lower()
+        if suffix not in (".json", ".toml"):
+            raise ProfileError(f"{path}: a profile is written as .json or .toml, not '{suffix or 'no suffix'}'",
+                               file=path, parameter="profile_out")
+        segments = self.to_segments()
+        text = (json.dumps({"segments": segments}, indent=1, allow_nan=False) if suffix == ".json"
+                else tomli_w.dumps({"segment": segments}))
+        with atomic_path(path) as tmp:
+            tmp.write_text(text, encoding="utf-8")
 
 
 def _label(where: str, index: int, name: str) -> str:
@@ -169,10 +208,10 @@ def _number(value, label, key):
 
 def segment_from_dict(raw: dict, index: int, where: str) -> Segment:
     """Check one segment table from a file and return it as a `Segment`."""
+    if not isinstance(raw, dict):
+        raise ProfileError(f"{_label(where, index, '')}: a segment must be a table of keys, not {raw!r}")
     name = raw.get("name", "")
     label = _label(where, index, str(name))
-    if not isinstance(raw, dict):
-        raise ProfileError(f"{label}: a segment must be a table of keys")
     for key in raw:
         if key not in KEYS:
             raise ProfileError(f"{label}: unknown key '{key}'; allowed: {', '.join(KEYS)}")
@@ -189,11 +228,14 @@ def segment_from_dict(raw: dict, index: int, where: str) -> Segment:
     ramp = raw.get("ramp", False)
     if not isinstance(ramp, bool):
         raise ProfileError(f"{label}: 'ramp' must be true or false")
-    return Segment(duration=duration,
-                   rate=_number(raw["rate"], label, "rate") if "rate" in raw else None,
-                   specific_force=force,
-                   temperature=_number(raw["temperature"], label, "temperature") if "temperature" in raw else None,
-                   ramp=ramp, name=str(name))
+    try:
+        return Segment(duration=duration,
+                       rate=_number(raw["rate"], label, "rate") if "rate" in raw else None,
+                       specific_force=force,
+                       temperature=_number(raw["temperature"], label, "temperature") if "temperature" in raw else None,
+                       ramp=ramp, name=str(name))
+    except ProfileError as exc:
+        raise ProfileError(f"{label}: {exc.message}", file=where, parameter=exc.parameter) from None
 
 
 def build_profile(segments: list[Segment], reference_temperature_c: float = 25.0, source: str = "profile",

@@ -39,8 +39,9 @@ from scipy.signal import butter
 
 from .. import __version__, physics
 from ..device import Device
-from ..errors import TfgyroError
+from ..errors import TfgyroError, check_number
 from ..log import Log
+from ..physics import check_conditions, overflow_as_error
 from ..units import G, kelvin_to_celsius
 from . import kernels as K
 from .noise import NoiseConfig, OutputNoise, electronic_arw
@@ -248,10 +249,68 @@ def simulate(device: Device, profile: Profile, method: str = "carrier", drive: s
         raise SimulationError(f"unknown drive '{drive}'; choose one of {', '.join(physics.DRIVE_MODES)}")
     if isinstance(noise, bool):
         noise = NoiseConfig() if noise else NoiseConfig.off()
-    fs_out = float(output_rate or device.output_rate)
-    if not (fs_out > 0 and math.isfinite(fs_out)):
-        raise SimulationError(f"output rate {fs_out:g} Hz must be > 0")
+    fs_out = device.output_rate if output_rate is None else output_rate
+    fs_out = check_number(fs_out, "the output rate", "output_rate", low=0.0, low_open=True, unit="Hz",
+                          error=SimulationError)
+    if carrier_rate is not None:
+        check_number(carrier_rate, "the carrier rate", "carrier_rate", low=0.0, low_open=True, unit="Hz",
+                     error=SimulationError)
     check_temperatures(profile, device.temperature_min, device.temperature_max, device.name)
+    try:
+        check_conditions(device, np.append(profile.force[:, 0], profile.start_force[0]),
+                         np.append(profile.force[:, 2], profile.start_force[2]), profile.rate)
+    except physics.PhysicsError as exc:
+        key = "rate" if exc.parameter == "rate" else "specific_force"
+        raise ProfileError(f"{profile.source}: a segment's '{key}': {exc.message}", file=profile.source) from None
+    with overflow_as_error(device):
+        return _simulate(device, profile, method, drive, fs_out, noise, seed, carrier_rate, envelope_rate,
+                         lever_arm_expands, progress)
+
+
+MEMORY_FRACTION = 0.5
+"""A simulation may take at most this fraction of the machine's memory."""
+BYTES_PER_SAMPLE = 8 * (len(COLUMNS) + 2)
+"""Bytes per output sample: the columns, float64, plus the working arrays."""
+MAX_INNER_STEPS = 1e12
+"""Integration steps beyond this take days on one core: refused up front."""
+
+
+def check_size(samples: float, inner_steps: float, method: str, source: str = "the profile") -> None:
+    """Refuse a simulation whose log cannot fit in memory, or whose integration would take days.
+
+    Parameters
+    ----------
+    samples : float
+        Output samples.
+    inner_steps : float
+        Integration steps.
+    method : str
+        The method, for the advice.
+    source : str
+        The profile, for the message.
+
+    Raises
+    ------
+    SimulationError
+        With the sizes and what would shorten them.
+    """
+    import os
+
+    memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    need = samples * BYTES_PER_SAMPLE
+    if need > MEMORY_FRACTION * memory:
+        raise SimulationError(f"{source}: the log would have {samples:.3g} samples ({need / 1e9:.3g} GB), more than half of this "
+                              f"machine's {memory / 1e9:.3g} GB; shorten the profile or lower the output rate",
+                              parameter="output_rate")
+    if inner_steps > MAX_INNER_STEPS:
+        advice = "use --method envelope, or " if method == "carrier" else ""
+        raise SimulationError(f"{source}: the {method} integration would take {inner_steps:.3g} steps (days of computing); "
+                              f"{advice}shorten the profile", parameter="carrier_rate" if method == "carrier" else None)
+
+
+def _simulate(device: Device, profile: Profile, method: str, drive: str, fs_out: float, noise: NoiseConfig,
+              seed: int, carrier_rate: float | None, envelope_rate: float | None, lever_arm_expands: bool,
+              progress) -> Log:
     cutoff = lowpass_cutoff(device, fs_out)
     highest_drive = float(np.max(physics.drive_control(device, profile.temperature - device.reference_temperature, drive)[0]))
     highest_drive = max(highest_drive, device.drive_omega0) / (2 * math.pi)
@@ -269,6 +328,7 @@ def simulate(device: Device, profile: Profile, method: str = "carrier", drive: s
         fs_inner = envelope_rate or max(ENVELOPE_RATE_PER_CUTOFF * cutoff, fs_out)
         steps = max(1, int(math.ceil(fs_inner / fs_out - 1e-9)))
         fs_inner = steps * fs_out
+    check_size(profile.duration * fs_out + 1, profile.duration * fs_inner, method, profile.source)
     h = 1.0 / fs_inner
     sos = butter(4, cutoff, fs=fs_inner, output="sos")
 

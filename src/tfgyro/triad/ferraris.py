@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from ..errors import check_number
 from ..units import G
 from .model import EARTH_NOTE, TriadCalibration, TriadError, check_not_clipped, earth_rate_in_g
 
@@ -74,16 +75,30 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
     >>> cal.gyro_scale.shape  # doctest: +SKIP
     (3, 3)
     """
+    fs = check_number(fs, "the sample rate", "fs", low=0.0, low_open=True, unit="Hz", error=FerrarisError)
+    check_number(angle_deg, "the rotation angle", "angle", nonzero=True, unit="deg", error=FerrarisError)
+    check_number(gravity, "local gravity", "gravity", low=0.0, low_open=True, unit="m/s²", error=FerrarisError)
+    if latitude_deg is not None:
+        check_number(latitude_deg, "the latitude", "latitude", low=-90.0, high=90.0, unit="deg", error=FerrarisError)
+    if bias_instability_dph is not None:
+        check_number(bias_instability_dph, "the bias instability", "bias_instability", low=0.0, unit="deg/h",
+                     error=FerrarisError)
+    known = ", ".join(FACES + ROTATIONS)
     for name in FACES + ROTATIONS:
         if name not in sections:
+            others = sorted(set(sections) - set(FACES + ROTATIONS))
+            extra = f"; the sections given also hold {', '.join(others)}" if others else ""
             raise FerrarisError(f"section '{name}' is missing; the Ferraris procedure needs the six faces "
-                                f"{', '.join(FACES)} and the rotations {', '.join(ROTATIONS)}")
+                                f"{', '.join(FACES)} and the rotations {', '.join(ROTATIONS)}{extra}")
         if len(sections[name]) < 10:
             raise FerrarisError(f"section '{name}' has {len(sections[name])} samples; at least 10 are needed")
+    _check_disjoint({name: sections[name] for name in FACES + ROTATIONS}, known)
     face_gyro = {}
     face_acc = {}
     rest = sections["x_p"]
-    limit = static_limit if static_limit is not None else 20.0 * max(np.median(np.std(gyro[rest], axis=0)), 1e-12)
+    # the faces' typical spread, robust to one section that is not a face at all
+    quiet = float(np.median([np.median(np.std(gyro[sections[f]], axis=0)) for f in FACES]))
+    limit = static_limit if static_limit is not None else 20.0 * max(quiet, 1e-12)
     for name in FACES:
         idx = sections[name]
         spread = np.std(gyro[idx], axis=0).max()
@@ -105,6 +120,9 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
     columns = []
     for k, name in enumerate(ROTATIONS):
         idx = sections[name]
+        if np.abs(gyro[idx] - gyro_bias).max() <= limit:
+            raise FerrarisError(f"section '{name}' does not turn: its gyro rates stay within the faces' noise "
+                                f"({limit:.3g} raw); it looks like a static face: check the labels")
         check_not_clipped(gyro, idx, rest_level, rest_noise, "gyro", name)
         _check_complete(name, gyro[idx] - gyro_bias, f_of(acc[idx]), limit, fs)
         # ∫(raw − b_g − G·f) dt: the g-sensitivity matters when the rotation axis is vertical
@@ -166,6 +184,20 @@ def _mean_sigma(x: np.ndarray, fs: float) -> np.ndarray:
         return x.std(axis=0, ddof=1) / math.sqrt(len(x))
     means = x[:count * block].reshape(count, block, -1).mean(axis=1)
     return means.std(axis=0, ddof=1) / math.sqrt(count)
+
+
+def _check_disjoint(sections: dict, known: str) -> None:
+    """Refuse sections that share samples: a sample is one face or one rotation."""
+    names = list(sections)
+    owner = np.concatenate([np.full(len(sections[n]), k) for k, n in enumerate(names)])
+    samples = np.concatenate([np.asarray(sections[n]) for n in names])
+    order = np.argsort(samples, kind="stable")
+    shared = np.flatnonzero(np.diff(samples[order]) == 0)
+    if shared.size:
+        first = order[shared[0]], order[shared[0] + 1]
+        a, b = names[owner[first[0]]], names[owner[first[1]]]
+        raise FerrarisError(f"sections '{a}' and '{b}' overlap ({shared.size} samples are in two sections, the first "
+                            f"is sample {samples[first[0]]}); each sample belongs to one of {known}")
 
 
 def _check_complete(name: str, rate_raw: np.ndarray, force: np.ndarray, limit: float, fs: float) -> None:

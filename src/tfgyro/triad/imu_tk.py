@@ -32,13 +32,28 @@ def read_txyz(path: str | Path) -> np.ndarray:
     try:
         data = np.loadtxt(path, comments="#", ndmin=2)
     except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise TriadError(f"not a whitespace-separated 't x y z' file ({exc})", file=path) from None
+        raise TriadError(f"not a whitespace-separated 't x y z' file{_bad_line(path)} ({exc})", file=path) from None
     if data.shape[1] != 4 or data.shape[0] == 0:
         raise TriadError(f"expected 4 columns 't x y z', found shape {data.shape}", file=path)
     bad = np.flatnonzero(~np.isfinite(data).all(axis=1))
     if bad.size:
         raise TriadError(f"row {int(bad[0]) + 1} is not finite", file=path, row=int(bad[0]) + 1)
     return data
+
+
+def _bad_line(path) -> str:
+    """Where a text of numbers first breaks, for the message: ': line N is ...' or ''."""
+    try:
+        with open(path, encoding="utf-8") as handle:
+            for number, line in enumerate(handle, 1):
+                fields = line.split("#", 1)[0].split()
+                try:
+                    [float(v) for v in fields]
+                except ValueError:
+                    return f": line {number} is {line.strip()[:60]!r}"
+    except (OSError, UnicodeDecodeError):
+        return ""
+    return ""
 
 
 def read_imu_tk(acc_path: str | Path, gyro_path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -23,6 +23,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ..errors import check_number
+from ..timebase import check_time_base
 from ..units import EARTH_RATE, G
 from .model import EARTH_NOTE, TriadCalibration, TriadError, check_not_clipped, earth_rate_in_g
 
@@ -122,6 +124,15 @@ def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: flo
     """
     from scipy.optimize import least_squares
 
+    check_number(init_s, "the initial static period", "static_init", low=0.0, low_open=True, unit="s",
+                 error=MultiPositionError)
+    check_number(gravity, "local gravity", "gravity", low=0.0, low_open=True, unit="m/s²", error=MultiPositionError)
+    if latitude_deg is not None:
+        check_number(latitude_deg, "the latitude", "latitude", low=-90.0, high=90.0, unit="deg",
+                     error=MultiPositionError)
+    if fs is not None:
+        check_number(fs, "the sample rate", "fs", low=0.0, low_open=True, unit="Hz", error=MultiPositionError)
+    check_time_base(t, column="t")
     fs = fs or 1.0 / float(np.median(np.diff(t)))
     poses = static_poses(acc, fs, init_s)
     if len(poses) < 9:

@@ -67,10 +67,10 @@ def sections_from_ranges(ranges, rows: int, where: str = "sections") -> dict:
         raise TriadError("sections must be a JSON object {name: {start, end}}", file=where)
     out = {}
     for name, r in ranges.items():
-        try:
-            start, end = int(r["start"]), int(r["end"])
-        except (KeyError, TypeError, ValueError):
-            raise TriadError(f"section '{name}' needs integer 'start' and 'end' sample numbers", file=where) from None
+        start, end = (r.get(key) if isinstance(r, dict) else None for key in ("start", "end"))
+        if not (isinstance(start, int) and isinstance(end, int)) or isinstance(start, bool) or isinstance(end, bool):
+            raise TriadError(f"section '{name}' needs whole-number 'start' and 'end' sample numbers, not "
+                             f"{r!r}", file=where)
         if not 0 <= start < end <= rows:
             raise TriadError(f"section '{name}' runs from sample {start} to {end}, outside the session's 0 … {rows}",
                              file=where)

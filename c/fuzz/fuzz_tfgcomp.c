@@ -1,0 +1,125 @@
+/* libFuzzer target for libtfgcomp: any bytes become coefficients and samples; the library must never
+ * crash, read or write out of bounds, or hit undefined behaviour (ASan, UBSan), and what it returns
+ * must hold: a status of the API, and for every sample it solved, the model evaluated at its answer
+ * gives back the measured rate. Built by `make fuzz` (clang, -fsanitize=fuzzer) and, driven by
+ * fuzz_driver.c, in `make test` (gcc or clang, a short deterministic run). */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tfgcomp.h"
+
+#define MAX_SAMPLES 64
+
+static double magnitude(double x) { return x < 0 ? -x : x; }
+
+/* the forward model of tfgcomp.h, written out again: rate -> measured rate; *size is the sum of the
+ * terms' magnitudes, which bounds the rounding error of any evaluation of the sum */
+static double forward(const double *c, double w, double dt, double x, double z, double td, double *size)
+{
+    const double kterms[] = {1, c[TFG_SF_ERROR], c[TFG_SF_TEMP] * dt, c[TFG_SF_TEMP2] * dt * dt, c[TFG_SF_FZ] * z,
+                             c[TFG_SF_RATE2] * w * w,
+                             w > 0 ? c[TFG_SF_ASYM] / 2 : (w < 0 ? -c[TFG_SF_ASYM] / 2 : 0)};
+    const double bterms[] = {c[TFG_BIAS], c[TFG_BIAS_TEMP] * dt, c[TFG_BIAS_TEMP2] * dt * dt,
+                             c[TFG_BIAS_TEMP_RATE] * td, c[TFG_BIAS_FX] * x, c[TFG_BIAS_FZ] * z,
+                             c[TFG_BIAS_FXFZ] * x * z};
+    double k = 0, kmag = 0, b = 0, bmag = 0;
+    size_t i;
+    for (i = 0; i < sizeof kterms / sizeof kterms[0]; ++i) {
+        k += kterms[i];
+        kmag += magnitude(kterms[i]);
+    }
+    for (i = 0; i < sizeof bterms / sizeof bterms[0]; ++i) {
+        b += bterms[i];
+        bmag += magnitude(bterms[i]);
+    }
+    *size = magnitude(w) * kmag + bmag;
+    return w * k + b;
+}
+
+static void fail(const char *what)
+{
+    fprintf(stderr, "fuzz invariant broken: %s\n", what);
+    abort();
+}
+
+static void check_f64(const double *c, double ref, const double *in, size_t n)
+{
+    tfg_comp_instance_f64 s;
+    double gyro[MAX_SAMPLES], temp[MAX_SAMPLES], fx[MAX_SAMPLES], fz[MAX_SAMPLES], dtdt[MAX_SAMPLES], rate[MAX_SAMPLES];
+    size_t i;
+    tfg_status st = tfg_comp_init_f64(&s, c, ref);
+    if (st != TFG_OK && st != TFG_ERROR_NONFINITE && st != TFG_ERROR_DOMAIN) {
+        fail("init returned a status outside the API");
+    }
+    if (st != TFG_OK || n == 0) {
+        return;
+    }
+    for (i = 0; i < n; ++i) {
+        gyro[i] = in[5 * i];
+        temp[i] = in[5 * i + 1];
+        fx[i] = in[5 * i + 2];
+        fz[i] = in[5 * i + 3];
+        dtdt[i] = in[5 * i + 4];
+    }
+    st = tfg_comp_process_f64(&s, gyro, temp, fx, fz, dtdt, rate, n);
+    if (st != TFG_OK && st != TFG_ERROR_NONFINITE && st != TFG_ERROR_DOMAIN) {
+        fail("process returned a status outside the API");
+    }
+    for (i = 0; i < n; ++i) {
+        double dt = temp[i] - ref, back, scale;
+        if (rate[i] != rate[i]) {
+            if (st == TFG_OK) {
+                fail("a NaN rate with status TFG_OK");
+            }
+            continue;
+        }
+        back = forward(c, rate[i], dt, fx[i], fz[i], dtdt[i], &scale);
+        if (back != back || magnitude(back - gyro[i]) > 1e-12 * (scale + magnitude(gyro[i])) + 1e-300) {
+            fail("a solved sample does not give back its measured rate");
+        }
+    }
+    /* the same block in float32 must not crash either, and keep the status contract */
+    {
+        tfg_comp_instance_f32 s32;
+        float c32[TFG_NUM_COEFFS], g32[MAX_SAMPLES], t32[MAX_SAMPLES], x32[MAX_SAMPLES], z32[MAX_SAMPLES],
+            d32[MAX_SAMPLES], r32[MAX_SAMPLES];
+        for (i = 0; i < TFG_NUM_COEFFS; ++i) {
+            c32[i] = (float)c[i];
+        }
+        for (i = 0; i < n; ++i) {
+            g32[i] = (float)gyro[i];
+            t32[i] = (float)temp[i];
+            x32[i] = (float)fx[i];
+            z32[i] = (float)fz[i];
+            d32[i] = (float)dtdt[i];
+        }
+        if (tfg_comp_init_f32(&s32, c32, (float)ref) == TFG_OK) {
+            st = tfg_comp_process_f32(&s32, g32, t32, x32, z32, d32, r32, n);
+            for (i = 0; i < n; ++i) {
+                if (r32[i] != r32[i] && st == TFG_OK) {
+                    fail("a NaN float32 rate with status TFG_OK");
+                }
+            }
+        }
+    }
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    double c[TFG_NUM_COEFFS], ref, in[5 * MAX_SAMPLES];
+    size_t head = sizeof c + sizeof ref, n;
+    if (size < head) {
+        return 0;
+    }
+    memcpy(c, data, sizeof c);
+    memcpy(&ref, data + sizeof c, sizeof ref);
+    n = (size - head) / (5 * sizeof(double));
+    if (n > MAX_SAMPLES) {
+        n = MAX_SAMPLES;
+    }
+    memcpy(in, data + head, n * 5 * sizeof(double));
+    check_f64(c, ref, in, n);
+    return 0;
+}

@@ -1,0 +1,7 @@
+"""``python -m tfgyro.cli``: the `tfgyro` command."""
+
+import sys
+
+from . import main
+
+sys.exit(main())

@@ -1,0 +1,856 @@
+"""Bad input and faults, as a user meets them: one case per input, run through the command line.
+
+Each `Case` builds its inputs in a folder of its own from the `Inputs` every case shares (a quick
+simulated campaign, its calibration, a Ferraris session, the imu_tk recording), gives the argument
+list of one ``tfgyro`` command, and says what must happen:
+
+- ``refuse``: exit 2 with one line ``tfgyro: error: …`` that holds every string of ``says`` (the
+  file, row or field, and the fix), no traceback, nothing written;
+- ``ok``: exit 0 and ``check(folder, stderr)`` true (a result that is right, not only produced);
+- ``warn``: exit 0 with a ``tfgyro: warning:`` line holding ``says``.
+
+`judge` classifies what happened as the issue counts it: ``clear``, ``traceback``, ``silent``
+(exit 0 where the input had to be refused, or a wrong result), ``unclear`` (refused, but the
+message misses what it must name) or ``refused`` (a good input refused). tests/test_badinput.py
+runs every case in-process; scripts/badinput.py runs them as separate processes and prints the tally.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import math
+import shutil
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+DATA = Path(__file__).resolve().parent / "data"
+
+
+@dataclass
+class Inputs:
+    """The good inputs every case starts from (made once)."""
+
+    campaign: Path
+    cal: Path
+    ferraris: Path
+    imu_acc: Path
+    imu_gyro: Path
+
+
+def make_inputs(folder: Path) -> Inputs:
+    """Simulate the shared inputs into ``folder``."""
+    from tfgyro import calibrate, load_device
+    from tfgyro.cli import main
+    from tfgyro.workflows import run_campaign
+
+    folder.mkdir(parents=True, exist_ok=True)
+    camp = folder / "campaign"
+    run_campaign(load_device("default"), 0, True).write(camp)
+    cal = folder / "cal.json"
+    calibrate([camp]).to_file(cal)
+    ferraris = folder / "ferraris.parquet"
+    assert main(["triad", "simulate", "--out", str(ferraris), "--face-seconds", "5", "--fs", "50"]) == 0
+    return Inputs(camp, cal, ferraris, DATA / "imu_tk" / "xsens_acc.txt", DATA / "imu_tk" / "xsens_gyro.txt")
+
+
+@dataclass
+class Case:
+    """One bad (or tricky but good) input and what must happen."""
+
+    name: str
+    klass: str
+    build: Callable[[Inputs, Path], list[str]]
+    expect: str = "refuse"
+    says: tuple[str, ...] = ()
+    check: Callable[[Path, str], bool] | None = None
+
+
+# --- helpers that make inputs -------------------------------------------------------------------
+
+def table(path: Path) -> dict:
+    """The columns of a Parquet log as numpy arrays."""
+    t = pq.read_table(path)
+    return {name: t.column(name).to_numpy() for name in t.column_names}
+
+
+def write_parquet(path: Path, columns: dict, metadata: bytes | None = None) -> Path:
+    t = pa.table(columns)
+    if metadata is not None:
+        t = t.replace_schema_metadata({b"tfgyro": metadata})
+    pq.write_table(t, path)
+    return path
+
+
+def mutated(inputs: Inputs, folder: Path, log: str, change: Callable[[dict], dict], keep_meta: bool = True,
+            suffix: str = ".parquet") -> Path:
+    """A campaign log with its columns changed by ``change``, written to ``folder``."""
+    src = inputs.campaign / f"{log}.parquet"
+    columns = change(table(src))
+    meta = (pq.read_schema(src).metadata or {}).get(b"tfgyro") if keep_meta else None
+    out = folder / f"{log}{suffix}"
+    if suffix == ".parquet":
+        return write_parquet(out, columns, meta)
+    lines = [",".join(columns)] + [",".join(repr(float(v)) for v in row) for row in zip(*columns.values(), strict=True)]
+    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return out
+
+
+def set_value(column: str, row: int, value: float) -> Callable[[dict], dict]:
+    def change(cols):
+        cols[column] = cols[column].astype(float).copy()
+        cols[column][row] = value
+        return cols
+    return change
+
+
+def cal_doc(inputs: Inputs) -> dict:
+    return json.loads(inputs.cal.read_text())
+
+
+def cal_file(folder: Path, edit: Callable[[dict], object] | None = None, text: str | None = None,
+             inputs: Inputs | None = None) -> Path:
+    path = folder / "bad_cal.json"
+    if text is None:
+        doc = cal_doc(inputs)
+        result = edit(doc)
+        text = json.dumps(doc if result is None else result, allow_nan=True)
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def folder_with(inputs: Inputs, folder: Path, extra: dict[str, Path]) -> Path:
+    """A copy of the campaign with logs replaced or added."""
+    camp = folder / "camp"
+    shutil.copytree(inputs.campaign, camp)
+    for name, path in extra.items():
+        shutil.copy(path, camp / name)
+    return camp
+
+
+def outputs(folder: Path) -> list[Path]:
+    return [p for p in folder.rglob("*") if p.is_file()]
+
+
+def finite_json(path: Path) -> bool:
+    try:
+        json.loads(path.read_text(), parse_constant=lambda c: (_ for _ in ()).throw(ValueError(c)))
+    except (OSError, ValueError):
+        return False
+    return True
+
+
+def bias_within(path: Path, low: float, high: float) -> bool:
+    if not finite_json(path):
+        return False
+    value = json.loads(path.read_text())["coefficients"]["bias"]["value"]
+    return low <= value <= high
+
+
+# --- the cases ----------------------------------------------------------------------------------
+
+CASES: list[Case] = []
+
+
+def case(name, klass, expect="refuse", says=(), check=None):
+    def register(build):
+        CASES.append(Case(name, klass, build, expect, tuple(says), check))
+        return build
+    return register
+
+
+def _calibrate_with(log_name: str, change, **kw):
+    def build(inputs, folder):
+        bad = mutated(inputs, folder, log_name, change, **kw)
+        return ["calibrate", str(bad), "--out", str(folder / "out.json")]
+    return build
+
+
+# 1. non-finite values
+for value, label in ((math.nan, "nan"), (math.inf, "inf"), (-math.inf, "-inf"), (1e308, "1e308")):
+    for column in ("gyro_dps", "temp_c", "fz_g", "rate_true_dps"):
+        case(f"calibrate: {label} in {column}", "1 non-finite", says=("rate_table_+25C", "row 101", column))(
+            _calibrate_with("rate_table_+25C", set_value(column, 100, value)))
+case("calibrate: nan written as text in a CSV", "1 non-finite", says=("rate_table_+25C.csv", "row 101"))(
+    _calibrate_with("rate_table_+25C", set_value("gyro_dps", 100, math.nan), suffix=".csv"))
+
+
+@case("calibrate --drop-nonfinite: the row is dropped and counted", "1 non-finite", expect="warn",
+      says=("1 row", "rate_table_+25C"))
+def _(inputs, folder):
+    bad = mutated(inputs, folder, "rate_table_+25C", set_value("gyro_dps", 100, math.nan))
+    return ["calibrate", str(bad), "--drop-nonfinite", "--out", str(folder / "out.json")]
+
+
+for edit, label, says in (
+        (lambda d: d["coefficients"]["bias"].__setitem__("value", math.nan), "NaN bias", "bias"),
+        (lambda d: d["coefficients"]["bias"].__setitem__("sigma", math.inf), "Infinity sigma", "bias"),
+        (lambda d: d["coefficients"]["sf_error"].__setitem__("value", -1e6), "sf_error of -100 %", "sf_error"),
+        (lambda d: d["coefficients"]["sf_error"].__setitem__("value", -2e6), "sf_error of -200 %", "sf_error"),
+        (lambda d: d["coefficients"].__setitem__("bias", {"value": 1.0}), "coefficient without sigma and unit",
+         "coefficients/bias"),
+        (lambda d: d["coefficients"]["bias"].__setitem__("unit", "deg/s"), "a coefficient in the wrong unit",
+         "bias"),
+        (lambda d: d.__setitem__("coefficients", {}), "empty coefficient block", "coefficients"),
+        (lambda d: d.__delitem__("coefficients"), "no coefficient block", "coefficients"),
+        (lambda d: d.__setitem__("reference_temperature_c", math.nan), "NaN reference temperature",
+         "reference_temperature"),
+        (lambda d: d["valid_ranges"].__setitem__("fz_g", [1.0, -1.0]), "a range whose low is above its high",
+         "fz_g"),
+        (lambda d: [d], "a JSON array where an object is expected", "object"),
+        (lambda d: d.__setitem__("model_version", 99), "another model version", "version"),
+):
+    for command in ("compensate", "report", "export-c"):
+        def build(inputs, folder, edit=edit, command=command):
+            cal = cal_file(folder, edit, inputs=inputs)
+            out = folder / "out"
+            return {"compensate": ["compensate", str(inputs.campaign / "heldout.parquet"), "--cal", str(cal), "--out",
+                                   str(folder / "comp.parquet")],
+                    "report": ["report", "--cal", str(cal), "--out", str(out)],
+                    "export-c": ["export-c", str(cal), "--out", str(out)]}[command]
+        case(f"{command}: calibration with {label}", "1 non-finite", says=("bad_cal.json", says))(build)
+
+for text, label in (("", "an empty file"), ("{", "truncated JSON"), ('{"bias": NaN}', "a NaN token"),
+                    ("\x00\x01garbage", "binary garbage"), ("[1, 2]", "a JSON array")):
+    @case(f"compensate: calibration file that is {label}", "8 tracebacks", says=("bad_cal.json",))
+    def _(inputs, folder, text=text):
+        cal = cal_file(folder, text=text)
+        return ["compensate", str(inputs.campaign / "heldout.parquet"), "--cal", str(cal), "--out",
+                str(folder / "comp.parquet")]
+
+
+@case("compensate: NaN sample in the log", "1 non-finite", says=("heldout", "row 51", "gyro_dps"))
+def _(inputs, folder):
+    bad = mutated(inputs, folder, "heldout", set_value("gyro_dps", 50, math.nan))
+    return ["compensate", str(bad), "--cal", str(inputs.cal), "--out", str(folder / "comp.parquet")]
+
+
+@case("allan: NaN sample in the log", "1 non-finite", says=("heldout", "row 51"))
+def _(inputs, folder):
+    bad = mutated(inputs, folder, "heldout", set_value("gyro_dps", 50, math.nan))
+    return ["allan", str(bad)]
+
+
+@case("report --static: NaN sample in the static log", "1 non-finite", says=("heldout", "row 51"))
+def _(inputs, folder):
+    bad = mutated(inputs, folder, "heldout", set_value("gyro_dps", 50, math.nan))
+    return ["report", "--cal", str(inputs.cal), "--static", str(bad), "--out", str(folder / "rep")]
+
+
+# 2. outliers
+for value, row in ((1e5, 300), (-1e5, 300), (5e3, 1000), (1e308, 300)):
+    case(f"calibrate: one {value:g} deg/s sample", "2 outliers", says=("rate_table_+25C", f"row {row + 1}"))(
+        _calibrate_with("rate_table_+25C", set_value("gyro_dps", row, value)))
+
+
+@case("calibrate: one 1e5 deg/s sample in a folder", "2 outliers", says=("rate_table_+25C", "row 301"))
+def _(inputs, folder):
+    bad = mutated(inputs, folder, "rate_table_+25C", set_value("gyro_dps", 300, 1e5))
+    return ["calibrate", str(folder_with(inputs, folder, {"rate_table_+25C.parquet": bad})), "--out",
+            str(folder / "out.json")]
+
+
+@case("calibrate --outliers down-weight: the sample is named and its window left out", "2 outliers", expect="warn",
+      says=("rate_table_+25C", "row 301"),
+      check=lambda folder, err: bias_within(folder / "out.json", -340, -290))
+def _(inputs, folder):
+    bad = mutated(inputs, folder, "rate_table_+25C", set_value("gyro_dps", 300, 1e5))
+    camp = folder_with(inputs, folder, {"rate_table_+25C.parquet": bad})
+    return ["calibrate", str(camp), "--outliers", "drop", "--out", str(folder / "out.json")]
+
+
+# 3. the time column
+def _time(kind):
+    def change(cols):
+        t = cols["time_s"].astype(float).copy()
+        if kind == "duplicate":
+            t[201] = t[200]
+        elif kind == "constant":
+            t[:] = 5.0
+        elif kind == "nan":
+            t[200] = math.nan
+        elif kind == "back":
+            t[200], t[201] = t[201], t[200]
+        elif kind == "gap":
+            t[200:] += 10.0
+        cols["time_s"] = t
+        return cols
+    return change
+
+
+for kind, row in (("duplicate", "row 202"), ("constant", "row 2"), ("nan", "row 201"), ("back", "row 20"),
+                  ("gap", "row 201")):
+    @case(f"compensate: {kind} time stamps (bias_temp_rate needs dT/dt)", "3 time column",
+          says=("thermal_ramp", "time_s", row))
+    def _(inputs, folder, kind=kind):
+        bad = mutated(inputs, folder, "thermal_ramp", _time(kind))
+        return ["compensate", str(bad), "--cal", str(inputs.cal), "--out", str(folder / "comp.parquet")]
+
+    case(f"calibrate: {kind} time stamps", "3 time column", says=("thermal_ramp", "time_s", row))(
+        _calibrate_with("thermal_ramp", _time(kind)))
+
+    @case(f"allan: {kind} time stamps", "3 time column", says=("heldout", "time_s", row))
+    def _(inputs, folder, kind=kind):
+        return ["allan", str(mutated(inputs, folder, "heldout", _time(kind)))]
+
+    @case(f"report --static: {kind} time stamps", "3 time column", says=("heldout", "time_s", row))
+    def _(inputs, folder, kind=kind):
+        bad = mutated(inputs, folder, "heldout", _time(kind))
+        return ["report", "--cal", str(inputs.cal), "--static", str(bad), "--out", str(folder / "rep")]
+
+
+# 4. arguments out of their domain
+def _ferraris(*extra):
+    def build(inputs, folder):
+        return ["triad", "ferraris", str(inputs.ferraris), "--fs", "50", "--sections", "part", *extra]
+    return build
+
+
+for flag, value in (("--angle", "0"), ("--angle", "nan"), ("--angle", "inf"), ("--gravity", "0"),
+                    ("--gravity", "-9.81"), ("--gravity", "nan"), ("--latitude", "91"), ("--latitude", "-90.5"),
+                    ("--latitude", "nan"), ("--bias-instability", "nan"), ("--bias-instability", "inf")):
+    case(f"triad ferraris {flag} {value}", "4 domain", says=(flag,))(_ferraris(flag, value))
+for value in ("0", "-50", "nan", "inf"):
+    @case(f"triad ferraris --fs {value}", "4 domain", says=("--fs",))
+    def _(inputs, folder, value=value):
+        return ["triad", "ferraris", str(inputs.ferraris), "--fs", value, "--sections", "part"]
+
+
+def _sections_doc(inputs, folder, edit):
+    labels = table(inputs.ferraris)["part"].astype(str)
+    doc = {}
+    for name in dict.fromkeys(labels):
+        if name in ("", "None", "nan"):
+            continue
+        idx = np.flatnonzero(labels == name)
+        doc[name] = {"start": int(idx[0]), "end": int(idx[-1]) + 1}
+    edit(doc)
+    path = folder / "sections.json"
+    path.write_text(json.dumps(doc))
+    return ["triad", "ferraris", str(inputs.ferraris), "--fs", "50", "--sections", str(path)]
+
+
+@case("triad ferraris: section document as good as the labels", "4 domain", expect="ok",
+      check=lambda folder, err: True)
+def _(inputs, folder):
+    return _sections_doc(inputs, folder, lambda d: None)
+
+
+for label, edit, says in (
+        ("a negative section start", lambda d: d["x_p"].__setitem__("start", -5), "x_p"),
+        ("sections that overlap", lambda d: d["x_a"].__setitem__("start", d["x_p"]["start"] + 10), "overlap"),
+        ("a section past the end", lambda d: d["z_rot"].__setitem__("end", 10 ** 7), "z_rot"),
+        ("a section far past the end", lambda d: d["z_rot"].__setitem__("end", 10 ** 30), "z_rot"),
+        ("a static face labelled as a rotation", lambda d: d.update(x_rot=d["x_p"], x_p=d["x_rot"]), "x_"),
+        ("a section document that is an array", lambda d: None, "object"),
+        ("a section with a fractional start", lambda d: d["x_p"].__setitem__("start", 1.5), "x_p"),
+):
+    @case(f"triad ferraris: {label}", "4 domain", says=("sections.json", says))
+    def _(inputs, folder, edit=edit, label=label):
+        argv = _sections_doc(inputs, folder, edit)
+        if "array" in label:
+            (folder / "sections.json").write_text("[1, 2, 3]")
+        return argv
+
+
+for flag, value in (("--gravity", "0"), ("--gravity", "nan"), ("--latitude", "91"), ("--latitude", "nan"),
+                    ("--static-init", "0"), ("--static-init", "-5"), ("--static-init", "nan"), ("--fs", "0"),
+                    ("--fs", "nan"), ("--fs", "-100")):
+    @case(f"triad multi-position {flag} {value}", "4 domain", says=(flag,))
+    def _(inputs, folder, flag=flag, value=value):
+        return ["triad", "multi-position", "--acc", str(inputs.imu_acc), "--gyro", str(inputs.imu_gyro), flag, value]
+
+for extra, flag in ((["--fs", "0"], "--fs"), (["--fs", "nan"], "--fs"), (["--fs", "-100"], "--fs"),
+                    (["--taus", "nan,1"], "--taus"), (["--taus", "-1,2"], "--taus"), (["--taus", "0"], "--taus"),
+                    (["--fit-taus", "5:1"], "--fit-taus"), (["--fit-taus", "nan:10"], "--fit-taus")):
+    @case(f"allan {' '.join(extra)}", "4 domain", says=(flag,))
+    def _(inputs, folder, extra=extra):
+        return ["allan", str(inputs.campaign / "heldout.parquet"), *extra]
+
+for extra, flag in ((["--noise", "nan,1,1"], "--noise"), (["--noise", "inf,1,1"], "--noise"),
+                    (["--reference-temperature", "nan"], "--reference-temperature"),
+                    (["--reference-temperature", "-300"], "--reference-temperature"),
+                    (["--tumble", "angle", "--latitude", "91"], "--latitude")):
+    @case(f"calibrate {' '.join(extra)}", "4 domain", says=(flag,))
+    def _(inputs, folder, extra=extra):
+        return ["calibrate", str(inputs.campaign), "--out", str(folder / "o.json"), *extra]
+
+
+def _profile(kind, *extra, out="p.json"):
+    def build(inputs, folder):
+        return ["profile", kind, "--out", str(folder / out), *extra]
+    return build
+
+
+for kind, flag, value in (("tumble", "--dwell", "0"), ("tumble", "--dwell", "-5"), ("tumble", "--dwell", "nan"),
+                          ("rate-table", "--dwell", "inf"), ("static", "--duration", "0"),
+                          ("static", "--duration", "nan"), ("static", "--duration", "-1"),
+                          ("rate-table", "--rates", "1,nan,3"), ("rate-table", "--rates", "1,inf"),
+                          ("thermal-soak", "--temperatures", "nan,25"), ("centrifuge", "--levels", "-2,4"),
+                          ("centrifuge", "--levels", "nan"), ("tumble", "--positions", "0"),
+                          ("tumble", "--positions", "-3"), ("tumble", "--latitude", "95"),
+                          ("thermal-ramp", "--ramp-rate", "0"), ("thermal-ramp", "--ramp-rate", "nan"),
+                          ("thermal-ramp", "--start", "nan"), ("static", "--temperature", "nan"),
+                          ("tumble", "--axis", "w")):
+    case(f"profile {kind} {flag} {value}", "4 domain", says=(flag,))(_profile(kind, flag, value))
+case("profile: a .parquet name for a JSON profile", "4 domain", says=("p.parquet",))(
+    _profile("static", out="p.parquet"))
+
+
+@case("profile --out p.toml writes TOML that simulate reads", "4 domain", expect="ok",
+      check=lambda folder, err: (folder / "p.toml").read_text().lstrip().startswith(("[", "#", "name", "ref")))
+def _(inputs, folder):
+    return ["profile", "static", "--duration", "1", "--out", str(folder / "p.toml")]
+
+
+def _device_file(folder, key, value):
+    path = folder / "dev.toml"
+    path.write_text(f'base = "default"\n[parameters]\n{key} = {value}\n', encoding="utf-8")
+    return path
+
+
+for key, value in (("drive_frequency", '"1e300 Hz"'), ("drive_frequency", '"1e-300 Hz"'),
+                   ("drive_frequency", '"' + "9" * 5000 + ' Hz"'), ("drive_frequency", '"15 parsecs"'),
+                   ("drive_frequency", '"fifteen kHz"'), ("proof_mass", '"1e300 kg"'), ("sense_q", "1e300"),
+                   ("drive_amplitude", '"1e300 m"'), ("angle_random_walk", '"1e300 deg/sqrt(h)"'),
+                   ("drive_frequency", '"15 kHz * 1e999"')):
+    for command in ("predict", "simulate"):
+        @case(f"{command}: device with {key} = {value[:24]}", "4 domain", says=("dev.toml", key))
+        def _(inputs, folder, key=key, value=value, command=command):
+            dev = _device_file(folder, key, value)
+            if command == "predict":
+                return ["predict", "--device", str(dev)]
+            prof = folder / "p.json"
+            prof.write_text(json.dumps({"segments": [{"duration": 0.01}]}))
+            return ["simulate", "--device", str(dev), "--profile", str(prof), "--out", str(folder / "s.parquet")]
+
+for flag, value in (("--fz", "1e300"), ("--fx", "1e300"), ("--rate", "1e9"), ("--rate", "nan"),
+                    ("--temperature", "nan")):
+    case(f"predict {flag} {value}", "4 domain", says=(flag,))(lambda inputs, folder, f=flag, v=value:
+                                                                 ["predict", f, v])
+
+
+def _simulate(segments, *extra):
+    def build(inputs, folder):
+        prof = folder / "p.json"
+        prof.write_text(json.dumps({"segments": segments}))
+        return ["simulate", "--profile", str(prof), "--out", str(folder / "s.parquet"), "--quiet", *extra]
+    return build
+
+
+for segments, label, says in (
+        ([{"duration": 3.15e8}], "a 10-year carrier profile", "samples"),
+        ([{"duration": 1.0, "rate": 1e9}], "a rate of 1e9 deg/s", "rate"),
+        ([{"duration": 1.0, "specific_force": [0, 0, 1e300]}], "a specific force of 1e300 g", "specific_force"),
+        ([{"duration": 1.0, "temperature": 1e300}], "a temperature of 1e300 °C", "temperature"),
+        ([{"duration": 1.0, "temperature": -300}], "a temperature below absolute zero", "temperature"),
+        ([{"duration": math.inf}], "an infinite duration", "duration"),
+):
+    case(f"simulate: {label}", "4 domain", says=("p.json", says))(_simulate(segments))
+case("simulate --output-rate 1e12", "4 domain", says=("--output-rate",))(
+    _simulate([{"duration": 1.0}], "--output-rate", "1e12"))
+case("simulate --output-rate 0", "4 domain", says=("--output-rate",))(
+    _simulate([{"duration": 1.0}], "--output-rate", "0"))
+case("simulate --output-rate nan", "4 domain", says=("--output-rate",))(
+    _simulate([{"duration": 1.0}], "--output-rate", "nan"))
+case("simulate --carrier-rate 1e15", "4 domain", says=("--carrier-rate",))(
+    _simulate([{"duration": 1.0}], "--carrier-rate", "1e15"))
+case("simulate --carrier-rate -1", "4 domain", says=("--carrier-rate",))(
+    _simulate([{"duration": 1.0}], "--carrier-rate", "-1"))
+case("simulate: a profile that is a JSON array", "8 tracebacks", says=("p.json",))(_simulate([]))
+case("simulate: a segment that is a number", "8 tracebacks", says=("p.json",))(_simulate([3]))
+
+
+@case("simulate: a profile that is a bare JSON array", "8 tracebacks", says=("p.json",))
+def _(inputs, folder):
+    (folder / "p.json").write_text("[1, 2]")
+    return ["simulate", "--profile", str(folder / "p.json"), "--out", str(folder / "s.parquet")]
+
+
+# 5. mixed units
+@case("calibrate: specific force in m/s² labelled g", "5 units", says=("centrifuge", "fx_g", "m/s"))
+def _(inputs, folder):
+    def change(cols):
+        for c in ("fx_g", "fy_g", "fz_g"):
+            cols[c] = cols[c] * 9.80665
+        return cols
+    return ["calibrate", str(folder_with(inputs, folder, {"centrifuge.parquet": mutated(inputs, folder, "centrifuge",
+                                                                                           change)})),
+            "--out", str(folder / "out.json")]
+
+
+@case("calibrate: tumble with specific force in m/s² labelled g", "5 units", says=("tumble", "m/s"))
+def _(inputs, folder):
+    def change(cols):
+        for c in ("fx_g", "fy_g", "fz_g"):
+            cols[c] = cols[c] * 9.80665
+        return cols
+    return ["calibrate", str(mutated(inputs, folder, "tumble", change)), "--out", str(folder / "out.json")]
+
+
+@case("calibrate: temperature in kelvin labelled °C", "5 units", says=("thermal_ramp", "temp_c", "K"))
+def _(inputs, folder):
+    def change(cols):
+        cols["temp_c"] = cols["temp_c"] + 273.15
+        return cols
+    return ["calibrate", str(mutated(inputs, folder, "thermal_ramp", change)), "--out", str(folder / "out.json")]
+
+
+@case("compensate: temperature in kelvin labelled °C", "5 units", says=("heldout", "temp_c", "K"))
+def _(inputs, folder):
+    def change(cols):
+        cols["temp_c"] = cols["temp_c"] + 273.15
+        return cols
+    return ["compensate", str(mutated(inputs, folder, "heldout", change)), "--cal", str(inputs.cal), "--out",
+            str(folder / "comp.parquet")]
+
+
+@case("calibrate: a dead (all-zero) gyro", "5 units", says=("rate_table_+25C", "gyro_dps", "zero"))
+def _(inputs, folder):
+    def change(cols):
+        cols["gyro_dps"] = np.zeros_like(cols["gyro_dps"])
+        return cols
+    return ["calibrate", str(mutated(inputs, folder, "rate_table_+25C", change)), "--out", str(folder / "out.json")]
+
+
+@case("allan: a dead (all-zero) gyro", "5 units", says=("heldout", "gyro_dps", "zero"))
+def _(inputs, folder):
+    def change(cols):
+        cols["gyro_dps"] = np.zeros_like(cols["gyro_dps"])
+        return cols
+    return ["allan", str(mutated(inputs, folder, "heldout", change))]
+
+
+@case("calibrate: a 2-row log", "5 units", says=("short", "rows"))
+def _(inputs, folder):
+    short = mutated(inputs, folder, "rate_table_+25C", lambda c: {k: v[:2] for k, v in c.items()})
+    short = short.rename(folder / "short.parquet")
+    return ["calibrate", str(inputs.campaign / "tumble.parquet"), str(short), "--out", str(folder / "out.json")]
+
+
+@case("calibrate: a folder with no logs passed as a log", "5 units", says=("empty",))
+def _(inputs, folder):
+    (folder / "empty").mkdir()
+    return ["calibrate", str(inputs.campaign / "tumble.parquet"), str(folder / "empty"), "--out",
+            str(folder / "out.json")]
+
+
+@case("compensate: a folder passed as the log", "5 units", says=("campaign",))
+def _(inputs, folder):
+    return ["compensate", str(inputs.campaign), "--cal", str(inputs.cal), "--out", str(folder / "comp.parquet")]
+
+
+@case("allan: a folder passed as the log", "5 units", says=("campaign",))
+def _(inputs, folder):
+    return ["allan", str(inputs.campaign)]
+
+
+# 6. nothing is clobbered
+@case("calibrate --out its own input", "6 clobber", says=("rate_table_+25C", "input"))
+def _(inputs, folder):
+    log = folder / "rate_table_+25C.parquet"
+    shutil.copy(inputs.campaign / "rate_table_+25C.parquet", log)
+    return ["calibrate", str(log), "--out", str(log)]
+
+
+@case("compensate --out its own input", "6 clobber", says=("heldout", "input"))
+def _(inputs, folder):
+    log = folder / "heldout.parquet"
+    shutil.copy(inputs.campaign / "heldout.parquet", log)
+    return ["compensate", str(log), "--cal", str(inputs.cal), "--out", str(log)]
+
+
+@case("compensate --out its calibration", "6 clobber", says=("input",))
+def _(inputs, folder):
+    cal = folder / "cal.json"
+    shutil.copy(inputs.cal, cal)
+    return ["compensate", str(inputs.campaign / "heldout.parquet"), "--cal", str(cal), "--out", str(cal)]
+
+
+def _existing(argv_of):
+    def build(inputs, folder):
+        argv, target = argv_of(inputs, folder)
+        target.write_text("precious\n")
+        return argv
+    return build
+
+
+for command, argv_of in (
+        ("calibrate", lambda i, f: (["calibrate", str(i.campaign), "--out", str(f / "o.json")], f / "o.json")),
+        ("compensate", lambda i, f: (["compensate", str(i.campaign / "heldout.parquet"), "--cal", str(i.cal), "--out",
+                                      str(f / "o.parquet")], f / "o.parquet")),
+        ("profile", lambda i, f: (["profile", "static", "--out", str(f / "o.json")], f / "o.json")),
+        ("simulate", lambda i, f: (["simulate", "--profile", str(_write_profile(f)), "--out", str(f / "o.parquet"),
+                                    "--quiet"], f / "o.parquet")),
+        ("triad simulate", lambda i, f: (["triad", "simulate", "--out", str(f / "o.parquet"), "--face-seconds", "2"],
+                                         f / "o.parquet")),
+        ("triad ferraris --out", lambda i, f: (["triad", "ferraris", str(i.ferraris), "--fs", "50", "--sections",
+                                                "part", "--out", str(f / "o.json")], f / "o.json")),
+        ("triad multi-position --out", lambda i, f: (["triad", "multi-position", "--acc", str(i.imu_acc), "--gyro",
+                                                      str(i.imu_gyro), "--out", str(f / "o.json")], f / "o.json")),
+        ("allan --plot", lambda i, f: (["allan", str(i.campaign / "heldout.parquet"), "--plot", str(f / "o.png")],
+                                       f / "o.png")),
+        ("export-c", lambda i, f: (["export-c", str(i.cal), "--out", str(f)], f / "tfgcomp_coefficients.h")),
+        ("triad ferraris --plot", lambda i, f: (["triad", "ferraris", str(i.ferraris), "--fs", "50", "--sections",
+                                                 "part", "--plot", str(f / "o.png")], f / "o.png")),
+):
+    case(f"{command}: an existing output without --force", "6 clobber", says=("exists", "--force"))(
+        _existing(argv_of))
+
+
+def _write_profile(folder):
+    path = folder / "p.json"
+    path.write_text(json.dumps({"segments": [{"duration": 0.2}]}))
+    return path
+
+
+@case("calibrate --force replaces an existing output", "6 clobber", expect="ok",
+      check=lambda folder, err: finite_json(folder / "o.json"))
+def _(inputs, folder):
+    (folder / "o.json").write_text("old")
+    return ["calibrate", str(inputs.campaign), "--out", str(folder / "o.json"), "--force"]
+
+
+@case("report --force keeps the old report until the new one is complete", "6 clobber",
+      says=("bad_cal.json",), check=lambda folder, err: (folder / "rep" / "report.html").read_text() == "old report")
+def _(inputs, folder):
+    (folder / "rep").mkdir()
+    (folder / "rep" / "report.html").write_text("old report")
+    cal = cal_file(folder, lambda d: d["coefficients"]["bias"].__setitem__("value", math.nan), inputs=inputs)
+    return ["report", "--cal", str(cal), "--out", str(folder / "rep"), "--force"]
+
+
+@case("calibrate: a campaign folder marked incomplete", "6 clobber", says=("incomplete",))
+def _(inputs, folder):
+    camp = folder_with(inputs, folder, {})
+    (camp / ".tfgyro-incomplete").write_text("campaign started by pid 1\n")
+    return ["calibrate", str(camp), "--out", str(folder / "out.json")]
+
+
+@case("campaign: a folder another campaign is writing", "6 clobber", says=("another", "camp"))
+def _(inputs, folder):
+    camp = folder / "camp"
+    camp.mkdir()
+    (camp / ".tfgyro-incomplete").write_text("campaign started by pid 1\n")
+    (camp / ".tfgyro-lock").write_text(f"{__import__('os').getpid()}\n")
+    return ["campaign", "--quick", "--out", str(camp), "--force"]
+
+
+# 7. the C header is data
+@case("export-c: a device text with */, a newline and code", "7 C header", expect="ok",
+      check=lambda folder, err: "\nint injected" not in (folder / "tfgcomp_coefficients.h").read_text())
+def _(inputs, folder):
+    cal = cal_file(folder, lambda d: d.__setitem__("device", "x */\nint injected(void) { return 1; }\n/* "),
+                   inputs=inputs)
+    return ["export-c", str(cal), "--out", str(folder)]
+
+
+@case("export-c: a data path with a newline and a backslash", "7 C header", expect="ok",
+      check=lambda folder, err: "\nint injected" not in (folder / "tfgcomp_coefficients.h").read_text())
+def _(inputs, folder):
+    cal = cal_file(folder, lambda d: d.__setitem__("data", ["a\\\nint injected;\n"]), inputs=inputs)
+    return ["export-c", str(cal), "--out", str(folder)]
+
+
+# 8. clear messages instead of tracebacks
+def _parquet_bytes(inputs, folder, mangle):
+    path = folder / "bad.parquet"
+    path.write_bytes(mangle((inputs.campaign / "heldout.parquet").read_bytes()))
+    return path
+
+
+for label, mangle in (("an empty", lambda b: b""), ("a truncated", lambda b: b[: len(b) // 2]),
+                      ("a garbage", lambda b: b"PAR1" + bytes(range(256)) * 8 + b"PAR1"),
+                      ("a footer-only", lambda b: b[-8:])):
+    for command in ("calibrate", "compensate", "allan", "report --static"):
+        @case(f"{command}: {label} Parquet file", "8 tracebacks", says=("bad.parquet",))
+        def _(inputs, folder, mangle=mangle, command=command):
+            bad = _parquet_bytes(inputs, folder, mangle)
+            return {"calibrate": ["calibrate", str(bad), "--out", str(folder / "o.json")],
+                    "compensate": ["compensate", str(bad), "--cal", str(inputs.cal), "--out", str(folder / "c.parquet")],
+                    "allan": ["allan", str(bad)],
+                    "report --static": ["report", "--cal", str(inputs.cal), "--static", str(bad), "--out",
+                                        str(folder / "rep")]}[command]
+
+
+@case("calibrate: a Parquet file with no rows", "8 tracebacks", says=("bad.parquet", "rows"))
+def _(inputs, folder):
+    cols = {k: v[:0] for k, v in table(inputs.campaign / "heldout.parquet").items()}
+    return ["calibrate", str(write_parquet(folder / "bad.parquet", cols)), "--out", str(folder / "o.json")]
+
+
+@case("calibrate: degenerate data (one static log fits nothing)", "8 tracebacks", says=("heldout",))
+def _(inputs, folder):
+    def change(cols):
+        for c in cols:
+            if c != "time_s":
+                cols[c] = np.full_like(cols[c], cols[c][0]) if cols[c].dtype.kind == "f" else cols[c]
+        return cols
+    return ["calibrate", str(mutated(inputs, folder, "heldout", change, keep_meta=False)), "--out",
+            str(folder / "o.json")]
+
+
+def _text_log(inputs, folder, encode, name="log.csv", sep=",", header=None):
+    cols = table(inputs.campaign / "heldout.parquet")
+    names = header or list(cols)
+    lines = [sep.join(names)] + [sep.join(repr(float(v)) for v in row) for row in zip(*cols.values(), strict=True)]
+    path = folder / name
+    path.write_bytes(encode("\n".join(lines) + "\n"))
+    return path
+
+
+for label, kw in (("UTF-16", {"encode": lambda s: s.encode("utf-16")}),
+                  ("whitespace-separated", {"encode": lambda s: s.encode(), "sep": " "}),
+                  ("tab-separated with a .txt name", {"encode": lambda s: s.encode(), "sep": "\t", "name": "log.txt"}),
+                  ("duplicate column names", {"encode": lambda s: s.encode(),
+                                              "header": ["time_s", "gyro_dps", "gyro_dps", "fx_g", "fy_g", "fz_g",
+                                                         "temp_c"]})):
+    for command in ("compensate", "allan", "calibrate"):
+        expect = "ok" if "separated" in label else "refuse"
+        says = ("log.",) if expect == "refuse" else ()
+
+        @case(f"{command}: a {label} text log", "8 tracebacks", expect=expect, says=says,
+              check=lambda folder, err: True)
+        def _(inputs, folder, kw=kw, command=command):
+            log = _text_log(inputs, folder, **kw)
+            if command == "compensate":
+                return ["compensate", str(log), "--cal", str(inputs.cal), "--out", str(folder / "c.parquet")]
+            if command == "allan":
+                return ["allan", str(log), "--column", "gyro_dps"]
+            return ["calibrate", str(log), "--out", str(folder / "o.json")]
+
+
+for command in ("compensate", "allan"):
+    @case(f"{command}: a UTF-8 byte-order mark is accepted", "8 tracebacks", expect="ok",
+          check=lambda folder, err: True)
+    def _(inputs, folder, command=command):
+        log = _text_log(inputs, folder, lambda s: b"\xef\xbb\xbf" + s.encode())
+        if command == "compensate":
+            return ["compensate", str(log), "--cal", str(inputs.cal), "--out", str(folder / "c.parquet")]
+        return ["allan", str(log)]
+
+
+@case("compensate: an output folder that does not exist names the output", "8 tracebacks",
+      says=("nowhere", "folder"))
+def _(inputs, folder):
+    return ["compensate", str(inputs.campaign / "heldout.parquet"), "--cal", str(inputs.cal), "--out",
+            str(folder / "nowhere" / "c.parquet")]
+
+
+@case("calibrate: an output folder that does not exist names the output", "8 tracebacks", says=("nowhere", "folder"))
+def _(inputs, folder):
+    return ["calibrate", str(inputs.campaign), "--out", str(folder / "nowhere" / "o.json")]
+
+
+@case("simulate: an output folder that does not exist names the output", "8 tracebacks", says=("nowhere", "folder"))
+def _(inputs, folder):
+    return ["simulate", "--profile", str(_write_profile(folder)), "--out", str(folder / "nowhere" / "s.parquet"),
+            "--quiet"]
+
+
+@case("triad multi-position: gyro file shorter than the accelerometer file", "8 tracebacks",
+      says=("gyro_short.txt",))
+def _(inputs, folder):
+    lines = inputs.imu_gyro.read_text().splitlines()
+    short = folder / "gyro_short.txt"
+    short.write_text("\n".join(lines[: len(lines) // 2]) + "\n")
+    return ["triad", "multi-position", "--acc", str(inputs.imu_acc), "--gyro", str(short)]
+
+
+@case("triad multi-position: a garbage line in the gyro file", "8 tracebacks", says=("gyro_bad.txt", "line"))
+def _(inputs, folder):
+    lines = inputs.imu_gyro.read_text().splitlines()
+    lines[100] = "1.0 abc 2.0 3.0"
+    bad = folder / "gyro_bad.txt"
+    bad.write_text("\n".join(lines) + "\n")
+    return ["triad", "multi-position", "--acc", str(inputs.imu_acc), "--gyro", str(bad)]
+
+
+@case("triad ferraris: a section column with an unknown label", "8 tracebacks", says=("part", "wobble"))
+def _(inputs, folder):
+    cols = table(inputs.ferraris)
+    labels = cols["part"].astype(object)
+    labels[labels == "x_p"] = "wobble"
+    cols["part"] = labels.astype(str)
+    return ["triad", "ferraris", str(write_parquet(folder / "f.parquet", cols)), "--fs", "50", "--sections", "part"]
+
+
+@case("device show: a device file in UTF-16", "8 tracebacks", says=("dev.toml",))
+def _(inputs, folder):
+    (folder / "dev.toml").write_bytes('base = "default"\n'.encode("utf-16"))
+    return ["device", "show", str(folder / "dev.toml")]
+
+
+@case("device show: a device file with a parameter table that is an array", "8 tracebacks",
+      says=("dev.toml", "parameters"))
+def _(inputs, folder):
+    (folder / "dev.toml").write_text('base = "default"\nparameters = [1, 2]\n')
+    return ["device", "show", str(folder / "dev.toml")]
+
+
+@case("calibrate: a gzip CSV that is cut short", "8 tracebacks", says=("cut.csv.gz",))
+def _(inputs, folder):
+    text = _text_log(inputs, folder, lambda s: s.encode()).read_bytes()
+    data = gzip.compress(text)
+    (folder / "cut.csv.gz").write_bytes(data[: len(data) // 2])
+    return ["calibrate", str(folder / "cut.csv.gz"), "--out", str(folder / "o.json")]
+
+
+# --- judging ------------------------------------------------------------------------------------
+
+def error_lines(stderr: str) -> list[str]:
+    return [line for line in stderr.splitlines() if line.startswith("tfgyro: error:")]
+
+
+def judge(c: Case, code: int, stderr: str, folder: Path, before: set[Path]) -> tuple[str, str]:
+    """Return (verdict, why) of one run: clear / ok, or traceback / silent / unclear / refused / debris."""
+    debris = [p.name for p in outputs(folder) if ".partial-" in p.name]
+    if "Traceback (most recent call last)" in stderr or code == 70:
+        return "traceback", stderr.strip().splitlines()[-2] if stderr.strip() else f"exit {code}"
+    if debris:
+        return "debris", ", ".join(debris)
+    errors = error_lines(stderr)
+    if c.expect == "refuse":
+        if code == 0:
+            return "silent", "exit 0"
+        if code != 2 or len(errors) != 1:
+            return "unclear", f"exit {code}, {len(errors)} error lines: {stderr.strip()[:200]}"
+        missing = [s for s in c.says if s.lower() not in errors[0].lower()]
+        if missing:
+            return "unclear", f"the message lacks {missing}: {errors[0]}"
+        written = sorted(p.name for p in set(outputs(folder)) - before)
+        if written:
+            return "silent", f"refused but wrote {written}"
+        if c.check is not None and not c.check(folder, stderr):
+            return "silent", "check failed"
+        return "clear", errors[0]
+    if code != 0:
+        return "refused", stderr.strip()[:300]
+    if c.expect == "warn":
+        warnings = [line for line in stderr.splitlines() if line.startswith("tfgyro: warning:")]
+        if not warnings or any(s.lower() not in " ".join(warnings).lower() for s in c.says):
+            return "silent", f"no warning naming {c.says}: {stderr.strip()[:200]}"
+    if c.check is not None and not c.check(folder, stderr):
+        return "silent", "check failed"
+    return "clear", "ok"
+
+
+def run_in_process(c: Case, inputs: Inputs, folder: Path) -> tuple[str, str]:
+    """Run one case through `tfgyro.cli.main` in this process; return `judge`'s verdict."""
+    import contextlib
+    import io
+
+    from tfgyro.cli import main
+
+    folder.mkdir(parents=True, exist_ok=True)
+    argv = c.build(inputs, folder)
+    before = set(outputs(folder))
+    err, out = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        code = main(argv)
+    return judge(c, code, err.getvalue(), folder, before)

@@ -1,0 +1,108 @@
+"""Every bad-input and fault case of tests/badinput_cases.py ends as a user needs it (issue 20).
+
+A case that must be refused ends in exit 2 and one line naming its file, row or field and the fix,
+with nothing written; a good input with a trap in it ends in the right result. The run is in-process
+(`tfgyro.cli.main`); scripts/badinput.py runs the same cases as separate processes and tallies them.
+Signals and two writers need real processes: they are tested here with subprocesses.
+"""
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from badinput_cases import CASES, make_inputs, run_in_process
+
+from tfgyro.cli import main
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    return make_inputs(tmp_path_factory.mktemp("badinput"))
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+def test_case(case, inputs, tmp_path):
+    verdict, why = run_in_process(case, inputs, tmp_path / "case")
+    assert verdict == "clear", f"{case.klass}: {verdict}: {why}"
+
+
+def test_the_cases_cover_every_class_of_the_issue():
+    classes = {c.klass.split()[0] for c in CASES}
+    assert classes == {str(k) for k in range(1, 9)}
+    assert len(CASES) >= 200
+
+
+TFGYRO = [sys.executable, "-m", "tfgyro.cli"]
+
+
+def _slow_campaign(folder: Path) -> subprocess.Popen:
+    """A real `tfgyro campaign` whose simulation first waits 60 s, so that signals and a second writer
+    arrive while it holds the folder (a whole campaign takes only seconds)."""
+    code = ("import sys, time\n"
+            "import tfgyro.workflows as w\n"
+            "run = w.run_campaign\n"
+            "w.run_campaign = lambda *a, **k: (time.sleep(60), run(*a, **k))[1]\n"
+            "from tfgyro.cli import main\n"
+            f"sys.exit(main(['campaign', '--quick', '--out', {str(folder)!r}]))\n")
+    return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for(path: Path, seconds: float = 60.0) -> None:
+    deadline = time.monotonic() + seconds
+    while not path.exists():
+        assert time.monotonic() < deadline, f"{path} never appeared"
+        time.sleep(0.05)
+
+
+def test_sigterm_leaves_no_debris_and_the_folder_marked_incomplete(tmp_path):
+    folder = tmp_path / "camp"
+    proc = _slow_campaign(folder)
+    _wait_for(folder / ".tfgyro-incomplete")
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    assert "Traceback" not in err
+    assert not [p for p in folder.iterdir() if ".partial-" in p.name]
+    assert (folder / ".tfgyro-incomplete").exists()
+    assert not (folder / ".tfgyro-lock").exists()
+    code = main(["calibrate", str(folder), "--out", str(tmp_path / "cal.json")])
+    assert code == 2 and not (tmp_path / "cal.json").exists()
+
+
+def test_sigkill_debris_is_cleaned_by_the_next_writer(tmp_path):
+    target = tmp_path / "p.json"
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    stale = tmp_path / f".p.json.partial-{int(dead.stdout)}"
+    stale.write_text("half a profi")
+    assert main(["profile", "static", "--duration", "10", "--out", str(target)]) == 0
+    assert not stale.exists() and target.exists()
+
+
+def test_two_campaigns_into_one_folder_cannot_both_run(tmp_path):
+    folder = tmp_path / "camp"
+    first = _slow_campaign(folder)
+    try:
+        _wait_for(folder / ".tfgyro-lock")
+        second = subprocess.run(TFGYRO + ["campaign", "--quick", "--out", str(folder), "--force"], capture_output=True,
+                                text=True, timeout=120)
+        assert second.returncode == 2
+        assert "another campaign" in second.stderr and str(first.pid) in second.stderr
+    finally:
+        first.kill()
+        first.communicate()
+    # the killed writer's lock is stale: a new campaign takes the folder over and completes it
+    assert main(["campaign", "--quick", "--out", str(folder), "--force"]) == 0
+    assert not (folder / ".tfgyro-incomplete").exists() and not (folder / ".tfgyro-lock").exists()
+    assert main(["calibrate", str(folder), "--out", str(tmp_path / "cal.json")]) == 0
+
+
+def test_a_profile_written_as_toml_reads_back_as_the_same_profile(tmp_path):
+    from tfgyro.sim import load_profile
+
+    for suffix in ("toml", "json"):
+        assert main(["profile", "tumble", "--positions", "4", "--out", str(tmp_path / f"p.{suffix}")]) == 0
+    toml, json_ = (load_profile(tmp_path / f"p.{s}") for s in ("toml", "json"))
+    assert toml.to_segments() == json_.to_segments() and len(toml.to_segments()) == 8
