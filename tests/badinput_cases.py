@@ -510,6 +510,18 @@ def _(inputs, folder):
             str(folder / "comp.parquet")]
 
 
+@case("calibrate: a static log in deg/h read as deg/s", "5 units", expect="warn", says=("gyro=deg/h", "--units"))
+def _(inputs, folder):
+    from tfgyro import load_device, simulate
+    from tfgyro.sim import labtests
+
+    log = simulate(load_device(), labtests.static(30.0), "envelope", output_rate=100.0, noise=True, seed=1)
+    log = log.with_columns(gyro_dps=log["gyro_dps"] * 3600.0)
+    log.metadata.pop("test", None)
+    log.write(folder / "static.parquet")
+    return ["calibrate", str(folder / "static.parquet"), "--out", str(folder / "out.json")]
+
+
 @case("calibrate: a dead (all-zero) gyro", "5 units", says=("rate_table_+25C", "gyro_dps", "zero"))
 def _(inputs, folder):
     def change(cols):

@@ -443,3 +443,30 @@ def test_streamed_csv_and_parquet_equal_the_in_memory_result(capsys, tmp_path):
     for out in outputs:
         assert out["fs_hz"] == pytest.approx(200.0)
         assert np.array_equal(out["deviation"], expected)
+
+
+def test_what_the_allan_command_used_to_leave_unsaid(tmp_path, capsys):
+    """Issue 14.7: a log that is not static, a noise fit with fewer τ than terms, a deviation that gets
+    no noise fit, and the deviation's unit are all said."""
+    from tfgyro.cli import main
+    from tfgyro.io import write_log
+
+    rng = np.random.default_rng(3)
+    t = np.arange(30_000) / 100.0
+    truth = np.where(t < 150, 0.0, 10.0)
+    moving = tmp_path / "moving.parquet"
+    write_log(moving, {"time_s": t, "gyro_dps": truth + 0.01 * rng.standard_normal(t.size), "rate_true_dps": truth},
+              {})
+    assert main(["allan", str(moving)]) == 0
+    err = capsys.readouterr().err
+    assert "is not static: its true rate spans 10 deg/s" in err
+
+    short = tmp_path / "short.parquet"
+    write_log(short, {"time_s": t[:300], "gyro_dps": 0.01 * rng.standard_normal(300)}, {})
+    assert main(["allan", str(short)]) == 0
+    captured = capsys.readouterr()
+    assert "the noise fit has 4 τ values for 5 terms" in captured.err
+    assert "dev (deg/s)" in captured.out
+
+    assert main(["allan", str(short), "--deviation", "mdev"]) == 0
+    assert "no noise fit for mdev" in capsys.readouterr().out

@@ -223,3 +223,33 @@ def test_counts_and_a_users_tumble_log_without_truth(tmp_path, capsys):
     for name, _unit in (("bias", "deg/h"), ("bias_fx", "deg/h/g"), ("bias_fz", "deg/h/g"), ("bias_fxfz", "deg/h/g^2")):
         assert fitted[name]["value"] == pytest.approx(
             {"bias": 50.0, "bias_fx": 30.0, "bias_fz": -20.0, "bias_fxfz": 10.0}[name], abs=1e-6), name
+
+
+def test_a_tumble_alone_names_the_real_confound(campaign):
+    """Issue 14.6. A tumble about the input axis sees one true rate (Earth rate) in every position, so
+    sf_fz·Ω·f_z moves with bias_fz·f_z: the verdict says so and asks for rates that differ, not for
+    the f_z positions the tumble already has."""
+    from tfgyro import calibrate
+
+    cal = calibrate([Path(campaign[0]) / "tumble.parquet"])
+    verdict = next(line for line in cal.not_identifiable if "sf_fz" in line)
+    assert "the true rate is" in verdict and "sf_fz moves with bias_fz" in verdict
+    assert "rate-table run with Z up and Z down" in verdict
+    assert "positions with different f_z" not in verdict
+
+
+def test_the_calibrate_printout_explains_itself(campaign, capsys, tmp_path):
+    """Issue 14.8: the residual is set beside the noise, the p column is explained, and every row's
+    p value ends in the same column, whatever the unit's length."""
+    folder, _ = campaign
+    assert main(["calibrate", *[str(folder / f"{n}.parquet") for n in FIT_LOGS], "--out", str(tmp_path / "c.json")]) == 0
+    captured = capsys.readouterr()
+    lines = captured.out.splitlines()
+    assert "the noise alone gives" in lines[1]
+    assert any(line.strip().startswith("p: the chance") for line in lines)
+    header = next(k for k, line in enumerate(lines) if line.strip().startswith("term"))
+    rows = [line for line in lines[header + 1:] if line.startswith("  ") and line.split()[0] in
+            json.loads((tmp_path / "c.json").read_text())["coefficients"]]
+    p_end = lines[header].index(" p ") + 2
+    assert len(rows) >= 10 and all(row[p_end - 1] != " " and row[p_end] == " " for row in rows)
+    assert captured.err.endswith(f"wrote {tmp_path / 'c.json'}\n")

@@ -113,3 +113,32 @@ def test_console_script_has_no_traceback():
     proc = subprocess.run([exe, "predict", "--device", "nope"], capture_output=True, text=True)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and proc.stderr.startswith("tfgyro: error:")
+
+
+def test_predict_says_where_its_values_hold(capsys):
+    """Issue 14.9: at an operating point the values are local; open-loop has no polynomial model."""
+    assert main(["predict", "--temperature", "-20", "--fz", "1", "--rate", "100"]) == 0
+    assert "local: taken at -20 °C" in capsys.readouterr().out
+    assert main(["predict"]) == 0
+    assert "local" not in capsys.readouterr().out
+    assert main(["predict", "--drive", "open-loop"]) == 0
+    assert "no polynomial model holds" in capsys.readouterr().out
+
+
+def test_the_readme_error_model_has_every_term():
+    from tfgyro.errormodel import TERMS
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    start = readme.index("Ω_out = ")
+    equation = readme[start:readme.index("\n\n", start)]
+    assert [t for t in TERMS if t not in equation] == []
+
+
+def test_the_readme_toml_profile_loads(tmp_path):
+    from tfgyro.sim import load_profile
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    block = readme[readme.index("    # rates.toml"):readme.index("ramp = true")].splitlines()
+    (tmp_path / "rates.toml").write_text("\n".join(line[4:] for line in block) + "ramp = true\n", encoding="utf-8")
+    profile = load_profile(tmp_path / "rates.toml")
+    assert profile.duration == 80.0 and bool(profile.ramp[-1])

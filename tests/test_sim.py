@@ -280,3 +280,18 @@ def test_metadata_records_the_run(default_device):
     assert meta["seed"] == 9 and meta["method"] == "envelope" and meta["device"] == "default"
     assert meta["noise"]["brownian"] is True
     json.dumps(meta)
+
+
+def test_profiles_take_either_spelling_in_either_format(tmp_path):
+    """Issue 14.10: 'segment' and 'segments' in TOML and JSON alike; both at once is refused."""
+    from tfgyro.sim import load_profile
+    from tfgyro.sim.profile import ProfileError
+
+    (tmp_path / "a.toml").write_text('[[segments]]\nduration = 2.0\nrate = 10.0\n')
+    (tmp_path / "b.json").write_text('{"segment": [{"duration": 2.0, "rate": 10.0}]}')
+    (tmp_path / "c.toml").write_text('[[segment]]\nduration = 2.0\nrate = 10.0\n')
+    loaded = [load_profile(tmp_path / n).to_segments() for n in ("a.toml", "b.json", "c.toml")]
+    assert loaded[0] == loaded[1] == loaded[2]
+    (tmp_path / "d.json").write_text('{"segment": [{"duration": 1.0}], "segments": [{"duration": 2.0}]}')
+    with pytest.raises(ProfileError, match="both 'segment' and 'segments'"):
+        load_profile(tmp_path / "d.json")

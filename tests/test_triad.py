@@ -34,11 +34,25 @@ def test_ferraris_on_the_annotated_session(capsys, tmp_path):
     assert json.loads(out.read_text())["procedure"] == "ferraris"
 
 
-def test_ferraris_with_a_ranges_file(capsys):
-    code = main(["triad", "ferraris", str(IMUCAL / "example_ferraris_session.csv"), "--fs", "102.4",
-                 "--sections", str(IMUCAL / "example_ferraris_session_list.json"), "--json"])
-    assert code == 0
+def test_the_accelerometer_bias_comes_from_each_axis_up_down_pair(capsys):
+    """Issue 14.4. With each axis's bias from its own up/down pair, the tilt of a hand-placed face enters
+    to second order: |f| = g at the six faces of imucal's real session to 0.0007 m/s² rms, which is
+    what the issue reports for imucal. The mean of all six faces (the old estimator) left 0.023."""
+    assert main(["triad", "ferraris", str(IMUCAL / "annotated_session.csv"), "--fs", "204.8", "--sections", "part",
+                 "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
+    errors = [result["residuals"][f]["gravity_error_m_s2"] for f in ("x_p", "x_a", "y_p", "y_a", "z_p", "z_a")]
+    assert math.sqrt(np.mean(np.square(errors))) < 0.002
+
+
+def test_ferraris_with_a_ranges_file(capsys):
+    # this session's turns are clockwise, −360° (imucal's own default angle)
+    code = main(["triad", "ferraris", str(IMUCAL / "example_ferraris_session.csv"), "--fs", "102.4",
+                 "--sections", str(IMUCAL / "example_ferraris_session_list.json"), "--angle", "-360", "--json"])
+    assert code == 0
+    captured = capsys.readouterr()
+    assert "warning" not in captured.err
+    result = json.loads(captured.out)
     # this session is already in m/s² and deg/s: the scale matrices are near identity in those units
     gyro = np.array(result["gyro"]["scale_matrix"]) * math.pi / 180
     assert np.all(np.abs(np.diag(gyro) - 1) < 0.05) and np.all(np.abs(np.diag(np.array(result["acc"]["scale_matrix"])) - 1) < 0.05)
@@ -192,6 +206,28 @@ def test_simulated_triad_round_trip(tmp_path, capsys):
     assert np.max(np.abs(m - np.diag(np.diag(m)))) > 20 * sigma.max()   # the misalignment is resolved
 
 
+def test_a_gyro_axis_wired_reversed_is_reported_and_compensated(capsys):
+    """Issue 14.5. The turn's direction is the angle's sign: an axis that reads it the other way gets a
+    negative scale (and a warning naming it), and the calibrated rate still has the true sign."""
+    from tfgyro.device import load_device
+    from tfgyro.triad.ferraris import ferraris
+    from tfgyro.triad.simulate import ferraris_session
+
+    cols, truth = ferraris_session(load_device("default"), seed=3)
+    parts = {n: np.flatnonzero(cols["part"] == n) for n in np.unique(cols["part"]) if n != "settle"}
+    acc = np.column_stack([cols[f"acc_{a}"] for a in "xyz"])
+    gyro = np.column_stack([cols[f"gyr_{a}"] for a in "xyz"])
+    gyro[:, 1] = -gyro[:, 1]   # the y gyro wired the other way round
+    with pytest.warns(UserWarning, match="gyro axis y reads its turn opposite"):
+        cal = ferraris(acc, gyro, 100.0, parts)
+    diagonal = np.diag(cal.gyro_scale)
+    assert diagonal[1] < 0 < diagonal[0] and diagonal[2] > 0
+    assert abs(diagonal[1] / truth.gyro_scale[1, 1] + 1) < 1e-3
+    turn = parts["y_rot"]
+    turned = np.degrees(np.sum(cal.rate(gyro[turn], acc[turn]), axis=0) / 100.0)
+    assert turned[1] == pytest.approx(360.0, rel=1e-3)   # the true direction, as the unwired axis would give
+
+
 def test_simulated_triad_uncertainties_are_honest():
     """Over 12 seeds the normalised errors have unit rms and almost none beyond 3σ (all noise on)."""
     from tfgyro.device import load_device
@@ -225,3 +261,33 @@ def test_a_rotation_cut_short_is_refused(tmp_path, capsys):
     code = main(["triad", "ferraris", str(path), "--fs", "204.8", "--sections", "part"])
     err = capsys.readouterr().err
     assert code == 2 and "section 'x_rot'" in err and "not complete" in err
+
+
+def _xsens(*extra):
+    from tfgyro.triad.imu_tk import read_imu_tk
+    from tfgyro.triad.multiposition import multi_position, turn_statistics
+
+    folder = DATA / "imu_tk"
+    cal = multi_position(*read_imu_tk(folder / "xsens_acc.txt", folder / "xsens_gyro.txt"), 50.0, 9.81744, **dict(extra))
+    return cal, turn_statistics(cal)
+
+
+def test_the_imu_tk_recipe_and_the_threshold_search():
+    """Issue 14.12. imu_tk's recipe (gyro bias from the initial period, no g-sensitivity) is offered
+    for comparison; the full method integrates the Xsens recording's turns better. imu_tk's search over
+    threshold factors 2 … 10 keeps the factor whose accelerometer fit leaves the least residual."""
+    full, full_turns = _xsens()
+    imu_tk, imu_tk_turns = _xsens(("recipe", "imu_tk"))
+    assert np.all(imu_tk.g_sensitivity == 0) and not np.all(full.g_sensitivity == 0)
+    assert any("recipe imu_tk" in line for line in imu_tk.not_identifiable)
+    key = next(iter(full_turns))
+    assert full_turns[key]["median_error"] * 3 < imu_tk_turns[key]["median_error"]
+
+    searched, _ = _xsens(("threshold", "search"))
+
+    def acc_rms(cal):
+        return np.sqrt(np.mean([v["gravity_error_m_s2"] ** 2 for k, v in cal.residuals.items() if k.startswith("pose")]))
+    assert searched.settings["static_threshold_factor"] in [float(k) for k in range(2, 11)]
+    assert searched.settings["threshold_search"] == [float(k) for k in range(2, 11)]
+    assert acc_rms(searched) <= acc_rms(full) + 1e-12
+    assert full.settings == {"recipe": "tfgyro", "static_threshold_factor": 6.0, "threshold_search": None}

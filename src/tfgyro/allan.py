@@ -711,6 +711,8 @@ class NoiseFit:
     sigmas: dict
     model_deviation: np.ndarray
     tau_range: tuple = (0.0, math.inf)
+    points: int = 0
+    """The τ values fitted; fewer than the five terms leave the terms underdetermined."""
 
 
 FIT_MIN_FACTOR = 10
@@ -777,7 +779,7 @@ def fit_noise(result: AllanResult, edf, tau_range: tuple[float, float] | None = 
         # σ of sqrt(c): sc/(2 sqrt c); at c = 0 the one-sigma room is sqrt(sc)
         sigmas[name] = sc / (2.0 * math.sqrt(c)) if c > 0 else math.sqrt(sc)
     return NoiseFit(values, sigmas, np.sqrt(noise_model_columns(result.tau) @ coef),
-                    (float(tau.min()), float(tau.max())))
+                    (float(tau.min()), float(tau.max())), int(tau.size))
 
 
 def allan_minimum(result: AllanResult, rate_unit_in_dps: float = 1.0) -> dict:

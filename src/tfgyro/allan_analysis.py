@@ -9,12 +9,24 @@ of a log.
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from .allan import AllanError, AllanResult, NoiseFit, allan_deviation, allan_minimum, fit_noise, noise_in_field_units
+from .allan import (
+    NOISE_TERMS,
+    AllanError,
+    AllanResult,
+    NoiseFit,
+    allan_deviation,
+    allan_minimum,
+    fit_noise,
+    noise_in_field_units,
+)
 from .allan_edf import intervals, noise_types_clamped
+from .errors import TfgyroWarning
 from .log import Log
 from .timebase import sample_rate
 from .units import DEG, RATE_UNITS
@@ -146,6 +158,25 @@ class AllanAnalysis:
                 "allan_minimum": self.minimum}
 
 
+MOVING_SPREAD_DPS = 1e-6
+"""A true rate that spans more than this (deg/s) over a log makes it not static."""
+
+
+def _warn_if_moving(columns: Mapping, metadata: dict, what: str) -> None:
+    """Warn when a log is not static: its Allan deviation then measures the motion, not the noise."""
+    test = metadata.get("test")
+    if test and test not in ("static", "thermal_soak"):
+        warnings.warn(TfgyroWarning(f"{what} is a {test} log, not a static one: its Allan deviation measures the "
+                                    "changes of its inputs, not the gyro's noise"), stacklevel=3)
+        return
+    if "rate_true_dps" in columns:
+        truth = columns["rate_true_dps"]
+        spread = float(np.ptp(truth)) if len(truth) else 0.0
+        if spread > MOVING_SPREAD_DPS:
+            warnings.warn(TfgyroWarning(f"{what} is not static: its true rate spans {spread:.4g} deg/s; its Allan "
+                                        "deviation measures the motion, not the gyro's noise"), stacklevel=3)
+
+
 def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", phase: bool = False,
             unit: str = "deg/s", fit_taus: tuple[float, float] | None = None, column: str | None = None,
             what: str = "data") -> AllanAnalysis:
@@ -196,8 +227,11 @@ def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", p
         raise AllanError(f"unknown rate unit '{unit}'; use one of {', '.join(RATE_UNITS)}", parameter="unit")
     if isinstance(data, Log):
         what = data.where or what
+        _warn_if_moving(data.columns, data.metadata, what)
         data = data.columns
-    if isinstance(data, dict):
+    elif isinstance(data, Mapping):
+        _warn_if_moving(data, {}, what)
+    if isinstance(data, Mapping):
         name = rate_column(data, column, what)
         rate_hz = sample_rate(data, fs, what)
         samples = data[name]
@@ -220,4 +254,9 @@ def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", p
     if kind in FIT_KINDS:
         fit = fit_noise(result, edf, fit_taus)
         noise = noise_in_field_units(fit, RATE_UNITS[unit] / DEG)
+        if fit.points < len(NOISE_TERMS):
+            warnings.warn(TfgyroWarning(
+                f"{what}: the noise fit has {fit.points} τ values for {len(NOISE_TERMS)} terms "
+                f"(τ {fit.tau_range[0]:g} … {fit.tau_range[1]:g} s): the terms are not all determined; use a longer "
+                "log or a wider τ range (taus all)"), stacklevel=2)
     return AllanAnalysis(result, unit, rate_hz, len(samples), alphas, edf, low, high, clamped, fit, noise)

@@ -62,8 +62,19 @@ class TfgyroWarning(UserWarning):
     """Something in the user's input that tfgyro worked around, or that looks wrong but may be right.
 
     Rows left out, say, or a specific force of 10 g throughout; the command line prints each as
-    ``tfgyro: warning: …``.
+    ``tfgyro: warning: …``, with the flag of ``parameter`` where one is given.
+
+    Parameters
+    ----------
+    message : str
+        What was seen and what to do.
+    parameter, suggestion : str, optional
+        As in `TfgyroError`: the argument that would mend it, and a value for it.
     """
+
+    def __init__(self, message: str, parameter: str | None = None, suggestion: str | None = None):
+        super().__init__(message)
+        self.parameter, self.suggestion = parameter, suggestion
 
 
 def check_number(value, what: str, parameter: str | None = None, *, low: float = -math.inf, high: float = math.inf,

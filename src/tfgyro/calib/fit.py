@@ -62,14 +62,44 @@ class Unidentifiable:
     terms: list
     combination: dict
     reason: str
+    cause: str = ""
+    remedy: str = ""
 
     def message(self) -> str:
-        """Return the verdict as one sentence: what the data cannot separate, and the test that would."""
+        """Return the verdict as one sentence: what the data cannot separate, why, and the test that would."""
         if len(self.terms) == 1:
             return f"{self.terms[0]}: {self.reason}; needs {EXCITED_BY[self.terms[0]]}"
         combo = " + ".join(f"{w:.3g}·{n}" for n, w in self.combination.items())
+        seen = f"{', '.join(self.terms)} are seen only together ({combo} is constant over the data)"
+        if self.cause:
+            return f"{seen}: {self.cause}; separate them with {self.remedy}"
         needs = "; ".join(f"{n}: {EXCITED_BY[n]}" for n in self.terms)
-        return f"{', '.join(self.terms)} are seen only together ({combo} is constant over the data); needs {needs}"
+        return f"{seen}; needs {needs}"
+
+
+SF_PARTNER = {"sf_error": "bias", "sf_temp": "bias_temp", "sf_temp2": "bias_temp2", "sf_fz": "bias_fz"}
+"""Each scale-factor term's column is the true rate times its partner bias term's column."""
+
+
+def _one_rate(columns: dict, terms: list) -> tuple[str, str]:
+    """(cause, remedy) when the true rate takes one value over the data, else ('', '').
+
+    Then every scale-factor term moves with its partner bias term (`SF_PARTNER`): a tumble about the
+    input axis sees the same Earth rate in every position, so sf_fz·Ω·f_z is bias_fz·f_z scaled.
+    """
+    rate = np.asarray(columns.get("sf_error", []), dtype=float)
+    if not rate.size or np.ptp(rate) > 1e-6 * max(float(np.abs(rate).max()), 1e-300):
+        return "", ""
+    pairs = [(sf, SF_PARTNER[sf]) for sf in terms if sf in SF_PARTNER and SF_PARTNER[sf] in terms]
+    if not pairs:
+        return "", ""
+    moves = ", ".join(f"{sf} moves with {bias}" for sf, bias in pairs)
+    cause = (f"the true rate is {np.degrees(rate[0]):.4g} deg/s in every window (Earth rate, as in a tumble about "
+             f"the input axis), so each scale-factor term moves with a bias term: {moves}")
+    fz = " with Z up and Z down (f_z = ±1 g)" if any(sf == "sf_fz" for sf, _ in pairs) else ""
+    remedy = (f"a rate-table run{fz} (rates that differ), or the scale-factor terms fixed from an earlier "
+              "calibration (leave them out of the terms fitted)")
+    return cause, remedy
 
 
 def identifiability(columns: dict, names: list[str]):
@@ -101,7 +131,7 @@ def identifiability(columns: dict, names: list[str]):
         order = sorted(involved, key=list(TERMS).index)
         keep, drop = order[0], order[1:]
         weights = {n: float(v[active.index(n)] / v[active.index(keep)]) for n in order}
-        refused.append(Unidentifiable(drop, weights, f"confounded with {keep}"))
+        refused.append(Unidentifiable(drop, weights, f"confounded with {keep}", *_one_rate(columns, order)))
         active = [n for n in active if n not in drop]
     return active, refused
 

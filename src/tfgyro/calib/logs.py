@@ -34,6 +34,9 @@ LIMITS = {"gyro_dps": 1e6, "rate_true_dps": 1e6, "fx_g": 1e5, "fy_g": 1e5, "fz_g
 """|value| above which a sample is not a measurement (deg/s, g): far beyond any gyro's range or any shock test."""
 TEMPERATURE_MAX_C = 500.0
 """°C above which no gyro runs: a temp_c sample beyond it is not a temperature."""
+BIAS_PLAUSIBLE_DPS = 30.0
+"""deg/s: a static log whose gyro sits further than this from the true rate has its units wrong (a
+bias of 300 deg/h read as deg/s is 300 deg/s); it is warned, since the ratio of rates cannot tell."""
 OUTLIER_Z = 10.0
 """A sample more than this many robust standard deviations (1.4826·MAD) from its window's median is an
 outlier: for Gaussian noise one in 1e23 samples."""
@@ -552,6 +555,13 @@ def _check_units(path: str, gyro: np.ndarray, truth: np.ndarray, gyro_unit: str,
     truth = np.asarray(truth[::stride], dtype=float)
     moving = np.abs(truth) > 1e-3 * max(np.nanmax(np.abs(truth), initial=0.0), 1e-300)
     if moving.sum() < 3:
+        # at rest the ratio cannot tell; a bias beyond any gyro's says the units are wrong
+        offset = float(np.nanmedian(gyro * factor - truth * DEG)) / DEG
+        if abs(offset) > BIAS_PLAUSIBLE_DPS:
+            warnings.warn(TfgyroWarning(f"{path}: at rest the gyro reads {offset:.4g} deg/s off the true rate "
+                                        f"(read as {gyro_unit}), a bias beyond any gyro's: if the column is in deg/h, "
+                                        "declare gyro=deg/h", parameter="units", suggestion="gyro=deg/h"),
+                          stacklevel=4)
         return
     ratio = float(np.nanmedian(gyro[moving] * factor / (truth[moving] * DEG)))
     for expected, column, unit in ((DEG, "gyro", "rad/s"), (HOUR, "gyro", "deg/h"),

@@ -105,6 +105,19 @@ def _noise_from_metadata(logs):
     return None
 
 
+def _window_noise(noise, window_seconds: float, sigma: np.ndarray) -> dict:
+    """Return what a window mean scatters by with no model error.
+
+    That is the angle random walk N/√τ when the noise figures are known, else the windows' standard
+    errors (a lower bound: the samples are correlated).
+    """
+    if noise is not None and noise[0] > 0:
+        return {"window_noise_rms_deg_h": float(from_si(noise[0] / np.sqrt(window_seconds), "deg/h")),
+                "window_noise_from": "angle random walk N/sqrt(window)"}
+    return {"window_noise_rms_deg_h": float(from_si(np.sqrt(np.mean(sigma ** 2)), "deg/h")),
+            "window_noise_from": "the windows' standard errors (a lower bound when the samples are correlated)"}
+
+
 def _block_whitener(parts, window_seconds, n_arw, b_instability, k_rrw):
     """Whitening by each log's window covariance (block diagonal over logs)."""
     blocks = []
@@ -222,6 +235,7 @@ def _calibrate(logs, terms, mapping, units, reference_temperature_c, window_seco
         [u.message() for u in fit.unidentifiable],
         fit={"windows": int(cat["output"].size), "window_s": window_seconds, "selection": fit.selection,
              "dropped": fit.dropped, "residual_rms_deg_h": float(from_si(fit.residual_rms, "deg/h")),
+             **_window_noise(noise, window_seconds, cat["sigma"]),
              "method": "generalised least squares with the noise covariance (N, B, K)" if whiten else
                        "weighted least squares (white noise between windows: sigmas are lower bounds)",
              "p_values": fit.p_values,

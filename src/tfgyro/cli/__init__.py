@@ -93,7 +93,8 @@ def main(argv=None) -> int:
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
     if issubclass(category, TfgyroWarning):
-        click.echo(f"tfgyro: warning: {message}", err=True)
+        extra = hint(getattr(message, "parameter", None), getattr(message, "suggestion", None))
+        click.echo(f"tfgyro: warning: {message}" + (f"; {extra}" if extra else ""), err=True)
     else:
         sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
 

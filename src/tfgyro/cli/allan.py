@@ -36,25 +36,23 @@ def _range(text: str) -> tuple[float, float]:
 @force_option
 def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json, force):
     """Allan-family deviation of a gyro log, and its noise terms (IEEE Std 952 Annex C)."""
-    from ..allan_analysis import analyse, rate_column
-    from ..io import column_names, read_table, stream_to_memmap
-    from ..timebase import time_column
+    from ..allan_analysis import FIT_KINDS, analyse, rate_column
+    from ..io import FileColumns, column_names, read_metadata
+    from ..log import Log, read_log
     from .common import floats
 
     tau_choice = taus if taus in ("octave", "decade", "all") else floats(taus, "--taus")
     if plot_path and not plot_path.lower().endswith((".png", ".svg")):
         raise click.UsageError(f"{plot_path}: the plot must be a .png or .svg file")
     check_output(plot_path, force, [log])
-    names = column_names(log)
-    name = rate_column(names, column, log)
-    time_name = time_column(names)
+    name = rate_column(column_names(log), column, log)
     with tempfile.TemporaryDirectory(prefix="tfgyro-allan-") as folder:
         if log.lower().endswith((".csv", ".csv.gz", ".txt", ".parquet", ".pq")):
-            # streamed into memory-mapped files: bounded memory for logs of any length
-            columns = stream_to_memmap(log, [name] + ([time_name] if time_name else []), folder)
+            # streamed into memory-mapped files, column by column as used: bounded memory for any length
+            data = Log(FileColumns(log, folder), read_metadata(log), Path(log).name, log)
         else:
-            columns = read_table(log)
-        result = analyse(columns, fs, kind, tau_choice, phase, unit, _range(fit_taus) if fit_taus else None,
+            data = read_log(log)
+        result = analyse(data, fs, kind, tau_choice, phase, unit, _range(fit_taus) if fit_taus else None,
                          column=name, what=log)
         if plot_path:
             from ..report.allan_figure import plot_allan
@@ -67,7 +65,7 @@ def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json
         return
     r = result.result
     click.echo(f"{log}: column {name} ({unit}), {result.samples} samples at {result.fs:g} Hz, {kind}")
-    click.echo(f"  {'tau (s)':>12s} {'deviation':>12s} {'ci low':>12s} {'ci high':>12s} {'terms':>10s}")
+    click.echo(f"  {'tau (s)':>12s} {f'dev ({unit})':>12s} {'ci low':>12s} {'ci high':>12s} {'terms':>10s}")
     for row in zip(r.tau, r.deviation, result.low, result.high, r.terms, strict=True):
         click.echo(f"  {row[0]:12.5g} {row[1]:12.5g} {row[2]:12.5g} {row[3]:12.5g} {row[4]:10d}")
     for t, why in r.left_out:
@@ -76,6 +74,9 @@ def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json
         clamped = ", ".join(f"{t:g}" for t in r.tau[result.noise_type_clamped])
         click.echo(f"  noise type not identifiable at τ = {clamped} s (band-limited data, smoother than any power "
                    "law): the intervals there assume rate random walk")
+    if kind not in FIT_KINDS:
+        click.echo(f"  no noise fit for {kind}: the five-term model is that of the Allan variance; run "
+                   "--deviation oadev for the noise terms")
     if result.fit:
         fit, field = result.fit, result.noise
         click.echo(f"  noise (weighted fit of the five-term Allan variance model, τ from {fit.tau_range[0]:g} "

@@ -71,13 +71,19 @@ def calibrate(logs, terms, out_path, mapping, units, tumble_column, axis, latitu
     doc, fit = cal.to_document(), cal.fit
     if emit_json(cal.to_json(), out_path, as_json):
         return
-    click.echo(f"calibration of {doc['device']} from {len(doc['data'])} logs, {doc['fit']['windows']} windows "
-               f"of {doc['fit']['window_s']:g} s; residual {doc['fit']['residual_rms_deg_h']:.3g} deg/h rms; "
-               f"{doc['fit']['method']}")
-    click.echo(f"  {'term':12s} {'value':>13s} {'sigma':>11s} {'unit':14s} {'p':>8s}  IEEE 1431")
+    summary = doc["fit"]
+    click.echo(f"calibration of {doc['device']} from {len(doc['data'])} logs, {summary['windows']} windows of "
+               f"{summary['window_s']:g} s; {summary['method']}")
+    click.echo(f"  residual {summary['residual_rms_deg_h']:.3g} deg/h rms over the windows; the noise alone gives "
+               f"{summary['window_noise_rms_deg_h']:.3g} deg/h ({summary['window_noise_from']}): a residual near it is "
+               "the noise, one well above it a model the data do not follow")
+    width = max(len(entry["unit"]) for entry in doc["coefficients"].values())
+    click.echo(f"  {'term':14s} {'value':>13s} {'sigma':>11s} {'unit':{width}s} {'p':>9s}  IEEE 1431")
     for name, entry in doc["coefficients"].items():
-        click.echo(f"  {name:12s} {entry['value']:13.5g} {entry['sigma']:11.3g} {entry['unit']:14s} "
-                   f"{fit.p_values[name]:8.2g}  {TERMS[name].ieee1431}")
+        click.echo(f"  {name:14s} {entry['value']:13.5g} {entry['sigma']:11.3g} {entry['unit']:{width}s} "
+                   f"{fit.p_values[name]:9.2g}  {TERMS[name].ieee1431}")
+    click.echo("  p: the chance of an estimate this far from 0 if the term were 0 (two-sided t test); a large p "
+               "means the data do not show the term")
     for line in doc.get("not_identifiable", []):
         click.echo(f"  not identifiable: {line}")
     if fit.dropped:

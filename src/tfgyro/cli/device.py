@@ -97,5 +97,13 @@ def predict(device_name, drive, temperature, fx, fz, rate, lever_arm_expands, as
     widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
     for row in rows:
         click.echo("  " + "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip())
+    if temperature is not None or fx or fz or rate:
+        click.echo(f"\n  the values and derivatives above are local: taken at {cond['temperature_c']:g} °C, "
+                   f"f_x = {cond['fx_g']:g} g, f_z = {cond['fz_g']:g} g, rate = {cond['rate_dps']:g} deg/s, not at the "
+                   "reference conditions")
+    if drive == "open-loop":
+        click.echo("\n  open-loop drive: the scale factor follows the drive resonance as the frequencies drift with "
+                   "temperature, so sf_temp and sf_temp2 are local derivatives that describe it over a fraction of a "
+                   "degree only; no polynomial model holds over the range (docs/physics.md §5)")
     click.echo("\n  paper: eq. (12) read consistently for biases, eq. (23) as printed for scale factor;"
                " see docs/physics.md")

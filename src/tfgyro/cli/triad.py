@@ -11,7 +11,7 @@ import numpy as np
 from ..device import load_device
 from ..errors import TfgyroError
 from ..units import DEG, G, from_si
-from .common import DEVICE_HELP, check_output, emit_json, force_option
+from .common import DEVICE_HELP, check_output, emit_json, floats, force_option
 
 
 def _echo_triad(cal) -> None:
@@ -46,7 +46,7 @@ def triad():
 @click.option("--fs", type=float, required=True, help="sample rate, Hz")
 @click.option("--sections", "sections", required=True,
               help="a column of section labels (x_p … z_a, x_rot …) or a JSON file of {name: {start, end}}")
-@click.option("--angle", type=float, default=360.0, show_default=True, help="rotation angle of each rotation, deg")
+@click.option("--angle", type=float, default=360.0, show_default=True, help="rotation angle of each rotation, deg; its sign is the direction of the turns (right-handed about the axis)")
 @click.option("--gravity", type=float, default=G, show_default=True, help="local gravity, m/s²")
 @click.option("--acc-columns", default="acc_x,acc_y,acc_z", show_default=True)
 @click.option("--gyro-columns", default="gyr_x,gyr_y,gyr_z", show_default=True)
@@ -151,12 +151,17 @@ def triad_simulate(device_name, out_path, truth_path, fs, face_seconds, rate_dps
 @click.option("--latitude", type=float, default=None, help="latitude, deg: removes the vertical Earth rate from G")
 @click.option("--hold-out", type=click.IntRange(min=0), default=0, show_default=True,
               help="leave every k-th rotation out of the gyro fit, to check the fit on turns it has not seen")
+@click.option("--threshold", default="6", show_default=True,
+              help="static detection: variance multiplier over the initial period, or 'search' (imu_tk: 2 … 10, "
+                   "the one with the lowest accelerometer residual)")
+@click.option("--recipe", type=click.Choice(["tfgyro", "imu_tk"]), default="tfgyro", show_default=True,
+              help="imu_tk: gyro bias from the initial static period and no g-sensitivity, for comparison with imu_tk")
 @click.option("--out", "out_path", default=None, type=click.Path(dir_okay=False), help="calibration file (.json)")
 @click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False), help="residuals per pose (.png/.svg)")
 @click.option("--json", "as_json", is_flag=True)
 @force_option
-def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, latitude, hold_out, out_path, plot_path,
-                         as_json, force):
+def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, latitude, hold_out, threshold, recipe,
+                         out_path, plot_path, as_json, force):
     """Hand-placed static poses separated by rotations (Tedaldi, Pretto, Menegatti 2014)."""
     from ..triad.imu_tk import read_imu_tk
     from ..triad.multiposition import multi_position, turn_statistics
@@ -165,7 +170,9 @@ def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, latitude
         check_output(target, force, [acc_path, gyro_path])
     t, acc, gyro = read_imu_tk(acc_path, gyro_path)
     try:
-        cal = multi_position(t, acc, gyro, static_init, gravity, fs, latitude_deg=latitude, hold_out=hold_out)
+        cal = multi_position(t, acc, gyro, static_init, gravity, fs, latitude_deg=latitude, hold_out=hold_out,
+                             threshold=threshold if threshold == "search" else floats(threshold, "--threshold")[0],
+                             recipe=recipe)
     except TfgyroError as exc:
         if exc.file is None:
             exc.file = acc_path
@@ -175,7 +182,9 @@ def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, latitude
     if emit_json(out, out_path, as_json):
         return
     turns = [k for k in cal.residuals if k.startswith("rotation")]
-    click.echo(f"multi-position calibration: {len(cal.poses)} static poses, {len(turns)} rotations")
+    click.echo(f"multi-position calibration ({recipe} recipe): {len(cal.poses)} static poses at threshold factor "
+               f"{cal.settings['static_threshold_factor']:g}"
+               f"{' (searched 2 … 10)' if threshold == 'search' else ''}, {len(turns)} rotations")
     _echo_triad(cal)
     for label, stats in turn_statistics(cal).items():
         click.echo(f"  {label} turns over 30°: integrated against gravity-seen angle, median error "

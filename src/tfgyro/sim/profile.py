@@ -1,7 +1,7 @@
 """Input profiles: what the gyro experiences over time (rate, specific force, temperature).
 
 A profile is a list of segments. In a file (TOML ``[[segment]]`` tables, or JSON
-``{"segments": [...]}``) each segment has
+``{"segments": [...]}``; either spelling, ``segment`` or ``segments``, in either format) each segment has
     duration        s, > 0 (required)
     rate            deg/s, true rate about the input axis Y
     specific_force  [f_x, f_y, f_z] in g, in the gyro frame
@@ -329,15 +329,18 @@ def load_profile(path: str | Path, reference_temperature_c: float = 25.0) -> Pro
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise ProfileError(f"{where}: not valid JSON ({exc})") from None
-        raw_segments = data.get("segments") if isinstance(data, dict) else None
-        top = set(data) - {"segments"} if isinstance(data, dict) else set()
     else:
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ProfileError(f"{where}: not valid TOML ({exc})") from None
-        raw_segments = data.get("segment")
-        top = set(data) - {"segment"}
+    if not isinstance(data, dict):
+        raise ProfileError(f"{where}: a profile is a table of segments, not {type(data).__name__}")
+    spellings = [key for key in ("segment", "segments") if key in data]
+    if len(spellings) == 2:
+        raise ProfileError(f"{where}: both 'segment' and 'segments' are given; use one")
+    raw_segments = data.get(spellings[0]) if spellings else None
+    top = set(data) - {"segment", "segments"}
     if top:
         raise ProfileError(f"{where}: unknown top-level key '{sorted(top)[0]}'; "
                            "segments go in [[segment]] tables (TOML) or a \"segments\" list (JSON)")

@@ -14,10 +14,11 @@ f_x·f_z (anisoelastic) term can be identified from them: the result says so.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
-from ..errors import check_number
+from ..errors import TfgyroWarning, check_number
 from ..units import G
 from .model import EARTH_NOTE, TriadCalibration, TriadError, check_not_clipped, earth_rate_in_g
 
@@ -111,7 +112,11 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
     sem = {n: _mean_sigma(face_acc[n], fs) for n in FACES}
     gsem = {n: _mean_sigma(face_gyro[n], fs) for n in FACES}
     acc_scale = np.column_stack([(mean[f"{a}_p"] - mean[f"{a}_a"]) / (2 * gravity) for a in "xyz"])
-    acc_bias = np.mean([mean[n] for n in FACES], axis=0)
+    # each axis's bias from its own up/down pair (Ferraris et al.): a face placed with a small tilt θ
+    # moves that axis's reading by g·(1 − cos θ), second order; the mean of all six faces would take
+    # the other axes' readings too, which move by g·sin θ, first order
+    pair_means = {a: (mean[f"{a}_p"] + mean[f"{a}_a"]) / 2 for a in "xyz"}
+    acc_bias = np.array([pair_means[a][k] for k, a in enumerate("xyz")])
     gyro_bias = np.mean([gmean[n] for n in FACES], axis=0)
     g_sens = np.column_stack([(gmean[f"{a}_p"] - gmean[f"{a}_a"]) / (2 * gravity) for a in "xyz"])
     angle = math.radians(angle_deg)
@@ -130,8 +135,16 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
         if abs(integral[k]) < 0.5 * np.abs(integral).max():
             raise FerrarisError(f"section '{name}' turns mostly about another axis (integrated raw "
                                 f"{np.round(integral, 1).tolist()}); check the labels")
-        columns.append(integral / (angle * np.sign(integral[k])))
+        # the turn's direction is the sign of --angle (about the vertical, the accelerometer cannot see
+        # it): an axis that reads it the other way has a negative scale, reversed polarity
+        columns.append(integral / angle)
     gyro_scale = np.column_stack(columns)
+    reversed_axes = [a for k, a in enumerate("xyz") if gyro_scale[k, k] < 0]
+    if reversed_axes:
+        warnings.warn(TfgyroWarning(
+            f"gyro axis {', '.join(reversed_axes)} reads its turn opposite to the angle given ({angle_deg:g}°): its "
+            "scale is negative, kept as such: the axis is wired with reversed polarity, or the turns went the other "
+            f"way (then give the angle as {-angle_deg:g})"), stacklevel=2)
     g_sens = g_sens - earth_rate_in_g(gyro_scale, latitude_deg, gravity)
     cal = TriadCalibration(acc_scale, acc_bias, gyro_scale, gyro_bias, g_sens, procedure="ferraris")
     # Uncertainties. A face mean errs by its noise (white: gsem) and by the bias drift between faces
@@ -150,7 +163,7 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
         return np.sqrt((bias_sigma ** 2 + face2 - white2) * duration ** 2 + white2 * face_s * duration)
     cal.sigmas = {
         "acc_scale": np.column_stack([np.hypot(sem[f"{a}_p"], sem[f"{a}_a"]) / (2 * gravity) for a in "xyz"]),
-        "acc_bias": np.sqrt(np.sum([sem[n] ** 2 for n in FACES], axis=0)) / 6,
+        "acc_bias": _acc_bias_sigma(pair_means, acc_bias, acc_scale, sem, gravity),
         "gyro_bias": bias_sigma,
         "g_sensitivity": np.column_stack([np.sqrt(2 * face2) / (2 * gravity)] * 3),
         "gyro_scale": np.column_stack([integral_sigma(len(sections[n])) / angle for n in ROTATIONS]),
@@ -184,6 +197,21 @@ def _mean_sigma(x: np.ndarray, fs: float) -> np.ndarray:
         return x.std(axis=0, ddof=1) / math.sqrt(len(x))
     means = x[:count * block].reshape(count, block, -1).mean(axis=1)
     return means.std(axis=0, ddof=1) / math.sqrt(count)
+
+
+def _acc_bias_sigma(pair_means: dict, bias: np.ndarray, scale: np.ndarray, sem: dict, gravity: float) -> np.ndarray:
+    """σ of each axis's bias: its own pair's noise, and the second-order effect of the faces' placement.
+
+    The other two pairs read axis a's bias off by about S_aa·g·θ (first order in the tilt θ of their
+    faces): their offsets d give θ ≈ d/(S_aa·g), and the own pair errs by S_aa·g·θ²/2 = d²/(2·S_aa·g).
+    """
+    sigma = np.empty(3)
+    for k, a in enumerate("xyz"):
+        white = np.hypot(sem[f"{a}_p"][k], sem[f"{a}_a"][k]) / 2
+        offsets = np.array([pair_means[b][k] - bias[k] for b in "xyz" if b != a])
+        placement = float(np.mean(offsets ** 2)) / (2 * abs(scale[k, k]) * gravity)
+        sigma[k] = math.hypot(white, placement)
+    return sigma
 
 
 def _check_disjoint(sections: dict, known: str) -> None:

@@ -50,6 +50,7 @@ class TriadCalibration:
     not_identifiable: list = field(default_factory=list)
     procedure: str = ""
     poses: list = field(default_factory=list)
+    settings: dict = field(default_factory=dict)
     columns: dict = field(default_factory=lambda: {"acc": ["acc_x", "acc_y", "acc_z"],
                                                    "gyro": ["gyr_x", "gyr_y", "gyr_z"]})
 
@@ -75,6 +76,8 @@ class TriadCalibration:
                "sigmas": {k: np.asarray(v).tolist() for k, v in self.sigmas.items()},
                "residuals": self.residuals, "not_identifiable": list(self.not_identifiable),
                "columns": self.columns}
+        if self.settings:
+            doc["settings"] = dict(self.settings)
         if self.poses:
             doc["poses"] = [list(p) for p in self.poses]
         doc.update(extra)

@@ -80,13 +80,25 @@ def static_poses(acc: np.ndarray, fs: float, init_s: float, factor: float = 6.0,
     return poses
 
 
+THRESHOLD_FACTOR = 6.0
+"""Static detection: a window is still when its accelerometer variance is below this many times the
+initial period's (tfgyro's fixed choice; ``threshold="search"`` tries `SEARCH_FACTORS`)."""
+SEARCH_FACTORS = tuple(float(k) for k in range(2, 11))
+"""The multipliers imu_tk searches (2 … 10), keeping the one whose accelerometer fit leaves the
+lowest residual."""
+RECIPES = ("tfgyro", "imu_tk")
+
+
 def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: float = 50.0,
                    gravity: float = G, fs: float | None = None,
-                   latitude_deg: float | None = None, hold_out: int = 0) -> TriadCalibration:
+                   latitude_deg: float | None = None, hold_out: int = 0, threshold: float | str = THRESHOLD_FACTOR,
+                   recipe: str = "tfgyro") -> TriadCalibration:
     """Calibrate from raw (n, 3) accelerometer and gyro samples at times ``t`` (s).
 
     ``hold_out`` = k > 1 leaves every k-th rotation out of the gyro fit (cross-validation): those
     rotations' residuals are marked ``"held_out": true`` and test the fit on turns it has not seen.
+    ``recipe="imu_tk"`` reproduces imu_tk's gyro model for comparison: the bias from the initial
+    static period only, and no g-sensitivity. The default fits both from every static period.
 
     Parameters
     ----------
@@ -100,6 +112,10 @@ def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: flo
         Local gravity, m/s².
     fs : float, optional
         Sample rate, Hz; from ``t`` by default.
+    threshold : float or "search"
+        The static-detection multiplier, or ``"search"``: imu_tk's search over `SEARCH_FACTORS`.
+    recipe : {"tfgyro", "imu_tk"}
+        The gyro model (see above).
     latitude_deg : float, optional
         Latitude, deg: removes the vertical Earth rate from G.
     hold_out : int
@@ -132,23 +148,22 @@ def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: flo
                      error=MultiPositionError)
     if fs is not None:
         check_number(fs, "the sample rate", "fs", low=0.0, low_open=True, unit="Hz", error=MultiPositionError)
+    if recipe not in RECIPES:
+        raise MultiPositionError(f"unknown recipe {recipe!r}; choose one of {', '.join(RECIPES)}", parameter="recipe")
+    if threshold != "search":
+        check_number(threshold, "the static-detection threshold factor", "threshold", low=0.0, low_open=True,
+                     error=MultiPositionError)
     check_time_base(t, column="t")
     fs = fs or 1.0 / float(np.median(np.diff(t)))
-    poses = static_poses(acc, fs, init_s)
-    if len(poses) < 9:
-        raise MultiPositionError(f"{len(poses)} static poses found after the initial period; the accelerometer "
+    factors = SEARCH_FACTORS if threshold == "search" else (float(threshold),)
+    trials = [_accelerometer_fit(acc, fs, init_s, gravity, k) for k in factors]
+    usable = [trial for trial in trials if trial is not None]
+    if not usable:
+        found = max(len(static_poses(acc, fs, init_s, k)) for k in factors)
+        raise MultiPositionError(f"{found} static poses found after the initial period; the accelerometer "
                                  "fit has 9 unknowns and needs at least 9 (better 15 or more) distinct poses")
-    means = np.array([acc[a:b].mean(axis=0) for a, b in poses])
+    factor, poses, means, acc_fit, acc_residual = min(usable, key=lambda trial: float(np.sqrt(np.mean(trial[4](trial[3].x) ** 2))))
     init = int(round(init_s * fs))
-    # unsigned 16-bit raw data sit around mid-scale; signed or SI data around zero
-    centre = np.full(3, 32768.0) if np.median(acc) > 1000 else np.zeros(3)
-    span = np.median(np.linalg.norm(means - centre, axis=1))
-    start = np.array([0, 0, 0, gravity / span, gravity / span, gravity / span, *centre])
-
-    def acc_residual(p):
-        f = (_acc_matrix(p[:6]) @ (means - p[6:9]).T).T
-        return np.linalg.norm(f, axis=1) - gravity
-    acc_fit = least_squares(acc_residual, start, x_scale="jac")
     ka, ba = _acc_matrix(acc_fit.x[:6]), acc_fit.x[6:9]
     forces = (ka @ (means - ba).T).T
     gravity_dirs = [np.ascontiguousarray(f / np.linalg.norm(f)) for f in forces]
@@ -174,11 +189,16 @@ def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: flo
     # pass 1: bias from the initial period, no G; pass 2: b and G from every static period
     g0 = np.zeros(9)
     g0[6:9] = _first_guess_gyro_scale(gyro, gyro[rest].mean(axis=0), moves, dt, gravity_dirs)
-    gyro_fit, _ = fit_gyro(gyro[rest].mean(axis=0), np.zeros((3, 3)), g0)
-    periods = [(edge, init - edge)] + poses
-    f_static = np.vstack([(ka @ (acc[rest].mean(axis=0) - ba)), forces])
-    bias, g_sens, bias_sigma, g_sigma = _static_gyro_fit(gyro, periods, f_static, np.linalg.inv(_gyro_matrix(gyro_fit.x)))
-    gyro_fit, gyro_residual = fit_gyro(bias, g_sens, gyro_fit.x)
+    gyro_fit, gyro_residual = fit_gyro(gyro[rest].mean(axis=0), np.zeros((3, 3)), g0)
+    if recipe == "imu_tk":
+        bias, g_sens = gyro[rest].mean(axis=0), np.zeros((3, 3))
+        bias_sigma, g_sigma = gyro[rest].std(axis=0, ddof=1) / math.sqrt(rest.size), np.zeros((3, 3))
+    else:
+        periods = [(edge, init - edge)] + poses
+        f_static = np.vstack([(ka @ (acc[rest].mean(axis=0) - ba)), forces])
+        bias, g_sens, bias_sigma, g_sigma = _static_gyro_fit(gyro, periods, f_static,
+                                                             np.linalg.inv(_gyro_matrix(gyro_fit.x)))
+        gyro_fit, gyro_residual = fit_gyro(bias, g_sens, gyro_fit.x)
     kg = _gyro_matrix(gyro_fit.x)
     gyro_scale = np.linalg.inv(kg)
     g_sens = g_sens - earth_rate_in_g(gyro_scale, latitude_deg, gravity)
@@ -200,10 +220,37 @@ def multi_position(t: np.ndarray, acc: np.ndarray, gyro: np.ndarray, init_s: flo
                                                        "held_out": k in held}
     cal.not_identifiable = ["the rotation about gravity between poses is unobservable to this method: a scale error "
                             "shows only through turns about horizontal axes"]
+    if recipe == "imu_tk":
+        cal.not_identifiable.append("g-sensitivity: not fitted (recipe imu_tk: gyro bias from the initial static "
+                                    "period, no g-sensitivity term)")
+    cal.settings = {"recipe": recipe, "static_threshold_factor": factor,
+                    "threshold_search": list(factors) if threshold == "search" else None}
     if latitude_deg is None:
         cal.not_identifiable.append(EARTH_NOTE)
     cal.poses = poses
     return cal
+
+
+def _accelerometer_fit(acc, fs: float, init_s: float, gravity: float, factor: float):
+    """Return the static poses at one threshold factor and the accelerometer fit on them, or None (< 9 poses).
+
+    Returns (factor, poses, pose means, the least_squares result, the residual function).
+    """
+    from scipy.optimize import least_squares
+
+    poses = static_poses(acc, fs, init_s, factor)
+    if len(poses) < 9:
+        return None
+    means = np.array([acc[a:b].mean(axis=0) for a, b in poses])
+    # unsigned 16-bit raw data sit around mid-scale; signed or SI data around zero
+    centre = np.full(3, 32768.0) if np.median(acc) > 1000 else np.zeros(3)
+    span = np.median(np.linalg.norm(means - centre, axis=1))
+    start = np.array([0, 0, 0, gravity / span, gravity / span, gravity / span, *centre])
+
+    def acc_residual(p):
+        f = (_acc_matrix(p[:6]) @ (means - p[6:9]).T).T
+        return np.linalg.norm(f, axis=1) - gravity
+    return factor, poses, means, least_squares(acc_residual, start, x_scale="jac"), acc_residual
 
 
 def _static_gyro_fit(gyro, periods, forces, scale):
