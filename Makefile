@@ -13,6 +13,9 @@ $(STAMP): pyproject.toml
 	@command -v chromium > /dev/null || { if [ "$$(id -u)" = 0 ]; then \
 	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) > /dev/null; \
 	  else echo "note: Debian's chromium is needed by the report test (apt-get install chromium)"; fi; }
+	@{ command -v initdb || ls /usr/lib/postgresql/*/bin/initdb; } > /dev/null 2>&1 || { if [ "$$(id -u)" = 0 ]; then \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq postgresql) > /dev/null; \
+	  else echo "note: Debian's postgresql is needed by the store tests (apt-get install postgresql)"; fi; }
 	touch $(STAMP)
 
 install: $(STAMP)

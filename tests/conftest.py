@@ -39,3 +39,27 @@ def default_device():
 @pytest.fixture(scope="session")
 def matched_device():
     return load_device("matched")
+
+
+
+@pytest.fixture(scope="session")
+def postgres_server():
+    """A real PostgreSQL server started for the tests (tests/pgserver.py)."""
+    from pgserver import postgres_bin
+    from pgserver import postgres_server as start
+
+    if not (postgres_bin("initdb") and postgres_bin("pg_ctl")):
+        pytest.skip("PostgreSQL's initdb and pg_ctl are not installed (make test installs Debian's postgresql as "
+                    "root; else: apt-get install postgresql)")
+    with start() as server:
+        yield server
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def store_url(request, tmp_path):
+    """A new, empty store on each database: a SQLite file, or a fresh database on the test server."""
+    if request.param == "sqlite":
+        return f"sqlite:///{tmp_path / 'store.db'}"
+    from pgserver import new_database
+
+    return new_database(*request.getfixturevalue("postgres_server"))

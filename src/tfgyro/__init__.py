@@ -15,29 +15,84 @@ True
 
 __version__ = "0.3.0"
 
-from .allan import AllanError, AllanResult, NoiseFit, allan_deviation, fit_noise  # noqa: E402
-from .allan_analysis import AllanAnalysis, analyse  # noqa: E402
-from .calib import (  # noqa: E402
-    Calibration,
-    CalibrationFileError,
-    CalibrationLogError,
-    Coefficient,
-    CompensationError,
-    calibrate,
-    compensate_file,
-)
-from .device import Device, DeviceError, load_device, shipped_devices  # noqa: E402
-from .errormodel import TERMS  # noqa: E402
-from .errors import TfgyroError, TfgyroWarning  # noqa: E402
-from .io import LogError  # noqa: E402
-from .log import Log, read_log  # noqa: E402
-from .physics import PhysicsError, Prediction, predict  # noqa: E402
-from .report.build import build_report  # noqa: E402
-from .sim import Profile, ProfileError, Segment, SimulationError, build_profile, labtests, load_profile, simulate  # noqa: E402
-from .timebase import TimeBaseError  # noqa: E402
-from .triad import TriadCalibration, TriadError, ferraris, multi_position  # noqa: E402
-from .units import UnitError  # noqa: E402
-from .workflows import Campaign, run_campaign, run_demo  # noqa: E402
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .allan import AllanError, AllanResult, NoiseFit, allan_deviation, fit_noise
+    from .allan_analysis import AllanAnalysis, analyse
+    from .calib import (
+        Calibration,
+        CalibrationFileError,
+        CalibrationLogError,
+        Coefficient,
+        CompensationError,
+        calibrate,
+        compensate_file,
+    )
+    from .device import Device, DeviceError, load_device, shipped_devices
+    from .errormodel import TERMS
+    from .errors import TfgyroError, TfgyroWarning
+    from .io import LogError
+    from .log import Log, read_log
+    from .physics import PhysicsError, Prediction, predict
+    from .report.build import build_report
+    from .sim import Profile, ProfileError, Segment, SimulationError, build_profile, labtests, load_profile, simulate
+    from .timebase import TimeBaseError
+    from .triad import TriadCalibration, TriadError, ferraris, multi_position  # type: ignore[no-redef]
+    from .units import UnitError
+    from .workflows import Campaign, run_campaign, run_demo
+
+_EXPORTS = {
+    "AllanError": ".allan",
+    "AllanResult": ".allan",
+    "NoiseFit": ".allan",
+    "allan_deviation": ".allan",
+    "fit_noise": ".allan",
+    "AllanAnalysis": ".allan_analysis",
+    "analyse": ".allan_analysis",
+    "Calibration": ".calib",
+    "CalibrationFileError": ".calib",
+    "CalibrationLogError": ".calib",
+    "Coefficient": ".calib",
+    "CompensationError": ".calib",
+    "calibrate": ".calib",
+    "compensate_file": ".calib",
+    "Device": ".device",
+    "DeviceError": ".device",
+    "load_device": ".device",
+    "shipped_devices": ".device",
+    "TERMS": ".errormodel",
+    "TfgyroError": ".errors",
+    "TfgyroWarning": ".errors",
+    "LogError": ".io",
+    "Log": ".log",
+    "read_log": ".log",
+    "PhysicsError": ".physics",
+    "Prediction": ".physics",
+    "predict": ".physics",
+    "build_report": ".report.build",
+    "Profile": ".sim",
+    "ProfileError": ".sim",
+    "Segment": ".sim",
+    "SimulationError": ".sim",
+    "build_profile": ".sim",
+    "labtests": ".sim",
+    "load_profile": ".sim",
+    "simulate": ".sim",
+    "TimeBaseError": ".timebase",
+    "TriadCalibration": ".triad",
+    "TriadError": ".triad",
+    "ferraris": ".triad",
+    "multi_position": ".triad",
+    "UnitError": ".units",
+    "Campaign": ".workflows",
+    "run_campaign": ".workflows",
+    "run_demo": ".workflows",
+}
+"""Where each public name lives: imported on first use, so that ``import tfgyro`` (and the command line)
+starts fast and loads numba, scipy and pyarrow only for what is run."""
+
 
 __all__ = [
     "__version__",
@@ -60,3 +115,18 @@ __all__ = [
     "CalibrationLogError", "CalibrationFileError", "CompensationError", "AllanError", "TriadError", "PhysicsError",
     "TfgyroWarning",
 ]
+
+
+def __getattr__(name: str):
+    """Import a public name on first use (PEP 562)."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'tfgyro' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    """Return the public names."""
+    return sorted(__all__)

@@ -238,7 +238,7 @@ def _calibrate(logs, terms, mapping, units, reference_temperature_c, window_seco
              **_window_noise(noise, window_seconds, cat["sigma"]),
              "method": "generalised least squares with the noise covariance (N, B, K)" if whiten else
                        "weighted least squares (white noise between windows: sigmas are lower bounds)",
-             "p_values": fit.p_values,
+             "p_values": fit.p_values, "tests": [log.test for log in logs],
              "correlation": {a: {b: float(fit.correlation[i, j]) for j, b in enumerate(fit.names)}
                              for i, a in enumerate(fit.names)}})
     return Calibration(doc, fit=fit, source=f"calibration of {device}")

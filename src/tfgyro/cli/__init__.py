@@ -24,6 +24,7 @@ from .common import hint
 from .device import device, predict
 from .report import demo, report
 from .simulate import profile_command, simulate
+from .store import store
 from .triad import triad
 
 __all__ = ["cli", "main"]
@@ -39,7 +40,7 @@ def cli():
 
 
 for command in (device, predict, simulate, profile_command, allan, calibrate, campaign, compensate, export_c, demo,
-                report, triad):
+                report, triad, store):
     cli.add_command(command)
 
 

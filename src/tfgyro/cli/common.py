@@ -26,7 +26,8 @@ FLAGS = {"units": "--units", "mapping": "--map", "fs": "--fs", "terms": "--terms
          "profile_out": "--out", "force": "--force", "outliers": "--outliers", "nonfinite": "--drop-nonfinite",
          "out": "--out", "fx": "--fx", "fz": "--fz", "rate": "--rate", "temperature": "--temperature",
          "taus": "--taus", "static_init": "--static-init", "reference_temperature_c": "--reference-temperature",
-         "noise_figures": "--noise", "heading": "--heading", "threshold": "--threshold", "recipe": "--recipe"}
+         "noise_figures": "--noise", "heading": "--heading", "threshold": "--threshold", "recipe": "--recipe",
+         "db": "--db", "serial": "--serial", "lot": "--lot"}
 """The flag that sets each library parameter an error names (`TfgyroError.parameter`)."""
 
 

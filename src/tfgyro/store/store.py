@@ -1,0 +1,455 @@
+"""`Store`: every unit's calibrations, by serial number, in SQLite (a file) or PostgreSQL (a line's server).
+
+One add is one transaction: a calibration and its coefficients are stored whole or not at all, and
+a file already stored for that serial (same SHA-256) is stored once. Writers wait for each other
+(SQLite: ``BEGIN IMMEDIATE`` with a busy timeout; PostgreSQL: row locks and ``ON CONFLICT``). The
+schema is that of the Alembic migrations in ``migrations/versions``; a new store is created at the
+newest revision, an older one is refused until `Store.upgrade`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import sqlalchemy as sa
+
+from ..calib.calibration import Calibration
+from ..errormodel import TERMS
+from ..errors import TfgyroError
+from . import DEFAULT_URL
+from .schema import calibrations, coefficients, units
+
+__all__ = ["Store", "StoreError", "AddResult", "DEFAULT_URL", "DRIFT_SIGMAS", "OUTLIER_SCORE", "SIGNIFICANT_P"]
+
+DRIFT_SIGMAS = 3.0
+"""A change between consecutive calibrations larger than this many combined σ is flagged."""
+OUTLIER_SCORE = 3.5
+"""A unit whose distance from its lot's median, in units of the lot's robust spread (1.4826·MAD, the
+σ of a normal lot) combined with the unit's own σ, exceeds this is flagged (3.5: Iglewicz and
+Hoaglin's cut for the modified z score)."""
+SIGNIFICANT_P = 0.05
+"""A coefficient with a p value below this is ``identified``; above, ``not significant``."""
+SQLITE_TIMEOUT_S = 120.0
+"""How long a SQLite writer waits for another to finish."""
+MIGRATION_LOCK = 743_100_15
+"""The PostgreSQL advisory lock that serialises schema migrations."""
+
+
+class StoreError(TfgyroError):
+    """A store that cannot be opened or used, or a calibration it refuses; names the store or the file."""
+
+
+@dataclass(frozen=True)
+class AddResult:
+    """What `Store.add` did.
+
+    Attributes
+    ----------
+    id : int
+        The calibration's id in the store.
+    added : bool
+        False when the same file was already stored for that serial.
+    """
+
+    id: int
+    added: bool
+
+
+def _engine_url(url: str) -> sa.engine.URL:
+    try:
+        parsed = sa.engine.make_url(url)
+    except sa.exc.ArgumentError:
+        raise StoreError(f"'{url}' is not a database URL; give sqlite:///PATH or postgresql://USER@HOST/DB",
+                         parameter="db") from None
+    backend = parsed.get_backend_name()
+    if backend == "sqlite":
+        return parsed.set(drivername="sqlite+pysqlite")
+    if backend in ("postgresql", "postgres"):
+        return parsed.set(drivername="postgresql+psycopg")
+    raise StoreError(f"'{url}': the store runs on SQLite (sqlite:///PATH) or PostgreSQL (postgresql://…), not "
+                     f"{backend}", parameter="db")
+
+
+def _now() -> str:
+    return datetime.now(UTC).isoformat(timespec="microseconds")
+
+
+def _alembic_config(connection):
+    from alembic.config import Config
+
+    config = Config()
+    config.set_main_option("script_location", str(resources.files("tfgyro.store") / "migrations"))
+    config.attributes["connection"] = connection
+    return config
+
+
+def head_revision() -> str:
+    """Return the newest schema revision the migrations define."""
+    from alembic.script import ScriptDirectory
+
+    return str(ScriptDirectory.from_config(_alembic_config(None)).get_current_head())
+
+
+class Store:
+    """The calibration store at a database URL.
+
+    Parameters
+    ----------
+    url : str
+        ``sqlite:///PATH`` (created if absent) or ``postgresql://USER@/DB?host=SOCKETDIR&port=PORT``,
+        ``postgresql://USER:PASS@HOST:PORT/DB`` (the database must exist).
+
+    Raises
+    ------
+    StoreError
+        A URL of another database, a server that cannot be reached.
+
+    Examples
+    --------
+    >>> store = Store("sqlite:///line.db")  # doctest: +SKIP
+    >>> store.add(Calibration.from_file("cal.json"), serial="4711", lot="L23").added  # doctest: +SKIP
+    True
+    >>> [f["term"] for f in store.drift(serial="4711")]  # doctest: +SKIP
+    ['bias']
+    """
+
+    def __init__(self, url: str = DEFAULT_URL):
+        self.url = url
+        self._current = False   # the schema was found at the newest revision
+        target = _engine_url(url)
+        self.sqlite = target.get_backend_name() == "sqlite"
+        if self.sqlite:
+            path = target.database
+            if path and path != ":memory:" and not Path(path).parent.is_dir():
+                raise StoreError(f"the folder of {path} does not exist; create it first", file=url, parameter="db")
+            self.engine = sa.create_engine(target, connect_args={"timeout": SQLITE_TIMEOUT_S})
+            sa.event.listen(self.engine, "connect", _sqlite_connect)
+            sa.event.listen(self.engine, "begin", _sqlite_begin)
+        else:
+            self.engine = sa.create_engine(target, pool_pre_ping=True)
+
+    def close(self) -> None:
+        """Release the store's connections."""
+        self.engine.dispose()
+
+    def __enter__(self) -> Store:
+        """Return the store."""
+        return self
+
+    def __exit__(self, *exc) -> None:
+        """Close the store."""
+        self.close()
+
+    # --- schema -------------------------------------------------------------------------------
+
+    def _connect(self):
+        try:
+            return self.engine.begin()
+        except sa.exc.OperationalError as exc:
+            raise StoreError(f"cannot open the store ({_first_line(exc)})", file=self.url, parameter="db") from None
+
+    def revision(self) -> str | None:
+        """Return the store's schema revision (None for an empty database)."""
+        from alembic.runtime.migration import MigrationContext
+
+        with self._connect() as conn:
+            return MigrationContext.configure(conn).get_current_revision()
+
+    def upgrade(self) -> tuple[str | None, str]:
+        """Bring the store to the newest schema (creating it in an empty database); keep every record.
+
+        Returns
+        -------
+        tuple of (str or None, str)
+            The revision before and after.
+        """
+        from alembic import command
+        from alembic.runtime.migration import MigrationContext
+
+        with self._connect() as conn:
+            if not self.sqlite:
+                conn.execute(sa.text("SELECT pg_advisory_xact_lock(:key)"), {"key": MIGRATION_LOCK})
+            before = MigrationContext.configure(conn).get_current_revision()
+            command.upgrade(_alembic_config(conn), "head")
+            after = MigrationContext.configure(conn).get_current_revision()
+        return before, str(after)
+
+    def _ready(self, create: bool) -> None:
+        if self._current:
+            return
+        current, head = self.revision(), head_revision()
+        if current == head:
+            self._current = True
+            return
+        if current is None and create:
+            self.upgrade()
+            self._current = True
+            return
+        if current is None:
+            raise StoreError("no calibration store here yet (add a calibration to create it)", file=self.url,
+                             parameter="db")
+        raise StoreError(f"the store's schema is at revision {current}, this tfgyro writes {head}: upgrade it "
+                         "first (tfgyro store upgrade); nothing is lost", file=self.url)
+
+    # --- writing ------------------------------------------------------------------------------
+
+    def add(self, cal: Calibration, serial: str, lot: str | None = None, station: str | None = None,
+            tags=()) -> AddResult:
+        """Store a calibration for a unit, once.
+
+        Parameters
+        ----------
+        cal : Calibration
+            A single gyro's calibration (checked when it was made or read).
+        serial : str
+            The unit's serial number.
+        lot, station : str, optional
+            Its lot, and the station that calibrated it.
+        tags : iterable of str
+            Free tags of the unit (kept from its first add).
+
+        Returns
+        -------
+        AddResult
+            Its id, and whether it was new (the same file for the same serial is stored once).
+
+        Raises
+        ------
+        StoreError
+            An empty serial, a unit of another device model, or a lot other than the unit's.
+        """
+        serial = (serial or "").strip()
+        if not serial:
+            raise StoreError("a calibration is stored under a serial number; give one", parameter="serial")
+        self._ready(create=True)
+        doc = cal.to_document()
+        digest = cal.sha256
+        now = _now()
+        with self._connect() as conn:
+            conn.execute(self._insert(units).values(serial=serial, device=cal.device, lot=lot,
+                                                    tags=json.dumps(sorted(set(tags))), first_added=now)
+                         .on_conflict_do_nothing(index_elements=["serial"]))
+            unit = conn.execute(sa.select(units).where(units.c.serial == serial)).one()
+            if unit.device != cal.device:
+                raise StoreError(f"unit {serial} is a '{unit.device}', this calibration is of a '{cal.device}'; a "
+                                 "serial names one unit", parameter="serial")
+            if lot is not None and unit.lot is not None and unit.lot != lot:
+                raise StoreError(f"unit {serial} is in lot {unit.lot}, not {lot}", parameter="lot")
+            if lot is not None and unit.lot is None:
+                conn.execute(units.update().where(units.c.serial == serial).values(lot=lot))
+            inserted = conn.execute(
+                self._insert(calibrations).values(
+                    serial=serial, sha256=digest, created=cal.created, added=now, station=station, device=cal.device,
+                    tfgyro_version=str(doc.get("tfgyro_version", "")), model_version=int(doc["model_version"]),
+                    reference_temperature_c=cal.reference_temperature_c, conditions=json.dumps(_conditions(doc)),
+                    not_identifiable=json.dumps(cal.not_identifiable), document=cal.to_json())
+                .on_conflict_do_nothing(index_elements=["serial", "sha256"])
+                .returning(calibrations.c.id)).first()
+            if inserted is None:
+                existing = conn.execute(sa.select(calibrations.c.id).where(
+                    (calibrations.c.serial == serial) & (calibrations.c.sha256 == digest))).scalar_one()
+                return AddResult(int(existing), False)
+            p_values = (doc.get("fit") or {}).get("p_values", {})
+            conn.execute(coefficients.insert(), [
+                {"calibration_id": inserted.id, "term": term, "value": c.value, "sigma": c.sigma, "unit": c.unit,
+                 "p_value": p_values.get(term), "verdict": _verdict(p_values.get(term))}
+                for term, c in cal.coefficients.items()])
+            return AddResult(int(inserted.id), True)
+
+    def _insert(self, table):
+        if self.sqlite:
+            from sqlalchemy.dialects.sqlite import insert
+        else:
+            from sqlalchemy.dialects.postgresql import insert
+        return insert(table)
+
+    # --- reading ------------------------------------------------------------------------------
+
+    def units(self) -> list[dict]:
+        """Return every unit: serial, lot, device, number of calibrations, the latest's creation time."""
+        self._ready(create=False)
+        count = sa.func.count(calibrations.c.id)
+        query = (sa.select(units.c.serial, units.c.lot, units.c.device, count.label("calibrations"),
+                           sa.func.max(calibrations.c.created).label("latest"))
+                 .select_from(units.outerjoin(calibrations, calibrations.c.serial == units.c.serial))
+                 .group_by(units.c.serial, units.c.lot, units.c.device).order_by(units.c.serial))
+        with self._connect() as conn:
+            return [dict(row._mapping) for row in conn.execute(query)]
+
+    def history(self, serial: str) -> list[dict]:
+        """Return one unit's calibrations, oldest first.
+
+        Parameters
+        ----------
+        serial : str
+            The unit.
+
+        Returns
+        -------
+        list of dict
+            ``id``, ``created``, ``added``, ``station``, ``sha256``, ``conditions``, ``not_identifiable``
+            and ``coefficients`` ({term: {value, sigma, unit, p_value, verdict}}).
+
+        Raises
+        ------
+        StoreError
+            No such serial.
+        """
+        self._ready(create=False)
+        with self._connect() as conn:
+            rows = conn.execute(sa.select(calibrations.c.id, calibrations.c.created, calibrations.c.added,
+                                          calibrations.c.station, calibrations.c.sha256, calibrations.c.conditions,
+                                          calibrations.c.not_identifiable)
+                                .where(calibrations.c.serial == serial)
+                                .order_by(calibrations.c.created, calibrations.c.id)).all()
+            if not rows:
+                known = conn.execute(sa.select(units.c.serial).where(units.c.serial == serial)).first()
+                raise StoreError(f"no calibrations of unit {serial}" if known else f"no unit {serial} in the store",
+                                 file=self.url)
+            terms = conn.execute(sa.select(coefficients).where(coefficients.c.calibration_id.in_([r.id for r in rows]))
+                                 ).all()
+        by_id: dict = {r.id: {} for r in rows}
+        order = {name: k for k, name in enumerate(TERMS)}
+        for t in sorted(terms, key=lambda t: order.get(t.term, len(order))):
+            by_id[t.calibration_id][t.term] = {"value": t.value, "sigma": t.sigma, "unit": t.unit,
+                                               "p_value": t.p_value, "verdict": t.verdict}
+        return [{"id": r.id, "created": r.created, "added": r.added, "station": r.station, "sha256": r.sha256,
+                 "conditions": json.loads(r.conditions), "not_identifiable": json.loads(r.not_identifiable),
+                 "coefficients": by_id[r.id]} for r in rows]
+
+    def latest(self, serial: str) -> Calibration:
+        """Return a unit's newest calibration (the stored file, checked again)."""
+        self._ready(create=False)
+        with self._connect() as conn:
+            text = conn.execute(sa.select(calibrations.c.document).where(calibrations.c.serial == serial)
+                                .order_by(calibrations.c.created.desc(), calibrations.c.id.desc()).limit(1)).scalar()
+        if text is None:
+            raise StoreError(f"no calibrations of unit {serial} in the store", file=self.url)
+        return Calibration.from_document(json.loads(text), source=f"{self.url} unit {serial}")
+
+    def drift(self, serial: str | None = None, sigmas: float = DRIFT_SIGMAS) -> list[dict]:
+        """Flag, per unit and term, a change between consecutive calibrations beyond ``sigmas`` combined σ.
+
+        Parameters
+        ----------
+        serial : str, optional
+            One unit (all by default).
+        sigmas : float
+            The threshold, in σ of the change (the two σ combined in quadrature).
+
+        Returns
+        -------
+        list of dict
+            ``serial``, ``term``, ``from_id``, ``to_id``, ``change``, ``sigma``, ``z``, ``unit``.
+        """
+        self._ready(create=False)
+        query = (sa.select(calibrations.c.serial, calibrations.c.id, coefficients.c.term, coefficients.c.value,
+                           coefficients.c.sigma, coefficients.c.unit)
+                 .join(coefficients, coefficients.c.calibration_id == calibrations.c.id)
+                 .order_by(calibrations.c.serial, coefficients.c.term, calibrations.c.created, calibrations.c.id))
+        if serial is not None:
+            query = query.where(calibrations.c.serial == serial)
+        flags, previous = [], None
+        with self._connect() as conn:
+            for row in conn.execute(query):
+                if previous is not None and (previous.serial, previous.term) == (row.serial, row.term):
+                    change = row.value - previous.value
+                    sigma = math.hypot(row.sigma, previous.sigma)
+                    z = change / sigma if sigma > 0 else math.inf * np.sign(change)
+                    if abs(z) > sigmas:
+                        flags.append({"serial": row.serial, "term": row.term, "from_id": previous.id, "to_id": row.id,
+                                      "change": change, "sigma": sigma, "z": z, "unit": row.unit})
+                previous = row
+        return flags
+
+    def outliers(self, lot: str, score: float = OUTLIER_SCORE) -> list[dict]:
+        """Flag the units of a lot far from its robust centre, per term, on each unit's latest calibration.
+
+        The score is (x − median)/√((1.4826·MAD)² + σ²): the distance from the lot's median in units of
+        the lot's robust spread and the unit's own uncertainty together.
+
+        Parameters
+        ----------
+        lot : str
+            The lot.
+        score : float
+            The modified z score beyond which a unit is flagged.
+
+        Returns
+        -------
+        list of dict
+            ``serial``, ``term``, ``value``, ``sigma``, ``median``, ``mad``, ``score``, ``unit``, ``units`` (in the
+            lot).
+
+        Raises
+        ------
+        StoreError
+            No such lot.
+        """
+        self._ready(create=False)
+        order = sa.func.row_number().over(partition_by=calibrations.c.serial,
+                                          order_by=(calibrations.c.created.desc(), calibrations.c.id.desc()))
+        ranked = (sa.select(calibrations.c.serial, calibrations.c.id, order.label("rank"))
+                  .join(units, units.c.serial == calibrations.c.serial).where(units.c.lot == lot).subquery())
+        query = (sa.select(ranked.c.serial, coefficients.c.term, coefficients.c.value, coefficients.c.sigma,
+                           coefficients.c.unit)
+                 .join(coefficients, coefficients.c.calibration_id == ranked.c.id).where(ranked.c.rank == 1))
+        with self._connect() as conn:
+            rows = conn.execute(query).all()
+        if not rows:
+            raise StoreError(f"no calibrated units in lot {lot}", file=self.url, parameter="lot")
+        by_term: dict = {}
+        for r in rows:
+            by_term.setdefault(r.term, []).append(r)
+        flags = []
+        for term, members in sorted(by_term.items()):
+            values = np.array([m.value for m in members])
+            median = float(np.median(values))
+            mad = float(np.median(np.abs(values - median)))
+            if len(members) < 3 or mad == 0:
+                continue
+            for m in members:
+                # a small lot's MAD can be small by chance: a unit within its own σ of the centre is not flagged
+                z = (m.value - median) / math.hypot(1.4826 * mad, m.sigma)
+                if abs(z) > score:
+                    flags.append({"serial": m.serial, "term": term, "value": m.value, "sigma": m.sigma, "median": median,
+                                  "mad": mad, "score": z, "unit": m.unit, "units": len(members)})
+        return flags
+
+
+def _verdict(p_value) -> str:
+    if p_value is None:
+        return "unknown"
+    return "identified" if p_value < SIGNIFICANT_P else "not significant"
+
+
+def _conditions(doc: dict) -> dict:
+    """Return the test conditions a calibration document records: its logs and their tests, its ranges."""
+    fit = doc.get("fit") or {}
+    return {"logs": list(doc.get("data", [])), "tests": list(fit.get("tests", [])),
+            "valid_ranges": dict(doc.get("valid_ranges", {})), "windows": fit.get("windows")}
+
+
+def _first_line(exc: Exception) -> str:
+    text = str(getattr(exc, "orig", exc)) or type(exc).__name__
+    return text.strip().splitlines()[0]
+
+
+def _sqlite_connect(dbapi_connection, record) -> None:
+    # the driver's own transaction handling is off: "begin" below opens each as BEGIN IMMEDIATE, so
+    # that writers queue for the file's lock at the start instead of failing halfway
+    dbapi_connection.isolation_level = None
+    cursor = dbapi_connection.cursor()
+    cursor.execute("PRAGMA foreign_keys = ON")
+    cursor.execute("PRAGMA journal_mode = WAL")
+    cursor.close()
+
+
+def _sqlite_begin(conn) -> None:
+    conn.exec_driver_sql("BEGIN IMMEDIATE")
