@@ -813,6 +813,44 @@ def _(inputs, folder):
     return ["calibrate", str(folder / "cut.csv.gz"), "--out", str(folder / "o.json")]
 
 
+# the calibration store
+for label, argv_of, says in (
+        ("add a file that is not JSON", lambda i, f: ["store", "add", str(_text(f, "bad.json", "{")), "--serial", "1",
+                                                       "--db", f"sqlite:///{f / 's.db'}"], ("bad.json",)),
+        ("add without a serial", lambda i, f: ["store", "add", str(i.cal), "--serial", " ", "--db",
+                                               f"sqlite:///{f / 's.db'}"], ("serial",)),
+        ("a database that is neither SQLite nor PostgreSQL", lambda i, f: ["store", "list", "--db", "mysql://x/y"],
+         ("mysql", "--db")),
+        ("a SQLite store in a folder that does not exist", lambda i, f: ["store", "list", "--db",
+                                                                          f"sqlite:///{f / 'nowhere' / 's.db'}"],
+         ("nowhere", "--db")),
+        ("show a serial the store does not hold", lambda i, f: _stored(i, f, ["store", "show", "999"]), ("999",)),
+        ("outliers of a lot the store does not hold", lambda i, f: _stored(i, f, ["store", "outliers", "--lot", "L9"]),
+         ("L9",)),
+        ("list a store that was never created", lambda i, f: ["store", "list", "--db", f"sqlite:///{f / 'none.db'}"],
+         ("no calibration store",)),
+        ("export-c over an existing header without --force",
+         lambda i, f: _stored(i, f, ["store", "export-c", "1", "--out", str(_text(f, "old.h", "keep"))]),
+         ("exists", "--force")),
+):
+    case(f"store: {label}", "8 tracebacks", says=says)(lambda inputs, folder, a=argv_of: a(inputs, folder))
+
+
+def _text(folder, name, text):
+    (folder / name).write_text(text)
+    return folder / name
+
+
+def _stored(inputs, folder, argv):
+    from tfgyro import Calibration
+    from tfgyro.store import Store
+
+    url = f"sqlite:///{folder / 'store.db'}"
+    with Store(url) as store:
+        store.add(Calibration.from_file(inputs.cal), "1", lot="L1")
+    return argv + ["--db", url]
+
+
 # --- judging ------------------------------------------------------------------------------------
 
 def error_lines(stderr: str) -> list[str]:

@@ -124,6 +124,7 @@ class Store:
         self._current = False   # the schema was found at the newest revision
         target = _engine_url(url)
         self.sqlite = target.get_backend_name() == "sqlite"
+        self.path = target.database if self.sqlite and target.database not in (None, "", ":memory:") else None
         if self.sqlite:
             path = target.database
             if path and path != ":memory:" and not Path(path).parent.is_dir():
@@ -183,6 +184,10 @@ class Store:
     def _ready(self, create: bool) -> None:
         if self._current:
             return
+        if not create and self.path is not None and not Path(self.path).exists():
+            # connecting would create an empty file that then looks like a store
+            raise StoreError("no calibration store here yet (add a calibration to create it)", file=self.url,
+                             parameter="db")
         current, head = self.revision(), head_revision()
         if current == head:
             self._current = True
