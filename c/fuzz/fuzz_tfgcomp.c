@@ -8,6 +8,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#define SMALLEST_SUBNORMAL 4.9406564584124654e-324 /* DBL_TRUE_MIN of C11 */
+
 #include "tfgcomp.h"
 
 #define MAX_SAMPLES 64
@@ -16,7 +18,8 @@ static double magnitude(double x) { return x < 0 ? -x : x; }
 
 /* the forward model of tfgcomp.h, written out again: rate -> measured rate; *size is the sum of the
  * terms' magnitudes, which bounds the rounding error of any evaluation of the sum */
-static double forward(const double *c, double w, double dt, double x, double z, double td, double *size)
+static double forward(const double *c, double w, double dt, double x, double z, double td, double *size,
+                      double *slope_size)
 {
     const double kterms[] = {1, c[TFG_SF_ERROR], c[TFG_SF_TEMP] * dt, c[TFG_SF_TEMP2] * dt * dt, c[TFG_SF_FZ] * z,
                              c[TFG_SF_RATE2] * w * w,
@@ -35,6 +38,7 @@ static double forward(const double *c, double w, double dt, double x, double z, 
         bmag += magnitude(bterms[i]);
     }
     *size = magnitude(w) * kmag + bmag;
+    *slope_size = kmag;
     return w * k + b;
 }
 
@@ -68,15 +72,18 @@ static void check_f64(const double *c, double ref, const double *in, size_t n)
         fail("process returned a status outside the API");
     }
     for (i = 0; i < n; ++i) {
-        double dt = temp[i] - ref, back, scale;
+        double dt = temp[i] - ref, back, scale, slope;
         if (rate[i] != rate[i]) {
             if (st == TFG_OK) {
                 fail("a NaN rate with status TFG_OK");
             }
             continue;
         }
-        back = forward(c, rate[i], dt, fx[i], fz[i], dtdt[i], &scale);
-        if (back != back || magnitude(back - gyro[i]) > 1e-12 * (scale + magnitude(gyro[i])) + 1e-300) {
+        back = forward(c, rate[i], dt, fx[i], fz[i], dtdt[i], &scale, &slope);
+        /* the answer is a double: it can miss by the slope times half the spacing of doubles near it, which
+         * at an underflowing rate is the smallest subnormal */
+        if (back != back || magnitude(back - gyro[i]) > 1e-12 * (scale + magnitude(gyro[i])) + 2 * slope * SMALLEST_SUBNORMAL
+                                                      + 1e-300) {
             fail("a solved sample does not give back its measured rate");
         }
     }

@@ -56,7 +56,7 @@ tfg_status TFG_NAME(tfg_comp_process)(const TFG_NAME(tfg_comp_instance) *s, cons
                         + c[TFG_BIAS_FX] * x + c[TFG_BIAS_FZ] * z + c[TFG_BIAS_FXFZ] * x * z;
         const TFG_T half = c[TFG_SF_ASYM] / 2;
         TFG_T w, slope, residual;
-        int k, rising = 1;
+        int k, rising = 1, converged = 0;
         /* one test for the usual case: a sum of finite numbers is finite unless it overflows */
         if (!TFG_NAME(tfg_finite)(out + t + x + z + td)
             && (!TFG_NAME(tfg_finite)(out) || !TFG_NAME(tfg_finite)(t) || !TFG_NAME(tfg_finite)(x)
@@ -84,15 +84,21 @@ tfg_status TFG_NAME(tfg_comp_process)(const TFG_NAME(tfg_comp_instance) *s, cons
             step = (w * (slope + c[TFG_SF_RATE2] * w2) + b - out) / derivative;
             w -= step;
             if (TFG_NAME(tfg_abs)(step) <= 4 * TFG_EPS * TFG_NAME(tfg_abs)(w)) {
+                converged = 1;
                 break;
             }
         }
-        /* solved: on the rising branch, and f(w) equal to the output to rounding */
         slope = base + (w > 0 ? half : (w < 0 ? -half : 0));
-        residual = w * (slope + c[TFG_SF_RATE2] * w * w) + b - out;
-        if (!rising || !(slope + 3 * c[TFG_SF_RATE2] * w * w > 0)
-            || !(TFG_NAME(tfg_abs)(residual) <= 16 * TFG_EPS * (TFG_NAME(tfg_abs)(out) + TFG_NAME(tfg_abs)(b)
-                                                                 + TFG_NAME(tfg_abs)(w) * TFG_NAME(tfg_abs)(slope)))) {
+        if (rising && !(converged && 6 * TFG_NAME(tfg_abs)(c[TFG_SF_RATE2]) * w * w <= slope)) {
+            /* the rare cases: no convergence in 8 steps, or a cubic term as large as the linear one (where a
+             * small step need not mean a small residual): solved only if on the rising branch, with f(w)
+             * equal to the output to rounding. Otherwise a converged step on a near-linear f says both. */
+            residual = w * (slope + c[TFG_SF_RATE2] * w * w) + b - out;
+            rising = slope + 3 * c[TFG_SF_RATE2] * w * w > 0
+                     && TFG_NAME(tfg_abs)(residual) <= 16 * TFG_EPS * (TFG_NAME(tfg_abs)(out) + TFG_NAME(tfg_abs)(b)
+                                                                       + TFG_NAME(tfg_abs)(w) * TFG_NAME(tfg_abs)(slope));
+        }
+        if (!rising) {
             rate[i] = nan;
             status = status ? status : TFG_ERROR_DOMAIN;
             continue;

@@ -38,7 +38,7 @@ def invert_kernel(c, output, dT, fx, fz, dtdt, rate):
             rate[i] = np.nan
             continue
         w = (output[i] - b) / base
-        rising = True
+        rising, converged = True, False
         for _ in range(8):
             slope = base + (0.5 * s_asym if w > 0 else (-0.5 * s_asym if w < 0 else 0.0))
             derivative = slope + 3.0 * s_r2 * w * w
@@ -48,10 +48,14 @@ def invert_kernel(c, output, dT, fx, fz, dtdt, rate):
             step = (w * (slope + s_r2 * w * w) + b - output[i]) / derivative
             w -= step
             if abs(step) <= eps * abs(w):
+                converged = True
                 break
-        # solved: on the rising branch, and f(w) equal to the output to rounding
         slope = base + (0.5 * s_asym if w > 0 else (-0.5 * s_asym if w < 0 else 0.0))
-        residual = w * (slope + s_r2 * w * w) + b - output[i]
-        scale = abs(output[i]) + abs(b) + abs(w) * abs(slope) + 1e-300
-        solved = rising and slope + 3.0 * s_r2 * w * w > 0.0 and abs(residual) <= 16.0 * eps * scale
-        rate[i] = w if solved else np.nan
+        if rising and not (converged and 6.0 * abs(s_r2) * w * w <= slope):
+            # the rare cases: no convergence in 8 steps, or a cubic term as large as the linear one (where
+            # a small step need not mean a small residual): solved only if on the rising branch, with f(w)
+            # equal to the output to rounding. Otherwise a converged step on a near-linear f says both.
+            residual = w * (slope + s_r2 * w * w) + b - output[i]
+            scale = abs(output[i]) + abs(b) + abs(w) * abs(slope) + 1e-300
+            rising = slope + 3.0 * s_r2 * w * w > 0.0 and abs(residual) <= 16.0 * eps * scale
+        rate[i] = w if rising else np.nan
