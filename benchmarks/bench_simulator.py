@@ -8,7 +8,8 @@ Measures, on the default device (PLL drive):
 2. solve_ivp (RK45 and DOP853, rtol 1e-8) integrating the same drive and sense equations (1)–(2)
    with the same torques, against the carrier kernel's mechanics over the same simulated time:
    wall time per simulated second, ratio, and each one's error against the exact solution;
-3. the envelope method's real-time factor (1 h at the default 1 kHz output, noise off and on);
+3. the envelope method's real-time factor (1 h at 1 kHz and at 100 Hz output; noise off, the sense-mode and
+   pick-off noise only, all sources);
 4. one hour of simulated time at 100 Hz output, carrier method with noise on.
 """
 
@@ -114,14 +115,22 @@ def ode_comparison(device, sim_time=0.02):
     return results, carrier
 
 
+ENVELOPE_NOISE = {"off": NoiseConfig.off(),
+                  "sense and pick-off only": NoiseConfig(True, True, False, False, False),
+                  "all sources": NoiseConfig()}
+"""The noise configurations timed: the envelope's own (Brownian torque and pick-off voltage, drawn per
+output block) apart from the output-rate processes (bias instability, rate random walk, quantisation)."""
+
+
 def envelope_speed(device):
     profile = labtests.static(3600.0)
     simulate(device, build_profile([Segment(0.01, 1.0)]), "envelope")
     simulate(device, build_profile([Segment(0.01, 1.0)]), "envelope", noise=True)
     rows = []
-    for noise in (False, True):
-        elapsed = best(lambda: simulate(device, profile, "envelope", noise=noise), repeat=3)  # noqa: B023 - called at once
-        rows.append((noise, 3600.0 / elapsed, elapsed))
+    for fs in (1000.0, 100.0):
+        for label, noise in ENVELOPE_NOISE.items():
+            elapsed = best(lambda: simulate(device, profile, "envelope", output_rate=fs, noise=noise), repeat=3)  # noqa: B023 - called at once
+            rows.append((fs, label, 3600.0 / elapsed, elapsed))
     fast = best(lambda: simulate(device, profile, "envelope", envelope_rate=2000.0), repeat=3)
     return rows, 3600.0 / fast
 
@@ -147,9 +156,8 @@ def main():
               f"sense-angle error {err:.1e} of its amplitude; carrier is {per_second / carrier:,.0f}x faster "
               f"({carrier * 1e3:.2f} ms per simulated s, exact steps)")
     env, fast = envelope_speed(device)
-    for noise, factor, elapsed in env:
-        print(f"envelope, 1 h at 1 kHz output, noise {'on ' if noise else 'off'}: {elapsed:.2f} s, "
-              f"{factor:,.0f}x real time")
+    for fs, label, factor, elapsed in env:
+        print(f"envelope, 1 h at {fs:g} Hz output, noise {label}: {elapsed:.2f} s, {factor:,.0f}x real time")
     print(f"envelope at 2 kHz inner rate (20x the cut-off), noise off: {fast:,.0f}x real time")
     c, e = hour_at_100hz(device)
     print(f"1 h of simulated time at 100 Hz output, noise on: carrier {c:.1f} s, envelope {e:.2f} s")

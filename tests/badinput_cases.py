@@ -836,6 +836,40 @@ for label, argv_of, says in (
     case(f"store: {label}", "8 tracebacks", says=says)(lambda inputs, folder, a=argv_of: a(inputs, folder))
 
 
+for label, argv_of, says in (
+        ("design from a tolerance with a misspelt parameter",
+         lambda i, f: ["fleet", "design", "--units", "100", "--tolerances",
+                       str(_text(f, "tol.toml", 'com_ofset_x = {dist = "normal", sigma = "0.1 um"}'))],
+         ("tol.toml", "com_offset_x")),
+        ("design from a tolerance whose sigma has no unit",
+         lambda i, f: ["fleet", "design", "--units", "100", "--tolerances",
+                       str(_text(f, "tol.toml", 'com_offset_x = {dist = "normal", sigma = 0.1}'))],
+         ("tol.toml", "no unit")),
+        ("design from a tolerance that draws units outside a parameter's range",
+         lambda i, f: ["fleet", "design", "--units", "1000", "--tolerances",
+                       str(_text(f, "tol.toml", 'sense_q = {dist = "normal", sigma = 3000}'))],
+         ("sense_q", "drawn units")),
+        ("design against a spec limit of the wrong dimension",
+         lambda i, f: ["fleet", "design", "--units", "100", "--spec",
+                       str(_text(f, "spec.toml", 'bias_fz = {max_abs = "1 deg/h"}'))],
+         ("spec.toml", "bias_fz")),
+        ("design with Sobol samples that are not a power of two",
+         lambda i, f: ["fleet", "design", "--units", "100", "--sobol-samples", "1000"], ("power of two",)),
+        ("calibrate a lot of no units",
+         lambda i, f: ["fleet", "calibrate", "--units", "0", "--lot", "L", "--db", f"sqlite:///{f / 's.db'}"],
+         ("--units",)),
+        ("calibrate on a scheduler nobody runs",
+         lambda i, f: ["fleet", "calibrate", "--units", "1", "--lot", "L", "--db", f"sqlite:///{f / 's.db'}",
+                       "--scheduler", "tcp://127.0.0.1:9"], ("--scheduler", "dask scheduler")),
+        ("report a lot the store does not hold",
+         lambda i, f: _stored(i, f, ["fleet", "report", "--lot", "L9", "--out", str(f / "fleet.html")]), ("L9",)),
+        ("report with a design file that is not a design run",
+         lambda i, f: _stored(i, f, ["fleet", "report", "--lot", "L1", "--out", str(f / "fleet.html"), "--design",
+                                     str(_text(f, "design.json", "[1, 2]"))]), ("design.json", "sensitivity")),
+):
+    case(f"fleet: {label}", "4 domain", says=says)(lambda inputs, folder, a=argv_of: a(inputs, folder))
+
+
 def _text(folder, name, text):
     (folder / name).write_text(text)
     return folder / name

@@ -185,12 +185,13 @@ def test_mixed_units_are_named(tmp_path, capsys):
 
 
 def test_noisy_campaigns_fall_within_their_stated_3_sigma():
-    # generalised least squares with the noise covariance (white + flicker + random walk); 3 seeds,
-    # the 20-seed coverage is benchmarks/bench_calibration.py
+    # generalised least squares with the noise covariance (white + flicker + random walk); 6 seeds
+    # (78 estimates: with 3 seeds one estimate at 3.1σ was 2.6 % of them), the 20-seed coverage is
+    # benchmarks/bench_calibration.py
     from tfgyro import calibrate, load_device, run_campaign
 
     device, z = load_device("default"), []
-    for seed in range(3):
+    for seed in range(6):
         campaign = run_campaign(device, seed, quick=True)
         doc = calibrate(campaign.fit_logs).to_document()
         truth = campaign.truth.to_document()["coefficients"]

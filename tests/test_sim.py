@@ -295,3 +295,84 @@ def test_profiles_take_either_spelling_in_either_format(tmp_path):
     (tmp_path / "d.json").write_text('{"segment": [{"duration": 1.0}], "segments": [{"duration": 2.0}]}')
     with pytest.raises(ProfileError, match="both 'segment' and 'segments'"):
         load_profile(tmp_path / "d.json")
+
+
+def test_envelope_block_noise_has_the_covariance_of_noise_injected_every_substep(default_device):
+    """The envelope draws its sense-mode and pick-off noise once per output block (`noise_block_map`).
+    Its output must be the same Gaussian process as that of a normal pair per substep: here the
+    per-substep reference is written out in numpy and scipy (complex AR(1), `sosfilt`) and the two
+    outputs' variance and autocorrelations are compared."""
+    from scipy.signal import butter, lfilter, sosfilt
+
+    from tfgyro.sim import simulator as S
+    from tfgyro.sim.noise import NoiseConfig
+
+    d = default_device
+    fs_out, substeps = 100.0, 25
+    fs = fs_out * substeps
+    b = S.block_inputs(d, "pll", np.array([0.0]), np.array([[0.0, 0.0, G]]), np.array([d.reference_temperature]),
+                       NoiseConfig())
+    p = S._envelope_params(b, fs)[0]
+    _, _, lam_b, _, hj, *_ = K._envelope_modes(p)
+    eb = np.exp(lam_b / fs)
+    kick = p[K.E_TORQUE_SIGMA] * hj * (1.0 - eb)
+    gain = p[K.E_GAIN]
+    volt = 1.4 * gain * abs(kick)   # torque and voltage noise then give about equal shares of the output
+    sos = butter(4, S.lowpass_cutoff(d, fs_out), fs=fs, output="sos")
+    blocks = 100_000
+    rng = np.random.default_rng(5)
+
+    # reference: per substep s ← e_b s; v = gain·Re s + σ_v n2; s += k (n0 + i n1); y = low-pass(v)
+    n = rng.standard_normal((blocks * substeps, 3))
+    kicked = kick * (n[:, 0] + 1j * n[:, 1])
+    after = lfilter([1.0], [1.0, -eb], kicked)               # s after each substep's kick
+    before = eb * np.concatenate([[0.0], after[:-1]])          # s before the kick
+    y_ref = sosfilt(sos, gain * before.real + volt * n[:, 2])[substeps - 1::substeps]
+
+    a, c, root = K.noise_block_map(eb.real, eb.imag, kick.real, kick.imag, gain, volt, sos, substeps)
+    xi = rng.standard_normal((blocks, K.N_BLOCK_NOISE)) @ root.T
+    u = np.zeros(6)
+    y_blk = np.empty(blocks)
+    for k in range(blocks):
+        y_blk[k] = c @ u + xi[k, 6]
+        u = a @ u + xi[k, :6]
+
+    burn = 1000
+    y_ref, y_blk = y_ref[burn:], y_blk[burn:]
+    assert np.var(y_blk) == pytest.approx(np.var(y_ref), rel=0.04)
+
+    def rho(y, lag):
+        y = y - y.mean()
+        return float(np.dot(y[:-lag], y[lag:]) / np.dot(y, y))
+
+    for lag in (1, 2, 3, 5, 10):
+        assert rho(y_blk, lag) == pytest.approx(rho(y_ref, lag), abs=0.02), lag
+    assert abs(rho(y_ref, 1)) > 0.1   # the output is coloured: the test compares more than white variances
+
+
+def test_bias_instability_has_the_gauss_markov_sums_psd():
+    """The slow Gauss–Markov components are drawn on coarse grids and interpolated (`noise.SAMPLES_PER_TAU`):
+    the result's Welch PSD, averaged in bands, matches the exact PSD of the sum (`OutputNoise.psd`, the
+    AR(1) spectra added) from 1e-3 Hz to the Nyquist frequency, within the estimate's own scatter."""
+    from scipy.signal import welch
+
+    from tfgyro.sim.noise import OutputNoise
+
+    fs, duration = 10.0, 40_000.0
+    n = int(fs * duration)
+    noise = OutputNoise(fs, math.radians(5.0 / 3600), 0.0, 0.0, np.random.default_rng(3), duration)
+    assert max(noise._level(t) for t in noise.taus) >= 8       # most components are drawn on coarse grids
+    x = noise.sample(n)
+    f, pxx = welch(x, fs=fs, nperseg=2**15, detrend=False)
+    exact = noise.psd(f)
+    edges = np.geomspace(1e-3, fs / 2, 14)
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        band = (f >= lo) & (f < hi)
+        bins = int(band.sum())
+        ratio = pxx[band].mean() / exact[band].mean()
+        # ~24 averaged segments per bin (≈ 20 % each, neighbours correlated by the window): a band's mean
+        # errs by ≈ 0.25/√bins; 1 % where the bands are wide (drawing the components at 32 samples per τ
+        # instead of 256 leaves the top bands 2 % low, and fails here)
+        assert abs(ratio - 1.0) < max(0.01, 0.8 / math.sqrt(bins)), (lo, hi, bins, ratio)
+    with pytest.raises(RuntimeError):
+        noise.sample(10)

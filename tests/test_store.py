@@ -212,7 +212,7 @@ def test_an_old_store_is_upgraded_without_loss(store_url, capsys):
     with pytest.raises(StoreError, match="upgrade it first"):
         store.add(make_calibration(), "new")
     assert main(["store", "upgrade", "--db", store_url]) == 0
-    assert "revision 0002 (was 0001)" in capsys.readouterr().out
+    assert "revision 0003 (was 0001)" in capsys.readouterr().out
     history = store.history("old")
     assert history[0]["coefficients"]["bias"] == {"value": -300.0, "sigma": 3.0, "unit": "deg/h", "p_value": None,
                                                   "verdict": "unknown"}

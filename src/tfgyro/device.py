@@ -24,6 +24,8 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+
 from .errors import TfgyroError
 from .units import UnitError, kelvin_to_celsius, parse_quantity
 
@@ -43,12 +45,17 @@ class Parameter:
     low_open: bool = True
     optional_default: float | None = None
 
+    def outside(self, value):
+        """Return where ``value`` (a float or an array) is outside the range or not finite, as booleans."""
+        value = np.asarray(value, dtype=float)
+        below = value <= self.low if self.low_open else value < self.low
+        return ~np.isfinite(value) | below | (value > self.high)
+
     def check(self, value: float) -> str | None:
         """Return why ``value`` is outside the range, or None."""
         if not math.isfinite(value):
             return "must be a finite number"
-        below = value <= self.low if self.low_open else value < self.low
-        if not (below or value > self.high):
+        if not self.outside(value):
             return None
         lower = f"{'>' if self.low_open else '>='} {self.low:g}"
         if math.isinf(self.high):
@@ -175,12 +182,12 @@ class Device:
     @property
     def drive_damping0(self) -> float:
         """D_x = sqrt(m k_x0)/Q_x, N·s/m."""
-        return math.sqrt(self.proof_mass * self.drive_stiffness0) / self.drive_q
+        return np.sqrt(self.proof_mass * self.drive_stiffness0) / self.drive_q
 
     @property
     def sense_damping0(self) -> float:
         """D_y = sqrt(J_y k_θ0)/Q_y, N·m·s/rad."""
-        return math.sqrt(self.sense_inertia * self.sense_stiffness0) / self.sense_q
+        return np.sqrt(self.sense_inertia * self.sense_stiffness0) / self.sense_q
 
     @property
     def drive_force(self) -> float:
@@ -279,32 +286,53 @@ class Device:
 
 
 def validate(device: Device, where: str) -> None:
-    """Check each parameter's range and the relations between them; raise `DeviceError`."""
+    """Check each parameter's range and the relations between them; raise `DeviceError`.
+
+    The parameters may be arrays (a drawn lot, `tfgyro.fleet`): the message then names the first
+    unit that fails and how many of the lot do.
+    """
     for key, spec in PARAMETERS.items():
-        value = getattr(device, key)
-        problem = spec.check(value)
-        if problem:
-            raise DeviceError(f"{where}: parameter '{key}' = {value:g} {spec.unit}: {problem} ({spec.description})")
-    minimum_inertia = 2.0 * device.proof_mass * device.lever_arm**2
-    if device.sense_inertia < minimum_inertia * (1 - 1e-12):
-        raise DeviceError(
-            f"{where}: parameter 'sense_inertia' = {device.sense_inertia:g} kg*m^2 is less than the two proof "
-            f"masses alone give (2 m l0^2 = {minimum_inertia:g} kg*m^2); raise it or check proof_mass and lever_arm")
-    if device.resonator_mass < 2.0 * device.proof_mass:
-        raise DeviceError(
-            f"{where}: parameter 'resonator_mass' = {device.resonator_mass:g} kg is less than the two proof masses "
-            f"(2 m = {2 * device.proof_mass:g} kg); it must include both masses and the frame")
-    if not device.temperature_min <= device.reference_temperature <= device.temperature_max:
-        raise DeviceError(
-            f"{where}: 'reference_temperature' = {kelvin_to_celsius(device.reference_temperature):g} °C must lie in the "
-            f"operating range [{kelvin_to_celsius(device.temperature_min):g}, {kelvin_to_celsius(device.temperature_max):g}] °C")
-    if device.sense_bandwidth >= device.output_rate / 2.0:
-        raise DeviceError(
-            f"{where}: 'sense_bandwidth' = {device.sense_bandwidth:g} Hz must be below half the output rate "
-            f"({device.output_rate / 2:g} Hz)")
-    if device.drive_amplitude >= device.lever_arm:
-        raise DeviceError(
-            f"{where}: 'drive_amplitude' = {device.drive_amplitude:g} m must be smaller than 'lever_arm' = {device.lever_arm:g} m")
+        value = np.asarray(getattr(device, key), dtype=float)
+        bad = spec.outside(value)
+        if np.any(bad):
+            first = float(value[bad].flat[0]) if value.ndim else float(value)
+            raise DeviceError(f"{where}: parameter '{key}' = {first:g} {spec.unit}{_among(bad)}: {spec.check(first)} "
+                              f"({spec.description})")
+    d = device
+    minimum_inertia = 2.0 * d.proof_mass * d.lever_arm**2
+    _relation(d.sense_inertia < minimum_inertia * (1 - 1e-12), where, lambda i: (
+        f"parameter 'sense_inertia' = {_at(d.sense_inertia, i):g} kg*m^2 is less than the two proof masses alone give "
+        f"(2 m l0^2 = {_at(minimum_inertia, i):g} kg*m^2); raise it or check proof_mass and lever_arm"))
+    _relation(d.resonator_mass < 2.0 * d.proof_mass, where, lambda i: (
+        f"parameter 'resonator_mass' = {_at(d.resonator_mass, i):g} kg is less than the two proof masses "
+        f"(2 m = {2 * _at(d.proof_mass, i):g} kg); it must include both masses and the frame"))
+    _relation(np.logical_not((d.temperature_min <= d.reference_temperature) & (d.reference_temperature <= d.temperature_max)), where,
+              lambda i: (f"'reference_temperature' = {kelvin_to_celsius(_at(d.reference_temperature, i)):g} °C must lie "
+                         f"in the operating range [{kelvin_to_celsius(_at(d.temperature_min, i)):g}, "
+                         f"{kelvin_to_celsius(_at(d.temperature_max, i)):g}] °C"))
+    _relation(d.sense_bandwidth >= d.output_rate / 2.0, where, lambda i: (
+        f"'sense_bandwidth' = {_at(d.sense_bandwidth, i):g} Hz must be below half the output rate "
+        f"({_at(d.output_rate, i) / 2:g} Hz)"))
+    _relation(d.drive_amplitude >= d.lever_arm, where, lambda i: (
+        f"'drive_amplitude' = {_at(d.drive_amplitude, i):g} m must be smaller than 'lever_arm' = {_at(d.lever_arm, i):g} m"))
+
+
+def _among(bad) -> str:
+    """``" (in k of n units)"`` for a lot, nothing for one device."""
+    bad = np.asarray(bad)
+    return f" (in {int(bad.sum())} of {bad.size} drawn units)" if bad.ndim else ""
+
+
+def _at(value, index) -> float:
+    value = np.asarray(value, dtype=float)
+    return float(value) if value.ndim == 0 else float(np.broadcast_to(value, index[1]).flat[index[0]])
+
+
+def _relation(failed, where: str, message) -> None:
+    failed = np.asarray(failed)
+    if np.any(failed):
+        first = int(np.flatnonzero(failed)[0]) if failed.ndim else 0
+        raise DeviceError(f"{where}: {message((first, failed.shape))}{_among(failed)}")
 
 
 def shipped_devices() -> list[str]:

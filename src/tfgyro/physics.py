@@ -82,10 +82,10 @@ def drive_control(device: Device, dT=0.0, drive: str = "pll"):
     _check_drive(drive)
     dT = np.asarray(dT, dtype=float)
     if drive == "open-loop":
-        return np.full_like(dT, device.drive_omega0), np.full_like(dT, device.drive_force)
+        return np.zeros_like(dT) + device.drive_omega0, np.zeros_like(dT) + device.drive_force
     omega = np.sqrt(device.drive_stiffness(dT) / device.proof_mass)
     if drive == "pll":
-        return omega, np.full_like(dT, device.drive_force)
+        return omega, np.zeros_like(dT) + device.drive_force
     return omega, device.drive_amplitude * device.drive_damping(dT) * omega
 
 
@@ -267,7 +267,7 @@ def sense_phasors(device: Device, rate, dT=0.0, fx=0.0, fz=0.0, drive: str = "pl
 
 def coriolis_phase(device: Device) -> float:
     """Phase of the Coriolis signal at T_ref, Ω → 0: where the electronics put the reference."""
-    return float(np.angle(1j * sense_compliance(device, device.drive_omega0)))
+    return np.angle(1j * sense_compliance(device, device.drive_omega0))
 
 
 def demodulate(phasor, reference_phase):
@@ -280,17 +280,18 @@ def nominal_scale_factor(device: Device) -> float:
     omega, amplitude = device.drive_omega0, device.drive_amplitude
     coriolis = (device.pickoff_gain * sense_compliance(device, omega) * 1j
                 * coriolis_gain(device, omega, amplitude))
-    return float(demodulate(coriolis, coriolis_phase(device) + device.demodulation_phase_error))
+    return demodulate(coriolis, coriolis_phase(device) + device.demodulation_phase_error)
 
 
 def output_rate(device: Device, rate, dT=0.0, fx=0.0, fz=0.0, drive: str = "pll",
-                lever_arm_expands: bool = False):
+                lever_arm_expands: bool = False, scale0=None):
     """Steady-state gyro output in rate units, rad/s: demodulated pick-off divided by S0.
 
-    The deterministic part of Ω_out = Ω·K + B of PHYSICS §6, from the device's physics.
+    The deterministic part of Ω_out = Ω·K + B of PHYSICS §6, from the device's physics. ``scale0``
+    is `nominal_scale_factor` (computed when not given; a caller evaluating many points passes it).
     """
     p = sense_phasors(device, rate, dT, fx, fz, drive, lever_arm_expands)
-    return demodulate(p.total, p.reference_phase) / nominal_scale_factor(device)
+    return demodulate(p.total, p.reference_phase) / (nominal_scale_factor(device) if scale0 is None else scale0)
 
 
 def paper_bias_eq12(device: Device, fx, fz, dT=0.0, drive: str = "pll"):
@@ -381,12 +382,12 @@ _STEP_F = G
 _STEP_RATE = math.radians(10.0)
 
 
-def _temperature_steps(device: Device, drive: str) -> tuple[float, float]:
+def _temperature_steps(device: Device, drive: str):
     """(first-derivative step, second-derivative step) in K."""
-    drift = abs(device.modulus_temperature_coefficient + device.expansion_coefficient) + 1e-12
-    q = max(device.drive_q, device.sense_q) if drive == "open-loop" else 1.0
+    drift = np.abs(device.modulus_temperature_coefficient + device.expansion_coefficient) + 1e-12
+    q = np.maximum(device.drive_q, device.sense_q) if drive == "open-loop" else 1.0
     scale = 1.0 / (q * drift)
-    return min(1.0, 3e-3 * scale), min(10.0, 3e-2 * scale)
+    return np.minimum(1.0, 3e-3 * scale), np.minimum(10.0, 3e-2 * scale)
 
 
 def predict(device: Device, drive: str = "pll", temperature_k: float | None = None, fx: float = 0.0,
@@ -518,29 +519,55 @@ def _outliers(device: Device) -> str:
     return ", ".join(f"{key} = {value:g} {unit}" for _, key, value, unit in spread[:2])
 
 
-def _predict(device: Device, drive: str, temperature_k: float | None, fx: float, fz: float, rate: float,
-             lever_arm_expands: bool) -> Prediction:
-    t_k = device.reference_temperature if temperature_k is None else float(temperature_k)
-    dT = device.delta_t(t_k)
+def coefficients(device: Device, drive: str = "pll", dT=0.0, fx=0.0, fz=0.0, rate=0.0,
+                 lever_arm_expands: bool = False) -> tuple[dict, dict]:
+    """Return the error-model coefficients and the paper's values at an operating point, for arrays of devices.
+
+    The core of `predict`: each coefficient a local derivative of `output_rate`. Every parameter of
+    ``device`` may be an array (one element per unit, all of one shape): the coefficients then have
+    that shape. Nothing is checked here; `predict` checks a single device's conditions.
+
+    Parameters
+    ----------
+    device : Device
+        The gyro, or a lot of them (`Device` whose fields are arrays of shape (n,)).
+    drive : {"pll", "open-loop", "pll-agc"}
+        The drive electronics.
+    dT : float
+        T − T_ref, K.
+    fx, fz : float
+        Specific force, m/s².
+    rate : float
+        Input rate, rad/s.
+    lever_arm_expands : bool
+        Let l0 expand with temperature in the Coriolis prefactor too.
+
+    Returns
+    -------
+    coefficients, paper : dict
+        {term: SI value, float or (n,) array}; ``paper`` holds eq. (12)'s and eq. (23)'s.
+    """
+    scale0 = nominal_scale_factor(device)
 
     def out(rate_, dT_=dT, fx_=fx, fz_=fz):
-        return output_rate(device, rate_, dT_, fx_, fz_, drive, lever_arm_expands)
+        return output_rate(device, rate_, dT_, fx_, fz_, drive, lever_arm_expands, scale0)
 
     def bias(dT_=dT, fx_=fx, fz_=fz):
-        return float(out(0.0, dT_, fx_, fz_))
+        return out(0.0, dT_, fx_, fz_)
 
     rate_probe = max(abs(rate), _STEP_RATE)
 
     def scale(dT_=dT, fx_=fx, fz_=fz, at=rate_probe):
-        return float((out(at, dT_, fx_, fz_) - out(-at, dT_, fx_, fz_)) / (2.0 * at))
+        return (out(at, dT_, fx_, fz_) - out(-at, dT_, fx_, fz_)) / (2.0 * at)
 
     hT, hT2 = _temperature_steps(device, drive)
     hF, hR = _STEP_F, _STEP_RATE
     k0 = scale()
+    b0 = bias()
     c = {
-        "bias": bias(),
+        "bias": b0,
         "bias_temp": (bias(dT + hT) - bias(dT - hT)) / (2 * hT),
-        "bias_temp2": (bias(dT + hT2) - 2 * bias() + bias(dT - hT2)) / (2 * hT2**2),
+        "bias_temp2": (bias(dT + hT2) - 2 * b0 + bias(dT - hT2)) / (2 * hT2**2),
         "bias_fx": (bias(fx_=fx + hF) - bias(fx_=fx - hF)) / (2 * hF),
         "bias_fz": (bias(fz_=fz + hF) - bias(fz_=fz - hF)) / (2 * hF),
         "bias_fxfz": (bias(fx_=fx + hF, fz_=fz + hF) - bias(fx_=fx + hF, fz_=fz - hF)
@@ -552,13 +579,13 @@ def _predict(device: Device, drive: str, temperature_k: float | None, fx: float,
         "sf_rate2": (scale(at=rate_probe + hR) - k0) / ((rate_probe + hR) ** 2 - rate_probe**2),
     }
 
-    s0 = float(sensitivity_eq23_paper(device))
+    s0 = sensitivity_eq23_paper(device)
 
     def s23(dT_=dT, fz_=fz, rate_=rate):
-        return float(sensitivity_eq23_paper(device, dT_, fz_, rate_)) / s0
+        return sensitivity_eq23_paper(device, dT_, fz_, rate_) / s0
 
     def b12(fx_=fx, fz_=fz):
-        return float(paper_bias_eq12(device, fx_, fz_, dT, drive))
+        return paper_bias_eq12(device, fx_, fz_, dT, drive)
 
     paper = {
         "bias_fx": (b12(fx_=fx + hF) - b12(fx_=fx - hF)) / (2 * hF),
@@ -569,7 +596,16 @@ def _predict(device: Device, drive: str, temperature_k: float | None, fx: float,
         "sf_fz": (s23(fz_=fz + hF) - s23(fz_=fz - hF)) / (2 * hF),
         "sf_rate2": (s23(rate_=rate_probe + hR) - s23(rate_=rate_probe)) / ((rate_probe + hR) ** 2 - rate_probe**2),
     }
+    return c, paper
 
+
+def _predict(device: Device, drive: str, temperature_k: float | None, fx: float, fz: float, rate: float,
+             lever_arm_expands: bool) -> Prediction:
+    t_k = device.reference_temperature if temperature_k is None else float(temperature_k)
+    dT = device.delta_t(t_k)
+    c, paper = coefficients(device, drive, dT, fx, fz, rate, lever_arm_expands)
+    c = {name: float(value) for name, value in c.items()}
+    paper = {name: float(value) for name, value in paper.items()}
     omega, amplitude = drive_state(device, dT, drive)
     sense_omega = np.sqrt(device.sense_stiffness(dT) / device.sense_inertia_at(dT, rate))
     return Prediction(

@@ -181,10 +181,13 @@ def _registry():
 _NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
 _SQRT = re.compile(r"(?:sqrt|√)\s*\(?\s*([A-Za-z]+)\s*\)?")
 _DEGC = re.compile(r"(?<![A-Za-z_])(degC|°C|celsius)(?![A-Za-z_])")
+_GRAVITY = re.compile(r"(?<![A-Za-z_])g(?![A-Za-z_0-9])")
 
 
-def _normalise(text: str, absolute_temperature: bool) -> str:
+def _normalise(text: str, absolute_temperature: bool, gravity: bool = False) -> str:
     text = _SQRT.sub(r"(\1)**0.5", text.strip())
+    if gravity:  # per g of specific force (deg/h/g), as the field writes it, not per gram
+        text = _GRAVITY.sub("g_0", text)
     if not absolute_temperature:
         text = _DEGC.sub("delta_degC", text)
     else:
@@ -228,13 +231,14 @@ def parse_quantity(value, si_unit: str) -> float:
 
     ureg = _registry()
     absolute = si_unit == "K"
+    gravity = "m/s**2" in si_unit
     match = _NUMBER.match(value)
     try:
         if match:
-            unit_text = _normalise(match.group(2), absolute) or "dimensionless"
+            unit_text = _normalise(match.group(2), absolute, gravity) or "dimensionless"
             quantity = ureg.Quantity(float(match.group(1)), unit_text)
         else:
-            quantity = ureg.Quantity(_normalise(value, absolute))
+            quantity = ureg.Quantity(_normalise(value, absolute, gravity))
     except Exception as exc:  # noqa: BLE001 - pint's parser raises what its tokenizer meets; all mean "not a quantity"
         raise UnitError(f"cannot read {value!r} as a quantity ({type(exc).__name__}: {exc})") from None
     if not isinstance(quantity, ureg.Quantity):

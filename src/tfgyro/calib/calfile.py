@@ -9,6 +9,7 @@ the device, and the data used. The coefficient names and units of the schema are
 
 from __future__ import annotations
 
+import functools
 import json
 from datetime import UTC, datetime
 from importlib import resources
@@ -131,12 +132,22 @@ def check_document(doc, schema_name: str, path, error: type[TfgyroError], format
     if isinstance(doc, dict) and doc.get("format") == format_name and doc.get("model_version") != version:
         raise error(f"model version {doc.get('model_version')!r}; this tfgyro reads version {version} (convert the "
                     "file or use the tfgyro that wrote it)", file=path)
-    try:
-        jsonschema.validate(doc, schema(schema_name))
-    except jsonschema.ValidationError as exc:
+    exc = jsonschema.exceptions.best_match(_validator(schema_name).iter_errors(doc))
+    if exc is not None:
         where = "/".join(str(p) for p in exc.absolute_path) or "(top level)"
         raise error(f"does not follow the {schema_name.rsplit('-', 1)[0]} schema at {where}: {exc.message}",
-                    file=path) from None
+                    file=path)
+
+
+@functools.cache
+def _validator(schema_name: str):
+    """Return the schema's validator, its own check done once (jsonschema.validate redoes it per call: 0.1 s)."""
+    import jsonschema
+
+    shipped = schema(schema_name)
+    kind = jsonschema.validators.validator_for(shipped)
+    kind.check_schema(shipped)
+    return kind(shipped)
 
 
 def calibration_document(device: str, coefficients: dict, ranges: dict | None, data: list[str],

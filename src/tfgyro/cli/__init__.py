@@ -22,6 +22,7 @@ from .allan import allan
 from .calibrate import calibrate, campaign, compensate, export_c
 from .common import hint
 from .device import device, predict
+from .fleet import fleet
 from .report import demo, report
 from .simulate import profile_command, simulate
 from .store import store
@@ -40,7 +41,7 @@ def cli():
 
 
 for command in (device, predict, simulate, profile_command, allan, calibrate, campaign, compensate, export_c, demo,
-                report, triad, store):
+                report, triad, store, fleet):
     cli.add_command(command)
 
 

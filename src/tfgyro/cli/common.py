@@ -27,7 +27,8 @@ FLAGS = {"units": "--units", "mapping": "--map", "fs": "--fs", "terms": "--terms
          "out": "--out", "fx": "--fx", "fz": "--fz", "rate": "--rate", "temperature": "--temperature",
          "taus": "--taus", "static_init": "--static-init", "reference_temperature_c": "--reference-temperature",
          "noise_figures": "--noise", "heading": "--heading", "threshold": "--threshold", "recipe": "--recipe",
-         "db": "--db", "serial": "--serial", "lot": "--lot"}
+         "db": "--db", "serial": "--serial", "lot": "--lot", "workers": "--workers", "scheduler": "--scheduler",
+         "sobol_samples": "--sobol-samples", "correlations": "--tolerances"}
 """The flag that sets each library parameter an error names (`TfgyroError.parameter`)."""
 
 

@@ -221,6 +221,80 @@ def _free_start(jump, static_jump, phase, gamma, omega_d, omega):
     return 2.0 * complex(re, im) * rot.conjugate()
 
 
+NOISE_REFRESH = 1e-4
+"""The noise path's block map is recomputed when one of its parameters (the sense mode's step e_b,
+the torque kick, the pick-off gain, the voltage noise) moves by more than this fraction of itself:
+the noise's variance is then off by at most a few times 1e-4, far below what any run can resolve
+(that takes ~1e8 independent samples). A thermal ramp of 5 °C/min moves e_b's phase by ~1e-6 per
+block at 100 Hz, so the map is recomputed about every hundred blocks, not every block."""
+N_BLOCK_NOISE = 7
+"""Standard normals per output block of the envelope's noise: the six noise states and the output."""
+
+
+@njit(cache=True, inline="always")
+def _noise_substep(u, n0, n1, n2, ebr, ebi, kr, ki, gain, volt, sos):
+    """Advance the noise part of one envelope substep, in place on u = [Re s, Im s, low-pass state (4)]; returns y.
+
+    The same arithmetic as `envelope_run`'s substep, for the noise alone (the model is linear, so noise
+    and signal add): s ← e_b s; v = |g|·Re(s) + σ_v n2; s += k (n0 + i n1); y = low-pass(v). The
+    torque and voltage noises are circular, so their demodulated sum depends on |g| only, not on the
+    reference's phase.
+    """
+    sr = ebr * u[0] - ebi * u[1]
+    si = ebr * u[1] + ebi * u[0]
+    v = gain * sr + volt * n2
+    u[0] = sr + kr * n0 - ki * n1
+    u[1] = si + kr * n1 + ki * n0
+    y, u[2], u[3], u[4], u[5] = _biquads(sos, v, u[2], u[3], u[4], u[5])
+    return y
+
+
+@njit(cache=True)
+def noise_block_map(ebr, ebi, kr, ki, gain, volt, sos, substeps):
+    """Return the exact map of the envelope's noise over one output block of ``substeps`` substeps.
+
+    With u the six noise states at a block's start and n the 3·substeps standard normals of its
+    substeps, the block's last output is y = C·u + d·n and the next start u' = A u + B n. (B n, d·n)
+    is Gaussian with covariance [B; d][B; d]ᵀ (7×7), factored here as L Lᵀ, so that seven normals ξ
+    per block give w = L ξ with exactly the distribution of the 3·substeps that they replace.
+
+    Returns
+    -------
+    A : (6, 6), C : (6,), L : (7, 7)
+    """
+    a = np.zeros((6, 6))
+    c = np.zeros(6)
+    u = np.zeros(6)
+    for j in range(6):
+        u[:] = 0.0
+        u[j] = 1.0
+        y = 0.0
+        for _ in range(substeps):
+            y = _noise_substep(u, 0.0, 0.0, 0.0, ebr, ebi, kr, ki, gain, volt, sos)
+        a[:, j] = u
+        c[j] = y
+    m = np.zeros((7, 3 * substeps))
+    for step in range(substeps):
+        for q in range(3):
+            u[:] = 0.0
+            y = 0.0
+            for k in range(substeps):
+                on = 1.0 if k == step else 0.0
+                y = _noise_substep(u, on * (q == 0), on * (q == 1), on * (q == 2), ebr, ebi, kr, ki, gain, volt, sos)
+            m[:6, 3 * step + q] = u
+            m[6, 3 * step + q] = y
+    values, vectors = np.linalg.eigh(m @ m.T)
+    root = np.zeros((7, 7))
+    for j in range(7):
+        root[:, j] = vectors[:, j] * math.sqrt(max(values[j], 0.0))
+    return a, c, root
+
+
+@njit(cache=True, inline="always")
+def _moved(new, old):
+    return abs(new - old) > NOISE_REFRESH * max(abs(new), abs(old))
+
+
 @njit(cache=True, fastmath={"reassoc", "contract"})
 def envelope_run(state, params, counts, substeps, h, sos, zi, noise, out):
     """Slowly varying complex amplitudes of drive (a) and sense (b), exact per substep.
@@ -233,14 +307,24 @@ def envelope_run(state, params, counts, substeps, h, sos, zi, noise, out):
     oscillation this starts (`_free_start`) is the ringing of the paper's eq. (10). Only terms near
     2ω after demodulation, which the low-pass removes, are left out.
 
-    state : (11,) float64 [Re a, Im a, Re b, Im b, φ mod 2π, θ_s, Re S, Im S, Re a_ss, Im a_ss,
-            started], carried across calls (updated in place)
+    Noise (Brownian torque on the sense mode, pick-off voltage) is injected once per output block,
+    not per substep: its part of the state and output over a block is exactly Gaussian with the
+    covariance of `noise_block_map`, seven normals per block for the 3·substeps they stand for.
+
+    state : (17,) float64 [Re a, Im a, Re b, Im b, φ mod 2π, θ_s, Re S, Im S, Re a_ss, Im a_ss,
+            started, noise states (6)], carried across calls (updated in place)
     params: (n_runs, N_ENVELOPE_PARAMS) per run of equal blocks; E_MASS = m, E_JT = J (SI)
     counts: (n_runs,) blocks per run
-    noise : (n_blocks*substeps, 4) standard normals (torque I/Q, voltage I/Q), or (0, 4)
+    noise : (n_blocks, N_BLOCK_NOISE) standard normals, or (0, N_BLOCK_NOISE)
     out   : (n_blocks,) demodulated, filtered output, V
     """
     use_noise = noise.shape[0] > 0
+    un = state[11:17].copy()
+    na, nc, nl = np.zeros((6, 6)), np.zeros(6), np.zeros((7, 7))
+    key = np.full(6, np.nan)
+    fresh = np.zeros(6)
+    wn = np.zeros(7)
+    nxt = np.zeros(6)
     z00, z01, z10, z11 = zi[0, 0], zi[0, 1], zi[1, 0], zi[1, 1]
     a = complex(state[0], state[1])
     bb = complex(state[2], state[3])
@@ -249,7 +333,6 @@ def envelope_run(state, params, counts, substeps, h, sos, zi, noise, out):
     sense_old = complex(state[6], state[7])
     a_ss_old = complex(state[8], state[9])
     started = state[10] > 0
-    k = 0
     blk = 0
     for run in range(params.shape[0]):
         p = params[run]
@@ -286,7 +369,14 @@ def envelope_run(state, params, counts, substeps, h, sos, zi, noise, out):
         dr, di = drive_to_sense.real, drive_to_sense.imag
         cr, ci = const_to_sense.real, const_to_sense.imag
         kr, ki = torque_kick.real, torque_kick.imag
-        volt_per_gain = volt_sigma / gain if gain != 0 else 0.0
+        if use_noise:
+            fresh[0], fresh[1], fresh[2], fresh[3], fresh[4], fresh[5] = br, bi, kr, ki, abs(gain), volt_sigma
+            refresh = np.isnan(key[0])
+            for i in range(6):
+                refresh = refresh or _moved(fresh[i], key[i])
+            if refresh:
+                na, nc, nl = noise_block_map(br, bi, kr, ki, abs(gain), volt_sigma, sos, substeps)
+                key[:] = fresh
         settled = 1e-32 * (a_ss.real * a_ss.real + a_ss.imag * a_ss.imag)
         fixed = False
         gr = gi = tr = ti = y0 = 0.0
@@ -304,21 +394,25 @@ def envelope_run(state, params, counts, substeps, h, sos, zi, noise, out):
                 fixed = xr * xr + xi * xi <= settled
             sr, si = bb.real, bb.imag
             y = 0.0
-            if use_noise:
-                for _ in range(substeps):
-                    sr, si, xr, xi = _envelope_substep(sr, si, xr, xi, br, bi, dr, di, cr, ci, er, ei)
-                    v = gr * sr - gi * si + tr * xr - ti * xi + y0
-                    n0, n1 = noise[k, 0], noise[k, 1]
-                    sr += kr * n0 - ki * n1
-                    si += kr * n1 + ki * n0
-                    v += volt_per_gain * (gr * noise[k, 2] - gi * noise[k, 3])  # volts see only e^{−i…}
-                    y, z00, z01, z10, z11 = _biquads(sos, v, z00, z01, z10, z11)
-                    k += 1
-            else:  # the same step without noise: a loop the compiler can keep in registers
-                for _ in range(substeps):
-                    sr, si, xr, xi = _envelope_substep(sr, si, xr, xi, br, bi, dr, di, cr, ci, er, ei)
-                    y, z00, z01, z10, z11 = _biquads(sos, gr * sr - gi * si + tr * xr - ti * xi + y0,
-                                                     z00, z01, z10, z11)
+            for _ in range(substeps):
+                sr, si, xr, xi = _envelope_substep(sr, si, xr, xi, br, bi, dr, di, cr, ci, er, ei)
+                y, z00, z01, z10, z11 = _biquads(sos, gr * sr - gi * si + tr * xr - ti * xi + y0,
+                                                 z00, z01, z10, z11)
+            if use_noise:  # the block's noise part (`noise_block_map`): y += C·u + w₆, u ← A u + w₀…₅
+                for i in range(7):
+                    acc = 0.0
+                    for j in range(7):
+                        acc += nl[i, j] * noise[blk, j]
+                    wn[i] = acc
+                yn = wn[6]
+                for i in range(6):
+                    yn += nc[i] * un[i]
+                    acc = wn[i]
+                    for j in range(6):
+                        acc += na[i, j] * un[j]
+                    nxt[i] = acc
+                un[:] = nxt
+                y += yn
             a = a_ss + complex(xr, xi)
             bb = complex(sr, si)
             out[blk] = y
@@ -328,3 +422,4 @@ def envelope_run(state, params, counts, substeps, h, sos, zi, noise, out):
     zi[0, 0], zi[0, 1], zi[1, 0], zi[1, 1] = z00, z01, z10, z11
     state[0], state[1], state[2], state[3], state[4], state[5] = a.real, a.imag, bb.real, bb.imag, phase, tilt
     state[6], state[7], state[8], state[9], state[10] = sense_old.real, sense_old.imag, a_ss_old.real, a_ss_old.imag, 1.0
+    state[11:17] = un

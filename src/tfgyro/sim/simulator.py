@@ -186,7 +186,7 @@ def _envelope_steady_state(p_row: np.ndarray) -> np.ndarray:
     _, a_ss, _, sense, _, _, _, _, _ = K._envelope_modes(p_row)
     b = sense * a_ss
     return np.array([a_ss.real, a_ss.imag, b.real, b.imag, 0.0, p_row[K.E_TILT], sense.real, sense.imag,
-                     a_ss.real, a_ss.imag, 1.0])
+                     a_ss.real, a_ss.imag, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def simulate(device: Device, profile: Profile, method: str = "carrier", drive: str = "pll",
@@ -336,7 +336,7 @@ def _simulate(device: Device, profile: Profile, method: str, drive: str, fs_out:
     np.arange(n_out) / fs_out
     rng_seq = np.random.SeedSequence(seed)
     rng_mech, rng_out = (np.random.Generator(np.random.PCG64(s)) for s in rng_seq.spawn(2))
-    scale0 = physics.nominal_scale_factor(device)
+    scale0 = float(physics.nominal_scale_factor(device))
     n_brown = physics.brownian_arw(device, device.reference_temperature, drive)
     n_elec = electronic_arw(device.angle_random_walk, n_brown if noise.brownian else 0.0) if noise.electronic else 0.0
     volt_psd = (n_elec * scale0) ** 2   # one-sided V²/Hz at the pick-off: N_elec = sqrt(S_v)/S0
@@ -358,13 +358,14 @@ def _simulate(device: Device, profile: Profile, method: str, drive: str, fs_out:
     omega0 = device.drive_omega0
     zi = np.zeros((sos.shape[0], 2))
     first, _ = params_for(np.array([-0.5 / fs_out]))
-    n_noise_cols = 3 if method == "carrier" else 4
+    n_noise_cols = 3 if method == "carrier" else K.N_BLOCK_NOISE
     empty_noise = np.zeros((0, n_noise_cols))
     carrier_sigma = math.sqrt(volt_psd * fs_inner / 2.0)
 
     def run(params, counts, out):
-        n_steps = int(counts.sum()) * steps
-        z = rng_mech.standard_normal((n_steps, n_noise_cols)) if mech_noise else empty_noise
+        # the carrier takes its normals per step, the envelope per output block (`kernels.noise_block_map`)
+        n_draws = int(counts.sum()) * (steps if method == "carrier" else 1)
+        z = rng_mech.standard_normal((n_draws, n_noise_cols)) if mech_noise else empty_noise
         if method == "carrier":
             K.carrier_run(state, params, counts, steps, omega0, h, sos, zi, z, carrier_sigma, out)
         else:

@@ -19,6 +19,7 @@ units = sa.Table(
     sa.Column("lot", sa.String(128)),
     sa.Column("tags", sa.Text, nullable=False),
     sa.Column("first_added", sa.String(40), nullable=False),
+    sa.Column("truth", sa.Text),
 )
 
 calibrations = sa.Table(

@@ -205,7 +205,7 @@ class Store:
     # --- writing ------------------------------------------------------------------------------
 
     def add(self, cal: Calibration, serial: str, lot: str | None = None, station: str | None = None,
-            tags=()) -> AddResult:
+            tags=(), truth: dict | None = None) -> AddResult:
         """Store a calibration for a unit, once.
 
         Parameters
@@ -218,6 +218,9 @@ class Store:
             Its lot, and the station that calibrated it.
         tags : iterable of str
             Free tags of the unit (kept from its first add).
+        truth : dict, optional
+            A simulated unit's truth (JSON-able, e.g. its parameters and true coefficients), kept
+            from its first add; `truth` reads it back.
 
         Returns
         -------
@@ -238,7 +241,8 @@ class Store:
         now = _now()
         with self._connect() as conn:
             conn.execute(self._insert(units).values(serial=serial, device=cal.device, lot=lot,
-                                                    tags=json.dumps(sorted(set(tags))), first_added=now)
+                                                    tags=json.dumps(sorted(set(tags))), first_added=now,
+                                                    truth=None if truth is None else json.dumps(truth))
                          .on_conflict_do_nothing(index_elements=["serial"]))
             unit = conn.execute(sa.select(units).where(units.c.serial == serial)).one()
             if unit.device != cal.device:
@@ -286,6 +290,38 @@ class Store:
                  .group_by(units.c.serial, units.c.lot, units.c.device).order_by(units.c.serial))
         with self._connect() as conn:
             return [dict(row._mapping) for row in conn.execute(query)]
+
+    def truth(self, lot: str) -> dict[str, dict]:
+        """Return {serial: truth} of a lot's simulated units (units without a truth are left out)."""
+        self._ready(create=False)
+        query = sa.select(units.c.serial, units.c.truth).where((units.c.lot == lot) & units.c.truth.is_not(None))
+        with self._connect() as conn:
+            return {row.serial: json.loads(row.truth) for row in conn.execute(query)}
+
+    def lot(self, lot: str) -> list[dict]:
+        """Return the latest calibration of every unit of a lot, by serial.
+
+        Returns
+        -------
+        list of dict
+            ``{"serial", "created", "coefficients": {term: {"value", "sigma", "unit", "p_value", "verdict"}}}``,
+            field units, sorted by serial.
+        """
+        self._ready(create=False)
+        latest = (sa.select(calibrations.c.serial, sa.func.max(calibrations.c.id).label("id"))
+                  .join(units, units.c.serial == calibrations.c.serial).where(units.c.lot == lot)
+                  .group_by(calibrations.c.serial).subquery())
+        query = (sa.select(latest.c.serial, calibrations.c.created, coefficients)
+                 .join(calibrations, calibrations.c.id == latest.c.id)
+                 .join(coefficients, coefficients.c.calibration_id == latest.c.id)
+                 .order_by(latest.c.serial, coefficients.c.term))
+        out: dict[str, dict] = {}
+        with self._connect() as conn:
+            for row in conn.execute(query):
+                entry = out.setdefault(row.serial, {"serial": row.serial, "created": row.created, "coefficients": {}})
+                entry["coefficients"][row.term] = {"value": row.value, "sigma": row.sigma, "unit": row.unit,
+                                                   "p_value": row.p_value, "verdict": row.verdict}
+        return list(out.values())
 
     def history(self, serial: str) -> list[dict]:
         """Return one unit's calibrations, oldest first.

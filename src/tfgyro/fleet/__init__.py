@@ -1,0 +1,26 @@
+"""Fleets: lots of gyros drawn from fabrication tolerances, designed, calibrated on a line, reported.
+
+- `load_tolerances`, `Tolerances`: a distribution per device parameter (`tolerances`);
+- `load_spec`, `Spec`: limits per coefficient (`spec`);
+- `design`: Monte Carlo of a lot's predicted coefficients, yield, Sobol indices (`design`);
+- `run_line`: every unit's simulated lab campaign and calibration on Dask, into the store (`line`);
+- `fleet_report`: a lot's report from the store (`report`).
+
+The shipped defaults, ``tolerances.toml`` and ``spec.toml`` beside this module, are what
+`shipped_file` returns and the CLI's defaults.
+"""
+
+from importlib import resources
+from pathlib import Path
+
+from .design import Design, design, predict_lot
+from .spec import Limit, Spec, SpecError, load_spec
+from .tolerances import Tolerance, ToleranceError, Tolerances, load_tolerances
+
+__all__ = ["Design", "design", "predict_lot", "Limit", "Spec", "SpecError", "load_spec", "Tolerance", "Tolerances",
+           "ToleranceError", "load_tolerances", "shipped_file"]
+
+
+def shipped_file(name: str) -> Path:
+    """Return the path of a shipped fleet file: ``"tolerances.toml"`` or ``"spec.toml"``."""
+    return Path(str(resources.files("tfgyro") / "fleet" / name))

@@ -1,0 +1,215 @@
+"""A lot's report from the store: histograms against the spec, predicted against identified, yield, outliers, Sobol.
+
+One self-contained HTML page (`tfgyro.report.html.Report`), made from a store and a lot name, and
+optionally the spec and a design run's JSON (`Design.to_json_dict`) for its Sobol indices.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..errormodel import TERMS
+from ..errors import TfgyroError
+from ..report.html import Report, figure_png
+from ..units import from_si, to_si
+from .spec import Spec
+
+__all__ = ["fleet_report", "lot_table"]
+
+
+def lot_table(store, lot: str) -> tuple[list[str], dict]:
+    """Return (serials, {term: {"value", "sigma", "truth"}: (n,) field-unit arrays}) of a lot's latest calibrations.
+
+    ``truth`` is NaN for units without a truth (real units) or terms it does not hold.
+    """
+    rows = store.lot(lot)
+    if not rows:
+        raise TfgyroError(f"the store holds no unit of lot '{lot}'", file=store.url, parameter="lot")
+    truth = store.truth(lot)
+    serials = [r["serial"] for r in rows]
+    terms = [t for t in TERMS if any(t in r["coefficients"] for r in rows)]
+    table = {}
+    for term in terms:
+        unit = TERMS[term].unit
+        value = np.array([r["coefficients"].get(term, {}).get("value", np.nan) for r in rows], dtype=float)
+        sigma = np.array([r["coefficients"].get(term, {}).get("sigma", np.nan) for r in rows], dtype=float)
+        true = np.array([from_si(truth[s]["coefficients"][term], unit)
+                         if s in truth and term in truth[s].get("coefficients", {}) else np.nan for s in serials])
+        table[term] = {"value": value, "sigma": sigma, "truth": true}
+    return serials, table
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _histograms(table: dict, spec: Spec | None) -> bytes:
+    plt = _plt()
+    terms = list(table)
+    cols = 3
+    rows = math.ceil(len(terms) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(11, 2.6 * rows), squeeze=False)
+    limits = {limit.term: limit for limit in spec.limits} if spec else {}
+    for ax, term in zip(axes.flat, terms, strict=False):
+        unit = TERMS[term].unit
+        values = table[term]["value"][np.isfinite(table[term]["value"])]
+        ax.hist(values, bins=max(5, min(40, int(math.sqrt(len(values))) * 2)), color="#4c72b0", alpha=0.85)
+        if term in limits:
+            for bound in (limits[term].low, limits[term].high):
+                if math.isfinite(bound):
+                    ax.axvline(from_si(bound, unit), color="#c44e52", lw=1.5, ls="--", label="spec limit")
+            ax.legend(fontsize=7, loc="upper right")
+        ax.set_title(term, fontsize=9)
+        ax.set_xlabel(unit, fontsize=8)
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[len(terms):]:
+        ax.axis("off")
+    fig.tight_layout()
+    return figure_png(fig)
+
+
+def _predicted_identified(table: dict) -> bytes | None:
+    plt = _plt()
+    terms = [t for t in table if np.isfinite(table[t]["truth"]).any()]
+    if not terms:
+        return None
+    cols = 3
+    rows = math.ceil(len(terms) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(11, 2.9 * rows), squeeze=False)
+    for ax, term in zip(axes.flat, terms, strict=False):
+        t, v, s = table[term]["truth"], table[term]["value"], table[term]["sigma"]
+        ax.errorbar(t, v, yerr=3 * s, fmt="o", ms=3, color="#4c72b0", ecolor="#9fb4d8", label="identified ± 3σ")
+        low, high = np.nanmin(np.r_[t, v]), np.nanmax(np.r_[t, v])
+        pad = 0.05 * (high - low or abs(high) or 1.0)
+        ax.plot([low - pad, high + pad], [low - pad, high + pad], color="#555", lw=0.8, label="identified = predicted")
+        ax.set_title(term, fontsize=9)
+        ax.set_xlabel(f"predicted, {TERMS[term].unit}", fontsize=8)
+        ax.set_ylabel("identified", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.legend(fontsize=6, loc="upper left")
+    for ax in list(axes.flat)[len(terms):]:
+        ax.axis("off")
+    fig.tight_layout()
+    return figure_png(fig)
+
+
+def fleet_report(store, lot: str, out: str | Path, spec: Spec | None = None, design: dict | None = None) -> dict:
+    """Write a lot's report as one self-contained HTML file.
+
+    Parameters
+    ----------
+    store : tfgyro.store.Store
+        The store holding the lot.
+    lot : str
+        The lot.
+    out : str or pathlib.Path
+        The HTML file (written atomically).
+    spec : Spec, optional
+        Limits per coefficient: drawn on the histograms, and the lot's yield against them.
+    design : dict, optional
+        A design run's JSON (`Design.to_json_dict`): its Sobol indices are shown.
+
+    Returns
+    -------
+    dict
+        ``{"units", "yield", "failing", "outliers", "coverage_3sigma"}``.
+
+    Raises
+    ------
+    TfgyroError
+        A lot the store does not hold.
+    """
+    serials, table = lot_table(store, lot)
+    n = len(serials)
+    report = Report(f"Lot {lot}: {n} units", f"tfgyro {__version__} · store {store.url}")
+
+    report.heading("Yield")
+    summary: dict = {"units": n, "yield": None, "failing": {}}
+    if spec is not None:
+        si = {term: to_si(table[term]["value"], TERMS[term].unit) for term in table}
+        missing = [limit.term for limit in spec.limits if limit.term not in si]
+        failures = {limit.term: limit.fails(si[limit.term]) for limit in spec.limits if limit.term in si}
+        passed = ~np.any(list(failures.values()), axis=0) if failures else np.ones(n, dtype=bool)
+        summary["yield"] = float(passed.mean())
+        summary["failing"] = {term: float(bad.mean()) for term, bad in failures.items()}
+        report.paragraph(f"{int(passed.sum())} of {n} units meet the spec {spec.source}: yield "
+                         f"{100 * passed.mean():.1f} %. The identified coefficients are checked, not the predictions.")
+        report.table(["limit", "units failing", "fraction", "median σ of a unit", "unit"],
+                     [[limit.text(), int(failures[limit.term].sum()), f"{100 * failures[limit.term].mean():.2f} %",
+                       f"{np.nanmedian(table[limit.term]['sigma']):.3g}", TERMS[limit.term].unit]
+                      for limit in spec.limits if limit.term in failures], table_id="yield")
+        unresolved = [limit.term for limit in spec.limits if limit.term in table and math.isfinite(limit.high)
+                      and np.nanmedian(table[limit.term]["sigma"]) > from_si(limit.high - max(limit.low, -limit.high),
+                                                                           TERMS[limit.term].unit) / 2]
+        if unresolved:
+            report.paragraph(f"The campaign identifies {', '.join(unresolved)} with a σ wider than half the spec's "
+                             "window: such a unit fails or passes on its noise, not its physics. A longer campaign "
+                             "(longer dwells, more positions) would resolve it.")
+        if missing:
+            report.paragraph(f"Not calibrated in this lot, so not checked: {', '.join(missing)}.")
+    else:
+        report.paragraph("No spec was given: no yield (tfgyro fleet report --spec SPEC.toml).")
+
+    report.heading("Coefficients")
+    rows = []
+    for term, entry in table.items():
+        v = entry["value"][np.isfinite(entry["value"])]
+        rows.append([term, f"{np.mean(v):.4g}", f"{np.std(v, ddof=1) if len(v) > 1 else 0.0:.3g}",
+                     f"{np.median(entry['sigma']):.3g}", f"{np.min(v):.4g}", f"{np.max(v):.4g}", TERMS[term].unit])
+    report.table(["coefficient", "lot mean", "lot std", "median σ of a unit", "min", "max", "unit"], rows,
+                 table_id="coefficients")
+    report.figure(_histograms(table, spec), "Each coefficient's distribution over the lot (identified values); "
+                  "dashed: the spec's limits.")
+
+    truth_terms = [t for t in table if np.isfinite(table[t]["truth"]).any()]
+    coverage = None
+    if truth_terms:
+        report.heading("Predicted against identified")
+        z = np.concatenate([(table[t]["value"] - table[t]["truth"]) / table[t]["sigma"] for t in truth_terms])
+        z = z[np.isfinite(z)]
+        coverage = float(np.mean(np.abs(z) <= 3.0)) if z.size else None
+        figure = _predicted_identified(table)
+        if figure is not None:
+            report.figure(figure, "Each unit's identified coefficient (± 3σ) against the one its physics predicts.")
+        report.table(["coefficient", "mean (identified − predicted)/σ", "std of it", "within 3σ"],
+                     [[t, f"{np.nanmean(d):.2f}", f"{np.nanstd(d):.2f}", f"{100 * np.nanmean(np.abs(d) <= 3):.1f} %"]
+                      for t in truth_terms
+                      for d in [(table[t]["value"] - table[t]["truth"]) / table[t]["sigma"]]], table_id="truth")
+        if coverage is not None:
+            report.paragraph(f"{100 * coverage:.1f} % of the identified coefficients lie within 3σ of the prediction "
+                             "(99.7 % if the σ are right).")
+    summary["coverage_3sigma"] = coverage
+
+    report.heading("Outliers")
+    outliers = store.outliers(lot) if n >= 3 else []
+    summary["outliers"] = len(outliers)
+    if outliers:
+        report.table(["serial", "coefficient", "value", "σ", "lot median", "score", "unit"],
+                     [[o["serial"], o["term"], f"{o['value']:.4g}", f"{o['sigma']:.3g}", f"{o['median']:.4g}",
+                       f"{o['score']:.1f}", o["unit"]] for o in outliers], table_id="outliers")
+    else:
+        report.paragraph("No unit lies beyond the outlier score (modified z > 3.5) in any coefficient."
+                         if n >= 3 else "Fewer than 3 units: no outlier test.")
+
+    if design and design.get("sensitivity"):
+        report.heading("Sensitivity (design run)")
+        report.paragraph(f"Sobol indices of the design run ({design.get('units')} units, tolerances "
+                         f"{design.get('tolerances')}): S1 the share of a coefficient's variance a parameter causes "
+                         "alone, ST with its interactions, each ± its 95 % interval.")
+        sens = design["sensitivity"]
+        parameters = list(next(iter(sens.values())))
+        report.table(["coefficient"] + [f"{p} S1 / ST" for p in parameters],
+                     [[term] + [f"{sens[term][p]['S1']:.2f}±{sens[term][p]['S1_conf']:.2f} / "
+                                f"{sens[term][p]['ST']:.2f}±{sens[term][p]['ST_conf']:.2f}" for p in parameters]
+                      for term in sens], table_id="sobol")
+    report.write(out)
+    return summary
