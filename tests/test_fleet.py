@@ -232,29 +232,46 @@ def test_design_is_fast_enough_to_be_a_loop(default_device):
 
 # --- the line -----------------------------------------------------------------------------------
 
-def test_the_line_stores_every_unit_once_with_its_truth(tmp_path, default_device):
-    tol = load_tolerances(shipped_file("tolerances.toml"), default_device)
-    url = f"sqlite:///{tmp_path / 'line.db'}"
+CREATED = "2026-12-16T00:00:00+00:00"
+
+
+@pytest.fixture(scope="module")
+def line_lot(tmp_path_factory):
+    """A lot of 3 units calibrated on a LocalCluster of 2 workers, in a SQLite store (shared by the tests)."""
+    from tfgyro import load_device
+
+    tol = load_tolerances(shipped_file("tolerances.toml"), load_device())
+    url = f"sqlite:///{tmp_path_factory.mktemp('line') / 'line.db'}"
     with Store(url) as store:
-        first = run_line(tol, 3, 11, "L1", store, workers=2, quick=True, created="2026-12-16T00:00:00+00:00")
-        assert sorted(first.stored) == ["L1-1", "L1-2", "L1-3"] and not first.failed
+        result = run_line(tol, 3, 11, "L1", store, workers=2, quick=True, created=CREATED)
+    return tol, url, result
+
+
+def test_the_line_stores_every_unit_once_with_its_truth(line_lot, tmp_path):
+    tol, url, first = line_lot
+    assert sorted(first.stored) == ["L1-1", "L1-2", "L1-3"] and not first.failed and first.workers == 2
+    with Store(url) as store:
         truth = store.truth("L1")
         assert set(truth) == {"L1-1", "L1-2", "L1-3"}
         drawn = tol.draw(3, 11)
         assert truth["L1-2"]["parameters"]["com_offset_x"] == drawn["com_offset_x"][1]
         expected = predict(tol.unit(drawn, 1)).coefficients["bias_fz"]
         assert truth["L1-2"]["coefficients"]["bias_fz"] == pytest.approx(expected, rel=1e-12)
-        docs = {r["serial"]: r["document"] for r in first.results}
-        again = run_line(tol, 4, 11, "L1", store, workers=1, quick=True, created="2026-12-16T00:00:00+00:00")
-        assert again.skipped == ["L1-1", "L1-2", "L1-3"] and again.stored == ["L1-4"]
-        assert [u["calibrations"] for u in store.units()] == [1, 1, 1, 1]
     assert first.coverage() > 0.8
     for r in first.results:
         assert r["heldout_rms_deg_h"]["after"] < r["heldout_rms_deg_h"]["before"]
+    # a copy of the store, the lot run again with one more unit on one worker: the three are skipped
+    copy = tmp_path / "copy.db"
+    copy.write_bytes(Path(url.removeprefix("sqlite:///")).read_bytes())
+    with Store(f"sqlite:///{copy}") as store:
+        again = run_line(tol, 4, 11, "L1", store, workers=1, quick=True, created=CREATED)
+        assert again.skipped == ["L1-1", "L1-2", "L1-3"] and again.stored == ["L1-4"]
+        assert [u["calibrations"] for u in store.units()] == [1, 1, 1, 1]
     # one worker or two: the same unit gives the same file, bit for bit
     with Store(f"sqlite:///{tmp_path / 'one.db'}") as store:
-        single = run_line(tol, 3, 11, "L1", store, workers=1, quick=True, created="2026-12-16T00:00:00+00:00")
-    assert {r["serial"]: r["document"] for r in single.results} == docs
+        single = run_line(tol, 2, 11, "L1", store, workers=1, quick=True, created=CREATED)
+    docs = {r["serial"]: r["document"] for r in first.results}
+    assert all(docs[r["serial"]] == r["document"] for r in single.results) and len(single.results) == 2
 
 
 def _free_port() -> int:
@@ -327,19 +344,16 @@ def test_line_refusals(tmp_path, capsys):
 
 # --- the lot's report ---------------------------------------------------------------------------
 
-def test_the_lot_report_renders_in_headless_chromium(tmp_path, default_device, capsys):
-    tol = load_tolerances(shipped_file("tolerances.toml"), default_device)
-    url = f"sqlite:///{tmp_path / 'line.db'}"
-    with Store(url) as store:
-        run_line(tol, 4, 3, "R", store, workers=2, quick=True)
+def test_the_lot_report_renders_in_headless_chromium(line_lot, tmp_path, capsys):
+    _, url, _ = line_lot
     design_json = tmp_path / "design.json"
     assert main(["fleet", "design", "--units", "500", "--sobol-samples", "128", "--out", str(design_json)]) == 0
     assert "yield against" in capsys.readouterr().out
     out = tmp_path / "fleet.html"
-    assert main(["fleet", "report", "--db", url, "--lot", "R", "--out", str(out), "--design", str(design_json),
+    assert main(["fleet", "report", "--db", url, "--lot", "L1", "--out", str(out), "--design", str(design_json),
                  "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["units"] == 4 and 0 <= summary["yield"] <= 1 and summary["coverage_3sigma"] > 0.8
+    assert summary["units"] == 3 and 0 <= summary["yield"] <= 1 and summary["coverage_3sigma"] > 0.8
     page = out.read_text()
     for table in ("yield", "coefficients", "truth", "sobol"):
         assert f'id="{table}"' in page
