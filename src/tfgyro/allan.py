@@ -44,11 +44,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit, prange
 
+from .allan_kinds import DEVIATIONS
 from .errors import TfgyroError
 from .units import HOUR
-
-DEVIATIONS = ("oadev", "adev", "mdev", "tdev", "hdev", "ohdev", "totdev")
-TAU_CHOICES = ("octave", "decade", "all")
 
 
 class AllanError(TfgyroError):

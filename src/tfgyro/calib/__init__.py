@@ -1,15 +1,47 @@
 """Calibration: identify the error model's coefficients from lab data (PHYSICS §6–§7), and remove them.
 
 from tfgyro.calib import calibrate, Calibration
+
+Each name loads its module on first use (PEP 562): reading a calibration file (the store, say) does
+not import the compiled compensation kernels.
 """
 
-from .calfile import CalibrationFileError
-from .calibration import Calibration, Coefficient
-from .compensation import CompensationError, CompensationReport, compensate_file, compensate_triad_file
-from .fit import EXCITED_BY, Fit, FitError, Unidentifiable, fit_error_model, identifiability
-from .logs import CalibrationLogError
-from .procedure import calibrate, resolve_logs
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .calfile import CalibrationFileError
+    from .calibration import Calibration, Coefficient
+    from .compensation import CompensationError, CompensationReport, compensate_file, compensate_triad_file
+    from .fit import EXCITED_BY, Fit, FitError, Unidentifiable, fit_error_model, identifiability
+    from .logs import CalibrationLogError
+    from .procedure import calibrate, resolve_logs
+
+_EXPORTS = {
+    "CalibrationFileError": ".calfile",
+    "Calibration": ".calibration", "Coefficient": ".calibration",
+    "CompensationError": ".compensation", "CompensationReport": ".compensation", "compensate_file": ".compensation",
+    "compensate_triad_file": ".compensation",
+    "EXCITED_BY": ".fit", "Fit": ".fit", "FitError": ".fit", "Unidentifiable": ".fit", "fit_error_model": ".fit",
+    "identifiability": ".fit",
+    "CalibrationLogError": ".logs",
+    "calibrate": ".procedure", "resolve_logs": ".procedure",
+}
 
 __all__ = ["calibrate", "resolve_logs", "Calibration", "Coefficient", "CalibrationFileError", "CalibrationLogError",
            "CompensationError", "CompensationReport", "compensate_file", "compensate_triad_file", "fit_error_model",
            "identifiability", "Fit", "FitError", "Unidentifiable", "EXCITED_BY"]
+
+
+def __getattr__(name: str):
+    """Import the module that holds ``name`` on first use."""
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'tfgyro.calib' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_EXPORTS[name], __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    """List the public names."""
+    return sorted(__all__)

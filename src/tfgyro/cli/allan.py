@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from ..allan import DEVIATIONS
+from ..allan_kinds import DEVIATIONS
 from ..units import RATE_UNITS
 from .common import check_output, force_option
 
