@@ -274,6 +274,22 @@ def test_the_line_stores_every_unit_once_with_its_truth(line_lot, tmp_path):
     assert all(docs[r["serial"]] == r["document"] for r in single.results) and len(single.results) == 2
 
 
+def test_the_line_writes_a_postgresql_store(postgres_server, line_lot, tmp_path):
+    """A line's server: the lot into a fresh database on the PostgreSQL the tests start, as on SQLite."""
+    from pgserver import new_database
+
+    tol, _, first = line_lot
+    url = new_database(*postgres_server)
+    with Store(url) as store:
+        result = run_line(tol, 2, 11, "L1", store, workers=1, quick=True, created=CREATED)
+        assert result.stored == ["L1-1", "L1-2"]
+        assert set(store.truth("L1")) == {"L1-1", "L1-2"}
+        rows = {r["serial"]: r for r in store.lot("L1")}
+    docs = {r["serial"]: r["document"] for r in first.results}
+    for serial, row in rows.items():
+        assert row["coefficients"]["bias_fz"]["value"] == docs[serial]["coefficients"]["bias_fz"]["value"]
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
