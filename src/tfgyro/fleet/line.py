@@ -128,10 +128,14 @@ def calibrate_unit(task: UnitTask) -> dict:
 
     # A worker is one core: the kernels that would spread over the machine's cores stay on one, so
     # that two workers on two cores do not each run two threads.
+    threads = numba.get_num_threads()
     numba.set_num_threads(1)
     start = time.process_time()
-    campaign = run_campaign(task.device, seed=task.seed, quick=task.quick)
-    cal = calibrate(campaign.fit_logs)
+    try:
+        campaign = run_campaign(task.device, seed=task.seed, quick=task.quick)
+        cal = calibrate(campaign.fit_logs)
+    finally:
+        numba.set_num_threads(threads)
     doc = cal.to_document()
     doc["created"] = task.created
     doc["data"] = [f"{task.serial}: simulated {name}" for name in campaign.logs if name != "heldout"]

@@ -14,7 +14,7 @@ import numpy as np
 from .. import __version__
 from ..errormodel import TERMS
 from ..errors import TfgyroError
-from ..report.html import Report, figure_png
+from ..report.html import Report, figure_png, pyplot
 from ..units import from_si, to_si
 from .spec import Spec
 
@@ -43,17 +43,9 @@ def lot_table(store, lot: str) -> tuple[list[str], dict]:
     return serials, table
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
 
 def _histograms(table: dict, spec: Spec | None) -> bytes:
-    plt = _plt()
+    plt = pyplot()
     terms = list(table)
     cols = 3
     rows = math.ceil(len(terms) / cols)
@@ -78,7 +70,7 @@ def _histograms(table: dict, spec: Spec | None) -> bytes:
 
 
 def _predicted_identified(table: dict) -> bytes | None:
-    plt = _plt()
+    plt = pyplot()
     terms = [t for t in table if np.isfinite(table[t]["truth"]).any()]
     if not terms:
         return None
@@ -137,8 +129,8 @@ def fleet_report(store, lot: str, out: str | Path, spec: Spec | None = None, des
     if spec is not None:
         si = {term: to_si(table[term]["value"], TERMS[term].unit) for term in table}
         missing = [limit.term for limit in spec.limits if limit.term not in si]
-        failures = {limit.term: limit.fails(si[limit.term]) for limit in spec.limits if limit.term in si}
-        passed = ~np.any(list(failures.values()), axis=0) if failures else np.ones(n, dtype=bool)
+        failures = spec.failures(si)
+        passed = spec.passed(si)
         summary["yield"] = float(passed.mean())
         summary["failing"] = {term: float(bad.mean()) for term, bad in failures.items()}
         report.paragraph(f"{int(passed.sum())} of {n} units meet the spec {spec.source}: yield "

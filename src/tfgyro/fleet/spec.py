@@ -69,8 +69,8 @@ class Spec:
     source: str = "spec"
 
     def failures(self, coefficients: dict) -> dict[str, np.ndarray]:
-        """Return {term: where it fails} for {term: SI values (n,)}."""
-        return {limit.term: limit.fails(coefficients[limit.term]) for limit in self.limits}
+        """Return {term: where it fails} for {term: SI values (n,)}; a limit of a term not given is left out."""
+        return {limit.term: limit.fails(coefficients[limit.term]) for limit in self.limits if limit.term in coefficients}
 
     def passed(self, coefficients: dict) -> np.ndarray:
         """Return where every limit holds, (n,) booleans."""

@@ -18,16 +18,7 @@ from ..calib.logs import to_si, windows
 from ..errormodel import TERMS, evaluate, invert
 from ..units import G, from_si, kelvin_to_celsius
 from .allan_figure import draw_allan
-from .html import Report, figure_png
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from .html import Report, figure_png, pyplot
 
 
 def summary_rows(cal, device=None, truth=None) -> list[list]:
@@ -65,7 +56,7 @@ def summary_rows(cal, device=None, truth=None) -> list[list]:
 
 
 def _sf_vs_temperature(parts, cal):
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
     c, t_ref = cal.coefficients_si, cal.reference_temperature_c
     temps, ks = [], []
@@ -88,7 +79,7 @@ def _sf_vs_temperature(parts, cal):
 
 
 def _bias_vs_f(tumble, cal):
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
     c, t_ref = cal.coefficients_si, cal.reference_temperature_c
     bias = from_si(tumble.output - tumble.rate, "deg/h")
@@ -114,7 +105,7 @@ def _bias_vs_f(tumble, cal):
 
 def _before_after(parts, cal, title):
     """Residual against the true rate, before and after compensation, per window."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
     c, t_ref = cal.coefficients_si, cal.reference_temperature_c
     for w in parts:
@@ -134,7 +125,7 @@ def _before_after(parts, cal, title):
 
 
 def _ramp(ramp_log, cal):
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
     c, t_ref = cal.coefficients_si, cal.reference_temperature_c
     w = windows(ramp_log, 1.0, settle=0.0)
@@ -154,7 +145,7 @@ def _ramp(ramp_log, cal):
 
 
 def _allan(raw, comp, fs):
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.2, 4.8), constrained_layout=True)
     summary = {}
     for data, name, color in ((raw, "raw", "C3"), (comp, "compensated", "C0")):
@@ -172,7 +163,7 @@ def _allan(raw, comp, fs):
 def _paper_comparison(device):
     from ..sim import Segment, build_profile, simulate
 
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
     before, after = (0.0, 0.0, 1.0), (0.0, 0.0, 21.0)
     profile = build_profile([Segment(0.3, 0.0, before), Segment(1.2, 0.0, after)])

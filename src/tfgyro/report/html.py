@@ -35,6 +35,16 @@ window.addEventListener('load', function () {
 """Records each figure's decoded size on the page once loaded (a browser check reads it; no network)."""
 
 
+def pyplot():
+    """Return matplotlib's pyplot on the Agg backend (no display), imported on first use."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 def figure_png(fig, dpi: int = 110) -> bytes:
     """Return a matplotlib figure as PNG bytes (the figure is closed)."""
     import matplotlib.pyplot as plt
