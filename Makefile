@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install demo test lint bench fuzz clean
+.PHONY: install demo test lint bench fuzz clean firmware firmware-build
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,16 +15,21 @@ $(STAMP): pyproject.toml
 	@scratch=$$(mktemp -d) && $(BIN)/tfgyro demo --quick --out $$scratch/warm > /dev/null 2>&1; rm -rf $$scratch
 	touch $(STAMP)
 
-# the test suite's own tools, from Debian's packages (as root; otherwise a note says what to install)
+# a Debian package the tests need: installed as root, otherwise a note says what to install
+# (usage: $(call debian,COMMAND-OR-PATH-TEST,PACKAGES,WHAT NEEDS IT))
+debian = @{ $(1); } > /dev/null 2>&1 || { if [ "$$(id -u)" = 0 ]; then \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(2)) > /dev/null; \
+	  else echo "note: Debian's $(2) is needed by $(3) (apt-get install $(2))"; fi; }
+
+# the test suite's own tools, from Debian's packages
 TEST_TOOLS := $(VENV)/.test-tools-stamp
-$(TEST_TOOLS): $(STAMP)
-	@command -v chromium > /dev/null || { if [ "$$(id -u)" = 0 ]; then \
-	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) > /dev/null; \
-	  else echo "note: Debian's chromium is needed by the report test (apt-get install chromium)"; fi; }
-	@{ command -v initdb || ls /usr/lib/postgresql/*/bin/initdb; } > /dev/null 2>&1 || { if [ "$$(id -u)" = 0 ]; then \
-	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq postgresql) > /dev/null; \
-	  else echo "note: Debian's postgresql is needed by the store tests (apt-get install postgresql)"; fi; }
+$(TEST_TOOLS): $(STAMP) Makefile
+	$(call debian,command -v chromium,chromium,the report test)
+	$(call debian,command -v initdb || ls /usr/lib/postgresql/*/bin/initdb,postgresql,the store tests)
+	$(FIRMWARE_TOOLS)
 	touch $(TEST_TOOLS)
+
+FIRMWARE_TOOLS = $(call debian,command -v arm-none-eabi-gcc && command -v qemu-system-arm && ls /usr/lib/arm-none-eabi/newlib,gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm,the firmware tests)
 
 install: $(STAMP)
 
@@ -37,9 +42,22 @@ test: $(TEST_TOOLS)
 	cmake -S c -B build/c -DTFGCOMP_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug > /dev/null
 	cmake --build build/c > /dev/null
 	ctest --test-dir build/c --output-on-failure
+	$(MAKE) --no-print-directory firmware-build
+	ctest --test-dir build/m4 --output-on-failure
+
+# libtfgcomp for a Cortex-M4F (gcc-arm-none-eabi, newlib), its tests under qemu-system-arm (mps2-an386)
+firmware-build:
+	cmake -S c -B build/m4 -DCMAKE_TOOLCHAIN_FILE=$(CURDIR)/c/target/arm-none-eabi.cmake > /dev/null
+	cmake --build build/m4 > /dev/null
+
+firmware:
+	$(FIRMWARE_TOOLS)
+	$(MAKE) --no-print-directory firmware-build
+	ctest --test-dir build/m4 --output-on-failure
+	python3 c/target/count_instructions.py build/m4/bench_target
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks scripts examples
+	$(BIN)/ruff check src tests benchmarks scripts examples c/target
 	$(BIN)/mypy
 
 FUZZ_SECONDS ?= 600

@@ -669,6 +669,33 @@ def _(inputs, folder):
     return ["export-c", str(cal), "--out", str(folder)]
 
 
+def _triad_file(inputs, folder, edit):
+    """A triad calibration of the simulated Ferraris session, edited."""
+    from tfgyro.cli import main
+
+    folder.mkdir(parents=True, exist_ok=True)
+    cal = folder / "triad.json"
+    assert main(["triad", "ferraris", str(inputs.ferraris), "--fs", "50", "--sections", "part", "--out", str(cal)]) == 0
+    doc = json.loads(cal.read_text())
+    edit(doc)
+    cal.write_text(json.dumps(doc))
+    return cal
+
+
+@case("export-c: a triad file whose gyro scale matrix is singular", "7 C header", says=("gyro/scale_matrix", "singular"),
+      check=lambda folder, err: not (folder / "tfgcomp_triad_coefficients.h").exists())
+def _(inputs, folder):
+    cal = _triad_file(inputs, folder, lambda d: d["gyro"].__setitem__("scale_matrix", [[1, 2, 3], [2, 4, 6], [0, 0, 1]]))
+    return ["export-c", str(cal), "--out", str(folder)]
+
+
+@case("export-c: a triad file with a bias beyond float32", "7 C header", says=("gyro_bias", "float32"),
+      check=lambda folder, err: not (folder / "tfgcomp_triad_coefficients.h").exists())
+def _(inputs, folder):
+    cal = _triad_file(inputs, folder, lambda d: d["gyro"]["bias"].__setitem__(1, 1e39))
+    return ["export-c", str(cal), "--out", str(folder)]
+
+
 # 8. clear messages instead of tracebacks
 def _parquet_bytes(inputs, folder, mangle):
     path = folder / "bad.parquet"

@@ -17,3 +17,18 @@ def test_vectors_match_the_python_inverse():
     rows = np.array([[float(v) for v in line.split()] for line in lines[1:] if line.strip()])
     gyro, temp_c, fx, fz, dtdt, expected = rows.T
     assert np.array_equal(invert(coefficients, gyro, temp_c - t_ref, fx, fz, dtdt), expected)
+
+
+TRIAD_VECTORS = Path(__file__).parent / "vectors" / "triad.txt"
+
+
+def test_triad_vectors_match_the_python_model():
+    from tfgyro.triad.model import TriadCalibration
+
+    lines = TRIAD_VECTORS.read_text().split("\n")
+    h = np.array([float(v) for v in lines[0].split()])
+    assert h.size == 33
+    cal = TriadCalibration(h[21:30].reshape(3, 3), h[30:33], h[:9].reshape(3, 3), h[9:12], h[12:21].reshape(3, 3))
+    rows = np.array([[float(v) for v in line.split()] for line in lines[1:] if line.strip()])
+    acc_raw, gyro_raw, expected = rows[:, :3], rows[:, 3:6], rows[:, 6:]
+    assert np.array_equal(cal.rate(gyro_raw, acc_raw), expected)

@@ -2,6 +2,7 @@
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -293,3 +294,49 @@ def test_the_imu_tk_recipe_and_the_threshold_search():
     assert searched.settings["threshold_search"] == [float(k) for k in range(2, 11)]
     assert acc_rms(searched) <= acc_rms(full) + 1e-12
     assert full.settings == {"recipe": "tfgyro", "static_threshold_factor": 6.0, "threshold_search": None}
+
+
+def test_export_c_of_a_triad_compiles_and_compensates_like_python(tmp_path, capsys):
+    import shutil
+    import subprocess
+
+    from tfgyro.triad.model import from_document
+
+    cal_path = tmp_path / "triad.json"
+    assert main(["triad", "ferraris", str(IMUCAL / "annotated_session.csv"), "--fs", "204.8", "--sections", "part",
+                 "--out", str(cal_path)]) == 0
+    assert main(["export-c", str(cal_path), "--out", str(tmp_path)]) == 0
+    header = (tmp_path / "tfgcomp_triad_coefficients.h").read_text()
+    assert "TFG_TRIAD_GYRO_SCALE_F32[9]" in header and "triad.json" in header
+    cal = from_document(json.loads(cal_path.read_text()), cal_path)
+    table = np.genfromtxt(IMUCAL / "annotated_session.csv", delimiter=",", names=True)[::500]
+    acc = np.column_stack([table[c] for c in cal.columns["acc"]])
+    gyro = np.column_stack([table[c] for c in cal.columns["gyro"]])
+    rows = "\n".join(" ".join(repr(float(v)) for v in row) for row in np.hstack([acc, gyro]))
+    program = tmp_path / "use.c"
+    program.write_text(
+        '#include <stdio.h>\n#include "tfgcomp_triad_coefficients.h"\n'
+        "int main(void){tfg_triad_instance_f64 s; tfg_triad_instance_f32 s32; tfg_triad_state_f64 u;"
+        "tfg_triad_state_f32 u32; double a[3],g[3],r[3]; float a32[3],g32[3],r32[3]; int i;"
+        "if(tfg_triad_init_f64(&s,TFG_TRIAD_GYRO_SCALE,TFG_TRIAD_GYRO_BIAS,TFG_TRIAD_G_SENSITIVITY,"
+        "TFG_TRIAD_ACC_SCALE,TFG_TRIAD_ACC_BIAS)!=TFG_OK)return 1;"
+        "if(tfg_triad_init_f32(&s32,TFG_TRIAD_GYRO_SCALE_F32,TFG_TRIAD_GYRO_BIAS_F32,TFG_TRIAD_G_SENSITIVITY_F32,"
+        "TFG_TRIAD_ACC_SCALE_F32,TFG_TRIAD_ACC_BIAS_F32)!=TFG_OK)return 1;"
+        'while(scanf("%lf %lf %lf %lf %lf %lf",&a[0],&a[1],&a[2],&g[0],&g[1],&g[2])==6){'
+        "for(i=0;i<3;++i){a32[i]=(float)a[i];g32[i]=(float)g[i];}"
+        "if(tfg_triad_update_f64(&s,a,&u)||tfg_triad_fast_f64(&s,&u,g,r,1))return 1;"
+        "if(tfg_triad_update_f32(&s32,a32,&u32)||tfg_triad_fast_f32(&s32,&u32,g32,r32,1))return 1;"
+        'printf("%.17g %.17g %.17g %.9g %.9g %.9g\\n",r[0],r[1],r[2],r32[0],r32[1],r32[2]);}return 0;}\n')
+    gcc = shutil.which("gcc") or shutil.which("cc")
+    assert gcc, "a C compiler is needed (the C library's tests build with it too)"
+    root = Path(__file__).resolve().parents[1]
+    exe = tmp_path / "use"
+    subprocess.run([gcc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{root / 'c/include'}",
+                    f"-I{tmp_path}", str(program), str(root / "c/src/tfgcomp.c"), "-o", str(exe)], check=True)
+    out = subprocess.run([str(exe)], input=rows, capture_output=True, text=True, check=True).stdout
+    c_rates = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+    python = cal.rate(gyro, acc)
+    assert c_rates.shape == (len(python), 6)
+    scale = np.linalg.norm(python, axis=1, keepdims=True) + np.radians(1.0)   # 1 deg/s floor for rows at rest
+    assert np.max(np.abs(c_rates[:, :3] - python) / scale) < 1e-12
+    assert np.max(np.abs(c_rates[:, 3:] - python) / scale) < 1e-6

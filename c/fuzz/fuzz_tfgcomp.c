@@ -87,6 +87,37 @@ static void check_f64(const double *c, double ref, const double *in, size_t n)
             fail("a solved sample does not give back its measured rate");
         }
     }
+    /* the slow and fast paths, one update per sample: the status contract, and a solved sample gives back its
+     * measured rate to the rounding of the update's quantities (which loses digits as the scale factor on one
+     * side nears zero: the factor k/(k − |sf_asym|/2)) */
+    for (i = 0; i < n; ++i) {
+        tfg_comp_state_f64 u;
+        double dt = temp[i] - ref, w, back, scale, slope, k, edge;
+        st = tfg_comp_update_f64(&s, temp[i], fx[i], fz[i], dtdt[i], &u);
+        if (st != TFG_OK && st != TFG_ERROR_NONFINITE && st != TFG_ERROR_DOMAIN) {
+            fail("update returned a status outside the API");
+        }
+        if (st != TFG_OK) {
+            continue;
+        }
+        st = tfg_comp_fast_f64(&u, &gyro[i], &w, 1);
+        if (st != TFG_OK && st != TFG_ERROR_NONFINITE && st != TFG_ERROR_DOMAIN) {
+            fail("fast returned a status outside the API");
+        }
+        if ((w != w) != (st != TFG_OK)) {
+            fail("fast: a NaN rate without a refusal, or a refusal without a NaN");
+        }
+        if (w != w) {
+            continue;
+        }
+        back = forward(c, w, dt, fx[i], fz[i], dtdt[i], &scale, &slope);
+        k = 1 + c[TFG_SF_ERROR] + c[TFG_SF_TEMP] * dt + c[TFG_SF_TEMP2] * dt * dt + c[TFG_SF_FZ] * fz[i];
+        edge = k / (k - magnitude(c[TFG_SF_ASYM]) / 2);
+        if (back != back || magnitude(back - gyro[i]) > 1e-12 * edge * (scale + magnitude(gyro[i]))
+                                                      + 2 * slope * SMALLEST_SUBNORMAL + 1e-300) {
+            fail("fast: a solved sample does not give back its measured rate");
+        }
+    }
     /* the same block in float32 must not crash either, and keep the status contract */
     {
         tfg_comp_instance_f32 s32;

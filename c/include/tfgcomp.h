@@ -10,7 +10,9 @@
  * tfg_comp_process_f32/_f64 invert it exactly (Newton to rounding), as tfgyro.errormodel.invert does.
  *
  * Both precisions live side by side in one library, in the manner of CMSIS-DSP: an instance type
- * and an init/process pair per precision. No dynamic memory, no libm. The coefficients come from a
+ * and an init/process pair per precision. For firmware at kHz rates, a slow path (tfg_comp_update_*)
+ * folds the slowly changing temperature and specific force into a state at a rate the caller chooses,
+ * and a fast path (tfg_comp_fast_*) compensates each sample with a few multiply-adds. No dynamic memory, no libm. The coefficients come from a
  * calibration file through `tfgyro export-c CAL.json --out DIR` (tfgcomp_coefficients.h).
  */
 #ifndef TFGCOMP_H
@@ -24,9 +26,9 @@ extern "C" {
 
 /** Library version, major.minor.patch; the major number changes with the API or the coefficient order. */
 #define TFGCOMP_VERSION_MAJOR 1
-#define TFGCOMP_VERSION_MINOR 1
+#define TFGCOMP_VERSION_MINOR 2
 #define TFGCOMP_VERSION_PATCH 0
-#define TFGCOMP_VERSION "1.1.0"
+#define TFGCOMP_VERSION "1.2.0"
 
 /**
  * Order of the coefficient vector (that of tfgyro.errormodel.TERMS). Units: SI, i.e. rad/s for
@@ -109,6 +111,65 @@ tfg_status tfg_comp_process_f32(const tfg_comp_instance_f32 *s, const float *gyr
 /** @copydoc tfg_comp_process_f32 */
 tfg_status tfg_comp_process_f64(const tfg_comp_instance_f64 *s, const double *gyro, const double *temp_c,
                                 const double *fx, const double *fz, const double *dtdt, double *rate, size_t n);
+
+/**
+ * @par Fast path
+ * Temperature and specific force change slowly, so their terms can be folded into a state at an update
+ * rate the caller chooses (tfg_comp_update_*, the slow path); each sample then costs a few multiply-adds
+ * (tfg_comp_fast_*: 20 instructions per sample on a Cortex-M4F in float32, `make firmware`). The cubic
+ * term's inverse is the series 1 − ε + 3ε² in ε = sf_rate2·Ω²/k_s (Newton's iteration written out to
+ * second order), exact to rounding for |ε| ≤ 1.5e-3 in float32 and 1.5e-6 in float64; a sample with a
+ * larger ε, or a non-finite one, is refused. |ε| is the cubic term's share of the scale factor: 1.5e-3 is
+ * a 0.15 % nonlinearity at that rate (use tfg_comp_process_* beyond it). Between updates the state holds
+ * the conditions of the last update: at 10 Hz during a 1 °C/min ramp that adds 0.024 deg/h at 1 rad/s
+ * for the default device (c/tests/test_fast.c).
+ */
+
+/** The per-update quantities of one gyro (filled by tfg_comp_update_f32; read by tfg_comp_fast_f32). */
+typedef struct {
+    float bias;         /**< B at the update's conditions, rad/s */
+    float gain;         /**< (1/k₋ + 1/k₊)/2, k± = K ± sf_asym/2: 1/k_s = gain − asym·sign(Ω) */
+    float asym;         /**< (1/k₋ − 1/k₊)/2 */
+    float cubic_even;   /**< sf_rate2·(1/k₋² + 1/k₊²)/2, per (rad/s)² */
+    float cubic_odd;    /**< sf_rate2·(1/k₋² − 1/k₊²)/2, per (rad/s)² */
+} tfg_comp_state_f32;
+
+/** The per-update quantities in float64. */
+typedef struct {
+    double bias, gain, asym, cubic_even, cubic_odd;
+} tfg_comp_state_f64;
+
+/**
+ * @brief The slow path: fold the conditions of the coming samples into a state.
+ * @param[in]  s       an instance filled by tfg_comp_init_f32
+ * @param[in]  temp_c  temperature, °C
+ * @param[in]  fx      specific force along X, m/s²
+ * @param[in]  fz      specific force along Z, m/s²
+ * @param[in]  dtdt    temperature rate, K/s (0 if not measured)
+ * @param[out] state   the state (left unchanged on error)
+ * @return TFG_OK; TFG_ERROR_NULL; TFG_ERROR_NONFINITE if a condition is not finite; TFG_ERROR_DOMAIN if
+ *         the scale factor at these conditions is not positive on both sides of zero rate, or the state
+ *         overflows this precision (a scale factor near zero, a bias beyond its range)
+ */
+tfg_status tfg_comp_update_f32(const tfg_comp_instance_f32 *s, float temp_c, float fx, float fz, float dtdt,
+                               tfg_comp_state_f32 *state);
+/** @copydoc tfg_comp_update_f32 */
+tfg_status tfg_comp_update_f64(const tfg_comp_instance_f64 *s, double temp_c, double fx, double fz, double dtdt,
+                               tfg_comp_state_f64 *state);
+
+/**
+ * @brief The fast path: compensate n samples at the conditions of the last update.
+ * @param[in]  state  a state filled by tfg_comp_update_f32
+ * @param[in]  gyro   measured rate, rad/s (n values)
+ * @param[out] rate   true rate, rad/s (n values; may be the same array as gyro)
+ * @param[in]  n      number of samples, at least 1
+ * @return TFG_OK; TFG_ERROR_NULL; TFG_ERROR_SIZE if n = 0; TFG_ERROR_NONFINITE if a sample is not finite;
+ *         TFG_ERROR_DOMAIN if a sample's cubic term is beyond the series (see "Fast path"). Every sample
+ *         is processed; a refused sample's rate is NaN, and the status is that of the first refused sample.
+ */
+tfg_status tfg_comp_fast_f32(const tfg_comp_state_f32 *state, const float *gyro, float *rate, size_t n);
+/** @copydoc tfg_comp_fast_f32 */
+tfg_status tfg_comp_fast_f64(const tfg_comp_state_f64 *state, const double *gyro, double *rate, size_t n);
 
 #ifdef __cplusplus
 }

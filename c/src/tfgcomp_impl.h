@@ -1,10 +1,23 @@
 /* One precision of libtfgcomp, included by tfgcomp.c once per precision with
- * TFG_T (the float type), TFG_NAME(x) (appends _f32 or _f64) and TFG_EPS defined. */
+ * TFG_T (the float type), TFG_NAME(x) (appends _f32 or _f64), TFG_EPS and TFG_FABS defined. */
 
-static TFG_T TFG_NAME(tfg_abs)(TFG_T x) { return x < 0 ? -x : x; }
+/* fabs: one instruction wherever a compiler inlines it (GCC and Clang do, at every -O), and exact */
+static TFG_T TFG_NAME(tfg_abs)(TFG_T x) { return TFG_FABS(x); }
 
 /* finite without libm: NaN compares unequal to itself, and inf - inf is NaN */
 static int TFG_NAME(tfg_finite)(TFG_T x) { return (x - x) == (x - x); }
+
+/* the model's scale factor K (without the rate terms) and bias B at one set of conditions (t = ΔT) */
+static TFG_T TFG_NAME(tfg_scale)(const TFG_T *c, TFG_T t, TFG_T z)
+{
+    return 1 + c[TFG_SF_ERROR] + c[TFG_SF_TEMP] * t + c[TFG_SF_TEMP2] * t * t + c[TFG_SF_FZ] * z;
+}
+
+static TFG_T TFG_NAME(tfg_bias)(const TFG_T *c, TFG_T t, TFG_T x, TFG_T z, TFG_T td)
+{
+    return c[TFG_BIAS] + c[TFG_BIAS_TEMP] * t + c[TFG_BIAS_TEMP2] * t * t + c[TFG_BIAS_TEMP_RATE] * td
+           + c[TFG_BIAS_FX] * x + c[TFG_BIAS_FZ] * z + c[TFG_BIAS_FXFZ] * x * z;
+}
 
 tfg_status TFG_NAME(tfg_comp_init)(TFG_NAME(tfg_comp_instance) *s, const TFG_T coefficients[TFG_NUM_COEFFS],
                                    TFG_T reference_temperature_c)
@@ -51,9 +64,8 @@ tfg_status TFG_NAME(tfg_comp_process)(const TFG_NAME(tfg_comp_instance) *s, cons
         const TFG_T z = fz[i];
         const TFG_T td = dtdt ? dtdt[i] : (TFG_T)0;
         const TFG_T out = gyro[i];
-        const TFG_T base = 1 + c[TFG_SF_ERROR] + c[TFG_SF_TEMP] * t + c[TFG_SF_TEMP2] * t * t + c[TFG_SF_FZ] * z;
-        const TFG_T b = c[TFG_BIAS] + c[TFG_BIAS_TEMP] * t + c[TFG_BIAS_TEMP2] * t * t + c[TFG_BIAS_TEMP_RATE] * td
-                        + c[TFG_BIAS_FX] * x + c[TFG_BIAS_FZ] * z + c[TFG_BIAS_FXFZ] * x * z;
+        const TFG_T base = TFG_NAME(tfg_scale)(c, t, z);
+        const TFG_T b = TFG_NAME(tfg_bias)(c, t, x, z, td);
         const TFG_T half = c[TFG_SF_ASYM] / 2;
         TFG_T w, slope, residual;
         int k, rising = 1, converged = 0;

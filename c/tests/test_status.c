@@ -2,19 +2,9 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "support.h"
 #include "tfgcomp.h"
 
-static int failures = 0;
-
-static void expect(int condition, const char *what)
-{
-    if (!condition) {
-        fprintf(stderr, "FAILED: %s\n", what);
-        ++failures;
-    }
-}
-
-static int is_nan(double x) { return x != x; }
 
 /* the domain: a positive scale factor on both sides of zero rate, below the cubic's turning point */
 static void domain_checks(void)
@@ -84,10 +74,10 @@ int main(void)
     expect(tfg_comp_process_f64(&s, gyro, temp, fx, fz, NULL, NULL, 2) == TFG_ERROR_NULL, "process, NULL rate");
     expect(tfg_comp_process_f64(&s, gyro, temp, fx, fz, NULL, rate, 2) == TFG_OK, "process without dtdt");
     expect(rate[0] == gyro[0] - 1e-4 && rate[1] == gyro[1] - 1e-4, "a pure bias is subtracted");
-    expect(strcmp(TFGCOMP_VERSION, "1.1.0") == 0 && TFGCOMP_VERSION_MAJOR == 1, "version macros agree");
+    expect(strcmp(TFGCOMP_VERSION, "1.2.0") == 0 && TFGCOMP_VERSION_MAJOR == 1, "version macros agree");
     domain_checks();
-    if (failures == 0) {
+    if (test_failures == 0) {
         printf("status checks passed\n");
     }
-    return failures ? 1 : 0;
+    return test_failures ? 1 : 0;
 }

@@ -1,19 +1,33 @@
-/* Compare libtfgcomp, both precisions, with the shared vectors that tfgyro's Python model generated.
+/* Compare libtfgcomp, both precisions and both paths (the exact process; the slow path's update followed
+ * by the fast path, one update per row), with the shared vectors that tfgyro's Python model generated.
  * Usage: test_vectors FILE TOLERANCE_F64 TOLERANCE_F32 (relative)
  * FILE: line 1 "reference_temperature_c c0 … c12"; then "gyro temp_c fx fz dtdt expected_rate" per row. */
 #include <stdio.h>
 #include <stdlib.h>
 
+#include "support.h"
 #include "tfgcomp.h"
 
 #define MAX_ROWS 4096
+
+/* the larger of `so_far` and the relative difference of `got` from `expected` */
+static double worst(double so_far, double got, double expected)
+{
+    double scale = expected < 0 ? -expected : expected;
+    double e = got - expected;
+    double r = (e < 0 ? -e : e) / (scale > 1e-12 ? scale : 1e-12);
+    return r > so_far ? r : so_far;
+}
 
 int main(int argc, char **argv)
 {
     static double gyro[MAX_ROWS], temp[MAX_ROWS], fx[MAX_ROWS], fz[MAX_ROWS], dtdt[MAX_ROWS], rate[MAX_ROWS];
     static float gyro32[MAX_ROWS], temp32[MAX_ROWS], fx32[MAX_ROWS], fz32[MAX_ROWS], dtdt32[MAX_ROWS], rate32[MAX_ROWS];
-    static double expected[MAX_ROWS];
-    double coeff[TFG_NUM_COEFFS], t_ref, tolerance64, tolerance32, worst64, worst32;
+    static double expected[MAX_ROWS], fast[MAX_ROWS];
+    static float fast32[MAX_ROWS];
+    tfg_comp_state_f64 u64;
+    tfg_comp_state_f32 u32;
+    double header[1 + TFG_NUM_COEFFS], coeff[TFG_NUM_COEFFS], t_ref, tolerance64, tolerance32, worst64, worst32, fast_worst64, fast_worst32;
     float coeff32[TFG_NUM_COEFFS];
     tfg_comp_instance_f64 s64;
     tfg_comp_instance_f32 s32;
@@ -31,17 +45,13 @@ int main(int argc, char **argv)
         fprintf(stderr, "cannot open %s\n", argv[1]);
         return 2;
     }
-    if (fscanf(f, "%lf", &t_ref) != 1) {
-        fprintf(stderr, "%s: no reference temperature\n", argv[1]);
+    if (read_numbers(f, argv[1], header, 1 + TFG_NUM_COEFFS)) {
         fclose(f);
         return 2;
     }
+    t_ref = header[0];
     for (j = 0; j < TFG_NUM_COEFFS; ++j) {
-        if (fscanf(f, "%lf", &coeff[j]) != 1) {
-            fprintf(stderr, "%s: coefficient %d missing\n", argv[1], j);
-            fclose(f);
-            return 2;
-        }
+        coeff[j] = header[1 + j];
         coeff32[j] = (float)coeff[j];
     }
     while (n < MAX_ROWS) {
@@ -65,16 +75,25 @@ int main(int argc, char **argv)
         fprintf(stderr, "a call did not return TFG_OK\n");
         return 1;
     }
-    worst64 = worst32 = 0.0;
     for (i = 0; i < n; ++i) {
-        double scale = expected[i] < 0 ? -expected[i] : expected[i];
-        double e64 = rate[i] - expected[i], e32 = (double)rate32[i] - expected[i];
-        double r64 = (e64 < 0 ? -e64 : e64) / (scale > 1e-12 ? scale : 1e-12);
-        double r32 = (e32 < 0 ? -e32 : e32) / (scale > 1e-12 ? scale : 1e-12);
-        worst64 = r64 > worst64 ? r64 : worst64;
-        worst32 = r32 > worst32 ? r32 : worst32;
+        if (tfg_comp_update_f64(&s64, temp[i], fx[i], fz[i], dtdt[i], &u64) != TFG_OK
+            || tfg_comp_fast_f64(&u64, &gyro[i], &fast[i], 1) != TFG_OK
+            || tfg_comp_update_f32(&s32, temp32[i], fx32[i], fz32[i], dtdt32[i], &u32) != TFG_OK
+            || tfg_comp_fast_f32(&u32, &gyro32[i], &fast32[i], 1) != TFG_OK) {
+            fprintf(stderr, "row %lu: an update or fast call did not return TFG_OK\n", (unsigned long)i + 1);
+            return 1;
+        }
     }
-    printf("%zu rows, largest relative difference float64 %.3e (tolerance %.1e), float32 %.3e (tolerance %.1e)\n",
-           n, worst64, tolerance64, worst32, tolerance32);
-    return worst64 <= tolerance64 && worst32 <= tolerance32 ? 0 : 1;
+    worst64 = worst32 = fast_worst64 = fast_worst32 = 0.0;
+    for (i = 0; i < n; ++i) {
+        worst64 = worst(worst64, rate[i], expected[i]);
+        worst32 = worst(worst32, (double)rate32[i], expected[i]);
+        fast_worst64 = worst(fast_worst64, fast[i], expected[i]);
+        fast_worst32 = worst(fast_worst32, (double)fast32[i], expected[i]);
+    }
+    printf("%lu rows, largest relative difference: process float64 %.3e, float32 %.3e; update+fast float64 %.3e, "
+           "float32 %.3e (tolerances %.1e, %.1e)\n",
+           (unsigned long)n, worst64, worst32, fast_worst64, fast_worst32, tolerance64, tolerance32);
+    return worst64 <= tolerance64 && worst32 <= tolerance32 && fast_worst64 <= tolerance64
+                   && fast_worst32 <= tolerance32 ? 0 : 1;
 }

@@ -25,6 +25,14 @@ def _mapping(text: str | None) -> dict:
     return out
 
 
+def _json_document(path) -> dict | None:
+    """Return the parsed JSON of a calibration file, or None where it cannot be read (from_file then says why)."""
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8")) if Path(path).is_file() else None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+
+
 @click.command()
 @click.argument("logs", nargs=-1, required=True)
 @click.option("--terms", default="all", show_default=True, help="all | auto (BIC selection) | comma list of terms")
@@ -136,10 +144,7 @@ def compensate(log, cal_path, out_path, refuse_out_of_range, acc_columns, gyro_c
     from ..triad.model import from_document, is_triad_document
 
     check_output(out_path, force, [log, cal_path])
-    try:
-        doc = json.loads(Path(cal_path).read_text(encoding="utf-8")) if Path(cal_path).is_file() else None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        doc = None  # Calibration.from_file gives the message
+    doc = _json_document(cal_path)
     if is_triad_document(doc):
         def split(text):
             return ([c.strip() for c in text.split(",")] if text else None)
@@ -159,16 +164,27 @@ def compensate(log, cal_path, out_path, refuse_out_of_range, acc_columns, gyro_c
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="folder for the header")
 @force_option
 def export_c(cal_path, out_dir, force):
-    """Write tfgcomp_coefficients.h: a calibration's coefficients for the C library (c/)."""
+    """Write a calibration's header for the C library (c/).
+
+    A single gyro's calibration gives tfgcomp_coefficients.h, a triad's tfgcomp_triad_coefficients.h.
+    """
     from ..calib import Calibration
     from ..io import atomic_path
+    from ..triad.model import from_document, is_triad_document
 
+    doc = _json_document(cal_path)
+    triad = is_triad_document(doc)
     folder = Path(out_dir)
-    target = folder / "tfgcomp_coefficients.h"
+    target = folder / ("tfgcomp_triad_coefficients.h" if triad else "tfgcomp_coefficients.h")
     if folder.is_dir():
         check_output(target, force, [cal_path])
-    cal = Calibration.from_file(cal_path)
+    if triad:
+        from ..triad.c_header import triad_c_header
+
+        text = triad_c_header(from_document(doc, cal_path), Path(cal_path).name)
+    else:
+        text = Calibration.from_file(cal_path).c_header(Path(cal_path).name)
     folder.mkdir(parents=True, exist_ok=True)
     with atomic_path(target) as tmp:
-        tmp.write_text(cal.c_header(Path(cal_path).name), encoding="utf-8")
+        tmp.write_text(text, encoding="utf-8")
     click.echo(f"wrote {target}", err=True)
