@@ -24,7 +24,8 @@ debian = @{ $(1); } > /dev/null 2>&1 || { if [ "$$(id -u)" = 0 ]; then \
 # the test suite's own tools, from Debian's packages
 TEST_TOOLS := $(VENV)/.test-tools-stamp
 $(TEST_TOOLS): $(STAMP) Makefile
-	$(call debian,command -v chromium,chromium,the report test)
+	$(call debian,command -v chromium,chromium,the report tests)
+	$(call debian,command -v pdfinfo && command -v pdftotext && command -v pdfimages,poppler-utils,the report's PDF test)
 	$(call debian,command -v initdb || ls /usr/lib/postgresql/*/bin/initdb,postgresql,the store tests)
 	$(FIRMWARE_TOOLS)
 	touch $(TEST_TOOLS)

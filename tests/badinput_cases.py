@@ -637,6 +637,27 @@ def _(inputs, folder):
     return ["report", "--cal", str(cal), "--out", str(folder / "rep"), "--force"]
 
 
+@case("report --pdf over an existing PDF without --force", "6 clobber", says=("c.pdf", "--force"),
+      check=lambda folder, err: (folder / "c.pdf").read_text() == "old pdf" and not (folder / "rep").exists())
+def _(inputs, folder):
+    (folder / "c.pdf").write_text("old pdf")
+    return ["report", "--cal", str(inputs.cal), "--pdf", str(folder / "c.pdf"), "--out", str(folder / "rep")]
+
+
+@case("report --spec: a limit on a residual that does not exist", "8 tracebacks", says=("spec.toml", "bias_drift", "residuals"),
+      check=lambda folder, err: not (folder / "rep").exists())
+def _(inputs, folder):
+    spec = folder / "spec.toml"
+    spec.write_text('[residual]\nbias_drift = {max_abs = "1 deg/h"}\n')
+    return ["report", "--cal", str(inputs.cal), "--spec", str(spec), "--out", str(folder / "rep")]
+
+
+@case("report --heldout: a log that does not exist", "8 tracebacks", says=("nope.parquet",),
+      check=lambda folder, err: not (folder / "rep").exists())
+def _(inputs, folder):
+    return ["report", "--cal", str(inputs.cal), "--heldout", str(folder / "nope.parquet"), "--out", str(folder / "rep")]
+
+
 @case("calibrate: a campaign folder marked incomplete", "6 clobber", says=("incomplete",))
 def _(inputs, folder):
     camp = folder_with(inputs, folder, {})

@@ -37,6 +37,7 @@ from tfgyro.fleet import (
 from tfgyro.fleet.line import run_line
 from tfgyro.fleet.report import fleet_report
 from tfgyro.fleet.spec import SI_UNITS
+from tfgyro.report.browser import dump_dom
 from tfgyro.store import Store
 from tfgyro.units import from_si, parse_quantity, to_si
 
@@ -137,6 +138,31 @@ def test_spec_units_agree_with_the_field_units(tmp_path):
     ('', "no limits"),
 ])
 def test_a_bad_spec_is_refused_naming_the_entry(tmp_path, text, message):
+    with pytest.raises(SpecError, match=re.escape(message)):
+        load_spec(tol_file(tmp_path, text, "spec.toml"))
+
+
+def test_residual_limits_read_in_their_field_units(tmp_path):
+    spec = load_spec(tol_file(tmp_path, 'bias = {max_abs = "1 deg/s"}\n[residual]\nbias = {max_abs = "20 deg/h"}\n'
+                                        'nonlinearity = {max = "0.05 %"}\nscale_factor = {max_abs = "500 ppm"}\n',
+                              "spec.toml"))
+    residual = {lim.term: lim for lim in spec.residual_limits}
+    assert residual["bias"].high == pytest.approx(math.radians(20 / 3600))
+    assert residual["nonlinearity"].high == pytest.approx(5e-4) and residual["nonlinearity"].low == -math.inf
+    assert residual["scale_factor"].high == pytest.approx(5e-4)
+    assert residual["nonlinearity"].text() == "nonlinearity ≤ 0.05 %"
+    assert spec.to_json_dict()["residual"]["bias"] == {"min": pytest.approx(-20), "max": pytest.approx(20), "unit": "deg/h"}
+    assert [lim.term for lim in spec.limits] == ["bias"]   # a lot's yield counts the coefficient limits only
+
+
+@pytest.mark.parametrize("text, message", [
+    ('[residual]\nscale_factr = {max = "1 ppm"}', "did you mean 'scale_factor'"),
+    ('[residual]\nnonlinearity = {max = "1 deg/h"}', "nonlinearity' max"),
+    ('[residual]\nrms_1s = {limit = "1 deg/h"}', "must be a table of max_abs"),
+    ('residual = 3', "'residual' must be a table"),
+    ('rms_1s = {max = "1 deg/h"}', "a residual goes in the [residual] table"),
+])
+def test_a_bad_residual_limit_is_refused_naming_it(tmp_path, text, message):
     with pytest.raises(SpecError, match=re.escape(message)):
         load_spec(tol_file(tmp_path, text, "spec.toml"))
 
@@ -374,12 +400,7 @@ def test_the_lot_report_renders_in_headless_chromium(line_lot, tmp_path, capsys)
     for table in ("yield", "coefficients", "truth", "sobol"):
         assert f'id="{table}"' in page
     assert "http://" not in page and "https://" not in page
-    browser = shutil.which("chromium") or shutil.which("chromium-browser")
-    assert browser, "Debian's chromium is needed; `make test` installs it when absent"
-    dom = subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-                          "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                          f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=10000", "--dump-dom",
-                          out.as_uri()], capture_output=True, text=True, timeout=120).stdout
+    dom = dump_dom(out)
     sizes = re.search(r'data-figures="([^"]*)"', dom)
     assert sizes, "the page did not finish loading"
     figures = [tuple(map(int, s.split("x"))) for s in sizes.group(1).split(",")]

@@ -1,14 +1,18 @@
-"""tfgyro demo and the report: numbers from the files, every figure rendered, safe folders."""
+"""tfgyro demo and the calibration certificate: numbers from the files, every section on screen and on paper, honest verdicts."""
 
+import hashlib
 import json
 import re
 import shutil
 import subprocess
 from html.parser import HTMLParser
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tfgyro.cli import main
+from tfgyro.report.browser import dump_dom
 
 
 class Tables(HTMLParser):
@@ -42,6 +46,11 @@ class Tables(HTMLParser):
             self.cell += data
 
 
+SECTIONS = ("Identity", "Test conditions", "Specification", "Coefficients", "Validation on the held-out logs",
+            "The calibration data", "Noise", "Where the paper's model holds")
+FIGURES = 9   # correlation, held-out bias and scale factor, SF(T), rate-table residuals, bias(f), ramp, Allan, paper
+
+
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
     folder = tmp_path_factory.mktemp("demo")
@@ -49,38 +58,176 @@ def demo(tmp_path_factory):
     return folder
 
 
-def test_report_numbers_are_the_calibration_files(demo):
-    page = (demo / "report.html").read_text()
+def tables(path) -> dict:
     parser = Tables()
-    parser.feed(page)
-    summary = parser.tables["summary"]
+    parser.feed(Path(path).read_text())
+    return parser.tables
+
+
+def test_the_coefficients_are_the_calibration_files(demo):
+    summary = tables(demo / "report.html")["summary"]
     header, rows = summary[0], {r[0]: r for r in summary[1:]}
-    assert header[:5] == ["coefficient", "predicted from physics", "identified", "± σ", "truth"]
-    cal = json.loads((demo / "calibration.json").read_text())["coefficients"]
+    assert header[:5] == ["coefficient", "value", "± σ", "unit", "significant"]
+    assert header[5:] == ["predicted", "(identified − predicted)/σ", "truth", "(identified − truth)/σ"]
+    doc = json.loads((demo / "calibration.json").read_text())
     truth = json.loads((demo / "logs" / "truth.json").read_text())["coefficients"]
-    for name, entry in cal.items():
-        assert float(rows[name][2]) == pytest.approx(entry["value"], rel=1e-5), name
-        assert float(rows[name][3]) == pytest.approx(entry["sigma"], rel=1e-2), name
-        assert rows[name][-1] == entry["unit"]
-        if name in truth:
-            assert float(rows[name][4]) == pytest.approx(truth[name]["value"], rel=1e-5)
-    assert len(re.findall(r'<img [^>]*src="data:image/png;base64,[A-Za-z0-9+/=]{1000,}"', page)) == 6
-    assert "http://" not in page and "https://" not in page  # self-contained: nothing fetched
-    assert "noise" in parser.tables
+    for name, entry in doc["coefficients"].items():
+        row = rows[name]
+        assert float(row[1]) == pytest.approx(entry["value"], rel=1e-5), name
+        assert float(row[2]) == pytest.approx(entry["sigma"], rel=1e-2), name
+        assert row[3] == entry["unit"]
+        p = doc["fit"]["p_values"][name]
+        assert row[4].startswith("yes" if p < 0.05 else "no"), (name, row[4], p)
+        true = truth[name]["value"] if name in truth else 0.0
+        assert float(row[7]) == pytest.approx(true, rel=1e-3, abs=1e-12)
+        # the distance to the truth in σ, recomputed from the file
+        assert float(row[8]) == pytest.approx((entry["value"] - true) / entry["sigma"], abs=0.006), name
 
 
-def test_report_renders_in_headless_chromium(demo, tmp_path):
-    browser = shutil.which("chromium") or shutil.which("chromium-browser")
-    assert browser, "Debian's chromium is needed; `make test` installs it when absent"
-    dom = subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                          "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                          f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=10000", "--dump-dom",
-                          (demo / "report.html").as_uri()], capture_output=True, text=True, timeout=120).stdout
+def test_every_section_and_figure_renders_in_headless_chromium(demo):
+    dom = dump_dom(demo / "report.html")
     sizes = re.search(r'data-figures="([^"]*)"', dom)
     assert sizes, "the page did not finish loading"
     figures = [tuple(map(int, s.split("x"))) for s in sizes.group(1).split(",")]
-    assert len(figures) == 6 and all(w > 100 and h > 100 for w, h in figures)
-    assert 'id="summary"' in dom
+    assert len(figures) == FIGURES and all(w > 100 and h > 100 for w, h in figures)
+    for title in SECTIONS:
+        assert f"<h2>{title.replace(chr(39), '&#x27;')}</h2>" in dom or f"<h2>{title}</h2>" in dom, title
+    assert re.search(r'id="verdict">Verdict: (PASS|FAIL|INCOMPLETE) against unit_spec.toml', dom)
+    page = (demo / "report.html").read_text()
+    assert "http://" not in page and "https://" not in page  # self-contained: nothing fetched
+
+
+def test_the_pdf_is_a4_with_every_section_the_verdict_and_no_figure_split(demo):
+    pdf = demo / "report.pdf"
+    info = subprocess.run(["pdfinfo", str(pdf)], capture_output=True, text=True, check=True).stdout
+    width, height = map(float, re.search(r"Page size:\s+([\d.]+) x ([\d.]+) pts", info).groups())
+    assert (width, height) == pytest.approx((595.3, 841.9), abs=1.0)   # A4 in points
+    pages = int(re.search(r"Pages:\s+(\d+)", info).group(1))
+    text = subprocess.run(["pdftotext", "-layout", str(pdf), "-"], capture_output=True, text=True, check=True).stdout
+    for title in SECTIONS:
+        assert title in text, title
+    assert re.search(r"Verdict: (PASS|FAIL|INCOMPLETE) against unit_spec.toml", text)
+    # each figure is one image on one page: a figure split across pages would be one image on two
+    listing = subprocess.run(["pdfimages", "-list", str(pdf)], capture_output=True, text=True, check=True).stdout
+    images = [line.split() for line in listing.splitlines()[2:] if line.strip()]
+    objects = [(int(cols[0]), int(cols[10])) for cols in images]
+    assert len({obj for _, obj in objects}) == len(objects) == FIGURES
+    # sections start on new pages: the figures spread over most of them
+    assert pages >= 8 and len({page for page, _ in objects}) >= 7
+
+
+def test_the_spec_table_and_verdict_follow_the_limits(demo):
+    spec = tables(demo / "report.html")["spec"]
+    rows = {r[0]: r for r in spec[1:]}
+    doc = json.loads((demo / "calibration.json").read_text())["coefficients"]
+    # simple acceptance, checked against the file: |value| ≤ the limit
+    for term, limit in (("bias", 2000.0), ("bias_fz", 20.0), ("sf_temp", 100.0)):
+        assert rows[term][3].startswith("pass" if abs(doc[term]["value"]) <= limit else "fail"), term
+    for name in ("bias", "scale_factor", "nonlinearity", "rms_1s", "rms_100s"):
+        assert f"residual: {name}" in rows
+    dom = (demo / "report.html").read_text()
+    failed = any(r[3].startswith("fail") for r in rows.values())
+    unverified = any(r[3] == "not verified" for r in rows.values())
+    expected = "FAIL" if failed else ("INCOMPLETE" if unverified else "PASS")
+    assert f'id="verdict">Verdict: {expected} ' in dom
+
+
+def test_a_spec_the_calibration_cannot_meet_fails_and_one_it_cannot_check_is_incomplete(demo, tmp_path, capsys):
+    logs = demo / "logs"
+    tight = tmp_path / "tight.toml"
+    tight.write_text('sf_temp = {max_abs = "1 ppm/degC"}\n[residual]\nbias = {max_abs = "0.001 deg/h"}\n')
+    assert main(["report", "--cal", str(demo / "calibration.json"), "--heldout", str(logs / "heldout.parquet"),
+                 "--spec", str(tight), "--out", str(tmp_path / "a")]) == 0
+    assert "verdict FAIL" in capsys.readouterr().err
+    rows = {r[0]: r for r in tables(tmp_path / "a" / "report.html")["spec"][1:]}
+    assert rows["sf_temp"][3] == "fail" and rows["residual: bias"][3] == "fail"
+    unknowable = tmp_path / "unknowable.toml"
+    unknowable.write_text('bias = {max_abs = "2000 deg/h"}\n[residual]\nrms_1s = {max = "100 deg/h"}\n')
+    assert main(["report", "--cal", str(demo / "calibration.json"), "--spec", str(unknowable),
+                 "--out", str(tmp_path / "b")]) == 0   # no held-out log: the residual cannot be measured
+    assert "verdict INCOMPLETE" in capsys.readouterr().err
+    rows = {r[0]: r for r in tables(tmp_path / "b" / "report.html")["spec"][1:]}
+    assert rows["bias"][3] == "pass" and rows["residual: rms_1s"][3] == "not verified"
+
+
+def test_held_out_numbers_agree_with_a_plain_average_of_the_compensated_logs(demo):
+    """The validation's bias per temperature against a plain mean of the demo's compensated held-out samples."""
+    import pyarrow.parquet as pq
+
+    rows = {r[0]: r for r in tables(demo / "report.html")["heldout-bias"][1:]}
+    for t, name in ((50.0, "heldout"), (0.0, "heldout_+0C")):
+        table = pq.read_table(demo / "logs" / f"{name}_compensated.parquet").to_pydict()
+        comp, true = np.array(table["gyro_comp_dps"]), np.array(table["rate_true_dps"])
+        assert np.all(np.round(table["temp_c"]) == t)
+        # at rest, leaving out 1.5 s after each change of the true rate or position (the sense mode rings)
+        settled = np.abs(true) < 1.0
+        for c in np.flatnonzero(np.diff(true) != 0) + 1:
+            settled[c:c + 150] = False
+        mean = float(np.mean(comp[settled] - true[settled]) * 3600.0)
+        row = rows[f"{t:g} °C"]
+        assert mean == pytest.approx(float(row[2]), abs=3 * float(row[3]) + 0.5), (t, mean, row)
+
+
+def test_a_term_dropped_by_bic_reads_so_and_only_verdicts_read_not_identified(demo, tmp_path):
+    from tfgyro import calibrate, load_device
+    from tfgyro.log import read_log
+    from tfgyro.report.build import build_report
+
+    logs = demo / "logs"
+    fitted = [read_log(p) for p in sorted(logs.glob("*.parquet")) if not p.stem.startswith(("heldout", "static"))]
+    cal = calibrate(fitted, terms="auto")
+    dropped = cal.summary["dropped"]
+    assert dropped, "BIC dropped nothing: the test would not test the reading"
+    shown = build_report(tmp_path / "r.html", cal, fitted, load_device("default"), paper_figure=False)
+    status = {e.term: e.status for e in shown["entries"]}
+    assert all(status[t] == "dropped by BIC" for t in dropped)
+    assert "not identified" not in status.values()
+    rows = {r[0]: r for r in tables(tmp_path / "r.html")["summary"][1:]}
+    assert rows[dropped[0]][1] == "dropped by BIC" and "BIC" in rows[dropped[0]][4]
+    # one soak and no tumble: the temperature and f terms cannot be identified, and the verdict names the test
+    one = [read_log(logs / "rate_table_+25C.parquet")]
+    cal = calibrate(one)
+    shown = build_report(tmp_path / "s.html", cal, one, paper_figure=False)
+    entry = {e.term: e for e in shown["entries"]}["sf_temp"]
+    assert entry.status == "not identified" and "two or more temperatures" in entry.reason
+
+
+def test_noise_terms_below_two_sigma_are_given_as_no_value(demo):
+    noise = tables(demo / "report.html")["noise"]
+    header, rows = noise[0], noise[1:]
+    assert header == ["noise term", "raw", "± σ", "compensated", "± σ", "unit"]
+    unsupported = 0
+    for row in rows:
+        for value, sigma in ((row[1], row[2]), (row[3], row[4])):
+            if value.startswith("not supported"):
+                unsupported += 1
+            else:
+                assert float(value) >= 2 * float(sigma), row   # a value given stands out of its σ
+    assert unsupported >= 1   # a 10-minute static log cannot support every term (the rate ramp, at least)
+    rr = {r[0]: r for r in rows}["rate_ramp"]
+    assert rr[3].startswith("not supported")
+
+
+def test_the_f_surface_is_drawn_only_from_significant_terms(demo):
+    from tfgyro.calib import Calibration
+    from tfgyro.calib.logs import to_si, windows
+    from tfgyro.log import read_log
+    from tfgyro.report import figures
+
+    cal = Calibration.from_file(demo / "calibration.json")
+    tumble = windows(to_si(read_log(demo / "logs" / "tumble.parquet")))
+    png, drawn = figures.bias_vs_f(tumble, cal, significant=set())
+    assert drawn == [] and png.startswith(b"\x89PNG")
+    png, drawn = figures.bias_vs_f(tumble, cal, significant={"bias_fz", "sf_temp"})
+    assert drawn == ["bias_fz"]
+    page = (demo / "report.html").read_text()
+    significant = {name for name, p in json.loads((demo / "calibration.json").read_text())["fit"]["p_values"].items()
+                   if p < 0.05}
+    if not significant & set(figures.F_TERMS):
+        assert "No f term is significant, so no surface is drawn." in page
+    else:
+        for term in set(figures.F_TERMS) - significant:
+            assert re.search(rf"The surface is drawn from [^.]*; [^.]*\b{term}\b[^.]* not significant", page)
 
 
 def test_demo_refuses_a_folder_that_is_not_empty(tmp_path, capsys):
@@ -97,16 +244,47 @@ def test_interrupted_demo_leaves_no_report(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(demo_module, "build_report", interrupted)
     assert main(["demo", "--quick", "--out", str(tmp_path / "d")]) == 130
     assert not (tmp_path / "d" / "report.html").exists()
-    assert not list((tmp_path / "d").glob(".report.html*"))
+    assert not list((tmp_path / "d").glob(".report.*"))
 
 
-def test_report_from_a_users_calibration_without_truth(demo, tmp_path):
+def test_a_certificate_from_a_users_own_logs_with_arbitrary_names(demo, tmp_path, capsys):
+    """Copied under names that say nothing, without truth: every section, from the logs' contents."""
     logs = demo / "logs"
-    code = main(["report", "--cal", str(demo / "calibration.json"), "--logs", str(logs / "tumble.parquet"),
-                 "--logs", str(logs / "rate_table_+25C.parquet"), "--static", str(logs / "static.parquet"),
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    names = {}
+    for k, stem in enumerate(("tumble", "rate_table_+25C", "rate_table_-40C", "rate_table_+85C", "thermal_ramp",
+                              "heldout", "heldout_+0C", "static")):
+        names[stem] = mine / f"run {k} (bench 3).parquet"
+        shutil.copy(logs / f"{stem}.parquet", names[stem])
+    pdf = tmp_path / "certificate.pdf"
+    code = main(["report", "--cal", str(demo / "calibration.json"),
+                 *sum((["--logs", str(names[s])] for s in ("tumble", "rate_table_+25C", "rate_table_-40C",
+                                                              "rate_table_+85C", "thermal_ramp")), []),
+                 "--heldout", str(names["heldout"]), "--heldout", str(names["heldout_+0C"]),
+                 "--static", str(names["static"]), "--device", "default",
+                 "--spec", str(Path(__file__).resolve().parents[1] / "src/tfgyro/fleet/unit_spec.toml"),
+                 "--serial", "SN-0042", "--pdf", str(pdf), "--out", str(tmp_path / "r")])
+    assert code == 0, capsys.readouterr().err
+    page = (tmp_path / "r" / "report.html").read_text()
+    for title in SECTIONS:
+        assert title.replace("'", "&#x27;") in page, title
+    found = tables(tmp_path / "r" / "report.html")
+    identity = {r[0]: r[1] for r in found["identity"][1:]}
+    assert identity["serial number"] == "SN-0042"
+    # the SHA-256 of the calibration file's bytes, computed here
+    assert identity["calibration file SHA-256"] == hashlib.sha256((demo / "calibration.json").read_bytes()).hexdigest()
+    conditions = {r[0]: r for r in found["conditions"][1:]}
+    assert conditions[names["tumble"].name][1] == "tumble" and conditions[names["heldout"].name][1].endswith("(held out)")
+    assert "truth" not in found["summary"][0]
+    text = subprocess.run(["pdftotext", str(pdf), "-"], capture_output=True, text=True, check=True).stdout
+    assert "SN-0042" in text and "Verdict:" in text
+
+
+def test_report_pdf_without_chromium_is_refused_before_any_work(demo, tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("PATH", str(tmp_path))   # no browser on PATH
+    code = main(["report", "--cal", str(demo / "calibration.json"), "--pdf", str(tmp_path / "c.pdf"),
                  "--out", str(tmp_path / "r")])
-    assert code == 0
-    parser = Tables()
-    parser.feed((tmp_path / "r" / "report.html").read_text())
-    header = parser.tables["summary"][0]
-    assert "truth" not in header and header[1] == "predicted from physics"
+    err = capsys.readouterr().err
+    assert code == 2 and "Chromium" in err and "apt-get install chromium" in err
+    assert not (tmp_path / "r").exists() and not (tmp_path / "c.pdf").exists()

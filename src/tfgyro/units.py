@@ -58,6 +58,7 @@ FIELD_UNITS: dict[str, float] = {
     "deg/h/(degC/min)": (DEG / HOUR) / (1.0 / 60.0),
     "deg/h/g": DEG / HOUR / G,
     "deg/h/g^2": DEG / HOUR / G**2,
+    "%": 1e-2,
     "ppm": PPM,
     "ppm/degC": PPM,
     "ppm/degC^2": PPM,

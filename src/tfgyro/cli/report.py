@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 
 from ..device import load_device
-from .common import DEVICE_HELP, prepare_folder
+from .common import DEVICE_HELP, check_output, prepare_folder
 
 
 @click.command()
@@ -34,25 +34,45 @@ def demo(device_name, seed, quick, out_dir, force):
 @click.command()
 @click.option("--cal", "cal_path", required=True, type=click.Path(dir_okay=False), help="calibration file")
 @click.option("--logs", "logs", multiple=True, help="calibration logs to plot (repeat the option)")
-@click.option("--device", "device_name", default=None, help="device for the predicted column [none]")
+@click.option("--heldout", "heldout_paths", multiple=True,
+              help="a log the fit never saw, for the validation section (repeat the option)")
+@click.option("--device", "device_name", default=None, help="device for the identity and predicted columns [none]")
 @click.option("--truth", "truth_path", default=None, help="truth.json of a simulated campaign [none]")
 @click.option("--static", "static_path", default=None, help="a static log for the noise section (.parquet/.csv)")
+@click.option("--spec", "spec_path", default=None, type=click.Path(dir_okay=False),
+              help="SPEC.toml: limits per coefficient and per residual; the verdict stands at the top [none]")
+@click.option("--serial", default=None, help="the unit's serial number, for the identity")
+@click.option("--pdf", "pdf_path", default=None, type=click.Path(dir_okay=False),
+              help="also print the certificate to this PDF (headless Chromium, A4)")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="output folder")
 @click.option("--force", is_flag=True, help="write into a folder that is not empty")
-def report(cal_path, logs, device_name, truth_path, static_path, out_dir, force):
-    """Build report.html from any calibration and logs (without truth, the truth column is left out)."""
+def report(cal_path, logs, heldout_paths, device_name, truth_path, static_path, spec_path, serial, pdf_path, out_dir,
+           force):
+    """Build the calibration certificate, report.html (and --pdf), from any calibration and logs."""
     from ..calib import Calibration
     from ..calib.compensation import compensate_streamed
+    from ..fleet.spec import load_spec
     from ..log import read_log
+    from ..report.browser import chromium
     from ..report.build import build_report
 
     cal = Calibration.from_file(cal_path)
     truth = Calibration.from_file(truth_path) if truth_path else None
+    spec = load_spec(spec_path) if spec_path else None
     loaded = [read_log(p) for p in logs]
+    for path in heldout_paths:
+        held = read_log(path)
+        held.metadata["role"] = "heldout"
+        loaded.append(held)
     device = load_device(device_name) if device_name else None
+    if pdf_path:
+        check_output(pdf_path, force, [cal_path, *logs, *heldout_paths, *([static_path] if static_path else [])])
+        chromium()   # refused before any work when there is no browser to print with
     folder = Path(out_dir)
     with tempfile.TemporaryDirectory(prefix="tfgyro-report-") as scratch:
         static = compensate_streamed(static_path, cal, scratch)[0] if static_path else None
         prepare_folder(folder, force)
-        build_report(folder / "report.html", cal, loaded, device, truth, static, paper_figure=device is not None)
-    click.echo(f"wrote {folder / 'report.html'}", err=True)
+        shown = build_report(folder / "report.html", cal, loaded, device, truth, static,
+                             paper_figure=device is not None, spec=spec, serial=serial, pdf=pdf_path)
+    click.echo(f"wrote {folder / 'report.html'}" + (f" and {pdf_path}" if pdf_path else "") +
+               (f"; verdict {shown['verdict']}" if shown["verdict"] else ""), err=True)

@@ -6,8 +6,9 @@
 - `run_line`: every unit's simulated lab campaign and calibration on Dask, into the store (`line`);
 - `fleet_report`: a lot's report from the store (`report`).
 
-The shipped defaults, ``tolerances.toml`` and ``spec.toml`` beside this module, are what
-`shipped_file` returns and the CLI's defaults.
+The shipped defaults beside this module are what `shipped_file` returns: ``tolerances.toml`` and
+``spec.toml`` (a lot's design spec) are the CLI's defaults; ``unit_spec.toml`` (a unit's acceptance
+spec, with residual limits) is the demo certificate's.
 """
 
 from importlib import resources
@@ -22,5 +23,5 @@ __all__ = ["Design", "design", "predict_lot", "Limit", "Spec", "SpecError", "loa
 
 
 def shipped_file(name: str) -> Path:
-    """Return the path of a shipped fleet file: ``"tolerances.toml"`` or ``"spec.toml"``."""
+    """Return the path of a shipped file: ``"tolerances.toml"``, ``"spec.toml"`` or ``"unit_spec.toml"``."""
     return Path(str(resources.files("tfgyro") / "fleet" / name))

@@ -1,11 +1,18 @@
-"""A specification: limits per error-model coefficient, in field units, and checking units against it.
+"""A specification: limits per error-model coefficient and per residual after compensation, in field units.
 
-A spec file (TOML) names coefficients (`tfgyro.errormodel.TERMS`)::
+A spec file (TOML) names coefficients (`tfgyro.errormodel.TERMS`), and in a ``[residual]`` table the
+residuals a unit's certificate measures on its held-out log (`RESIDUALS`)::
 
     bias_fz = {max_abs = "100 deg/h/g"}
     sf_temp = {min = "-50 ppm/degC", max = "50 ppm/degC"}
 
-``max_abs`` bounds |value|; ``min`` and ``max`` bound the value (either may be left out).
+    [residual]
+    bias = {max_abs = "20 deg/h"}
+    nonlinearity = {max = "0.05 %"}
+
+``max_abs`` bounds |value|; ``min`` and ``max`` bound the value (either may be left out). A lot's
+yield (`tfgyro fleet`) counts the coefficient limits; a unit's certificate (`tfgyro report --spec`)
+checks both.
 """
 
 from __future__ import annotations
@@ -22,7 +29,16 @@ from ..errors import TfgyroError
 from ..tomlfile import read_toml_file
 from ..units import UnitError, from_si, parse_quantity
 
-__all__ = ["Limit", "Spec", "SpecError", "load_spec"]
+__all__ = ["Limit", "RESIDUALS", "Spec", "SpecError", "load_spec"]
+
+RESIDUALS = {
+    "bias": ("deg/h", "rad/s", "the largest |bias| left after compensation over the held-out temperatures"),
+    "scale_factor": ("ppm", "1", "the largest |scale-factor residual| after compensation, at any rate and temperature"),
+    "nonlinearity": ("%", "1", "the largest deviation from a straight line after compensation, of full scale"),
+    "rms_1s": ("deg/h", "rad/s", "the RMS of 1 s means of output − true rate after compensation, settled data"),
+    "rms_100s": ("deg/h", "rad/s", "the RMS of 100 s means of output − true rate after compensation, settled data"),
+}
+"""The residuals a spec may limit: {name: (field unit, SI unit, what it is)}."""
 
 
 class SpecError(TfgyroError):
@@ -31,11 +47,12 @@ class SpecError(TfgyroError):
 
 @dataclass(frozen=True)
 class Limit:
-    """One coefficient's limits, SI (±inf where open)."""
+    """One quantity's limits, SI (±inf where open), and its field unit for display."""
 
     term: str
     low: float
     high: float
+    unit: str = ""
 
     def fails(self, values) -> np.ndarray:
         """Return where ``values`` (SI) are outside the limits (NaN fails too)."""
@@ -43,8 +60,8 @@ class Limit:
         return ~((values >= self.low) & (values <= self.high))
 
     def text(self) -> str:
-        """Return the limits in the term's field unit, as a reader checks them."""
-        unit = TERMS[self.term].unit
+        """Return the limits in the field unit, as a reader checks them."""
+        unit = self.unit or TERMS[self.term].unit
         low, high = (from_si(v, unit) if math.isfinite(v) else v for v in (self.low, self.high))
         if math.isfinite(low) and math.isfinite(high) and math.isclose(low, -high):
             return f"|{self.term}| ≤ {high:g} {unit}"
@@ -57,16 +74,20 @@ class Limit:
 
 @dataclass(frozen=True)
 class Spec:
-    """Limits per coefficient.
+    """Limits per coefficient, and per residual after compensation.
 
     Attributes
     ----------
     limits : tuple of Limit
+        On coefficients (`TERMS`).
     source : str
+    residual_limits : tuple of Limit
+        On residuals (`RESIDUALS`), checked by a unit's certificate.
     """
 
     limits: tuple[Limit, ...]
     source: str = "spec"
+    residual_limits: tuple[Limit, ...] = ()
 
     def failures(self, coefficients: dict) -> dict[str, np.ndarray]:
         """Return {term: where it fails} for {term: SI values (n,)}; a limit of a term not given is left out."""
@@ -79,21 +100,47 @@ class Spec:
         return ~np.any(list(failures.values()), axis=0) if failures else np.ones(n, dtype=bool)
 
     def to_json_dict(self) -> dict:
-        """Return {term: {"min", "max", "unit"}} in field units (None where open)."""
-        out = {}
-        for limit in self.limits:
-            unit = TERMS[limit.term].unit
-            out[limit.term] = {"min": from_si(limit.low, unit) if math.isfinite(limit.low) else None,
-                               "max": from_si(limit.high, unit) if math.isfinite(limit.high) else None,
-                               "unit": unit}
+        """Return {term: {"min", "max", "unit"}} in field units (None where open), residuals under "residual"."""
+        def entries(limits):
+            return {limit.term: {"min": from_si(limit.low, limit.unit) if math.isfinite(limit.low) else None,
+                                 "max": from_si(limit.high, limit.unit) if math.isfinite(limit.high) else None,
+                                 "unit": limit.unit} for limit in limits}
+        out = entries(self.limits)
+        if self.residual_limits:
+            out["residual"] = entries(self.residual_limits)
         return out
 
 
-def _value(raw, term: str, key: str, where: str) -> float:
+def _value(raw, term: str, key: str, where: str, si_unit: str) -> float:
     try:
-        return parse_quantity(raw, SI_UNITS[term])
+        return parse_quantity(raw, si_unit)
     except UnitError as exc:
         raise SpecError(f"{where}: '{term}' {key}: {exc}", parameter=term) from None
+
+
+def _limit(term: str, raw, where: str, si_unit: str, unit: str) -> Limit:
+    """One entry of a spec file: max_abs, or min and/or max."""
+    if not isinstance(raw, dict) or not raw or set(raw) - {"max_abs", "min", "max"}:
+        raise SpecError(f"{where}: '{term}' must be a table of max_abs, or min and/or max, e.g. "
+                        f"{term} = {{max_abs = \"1 {unit}\"}}", parameter=term)
+    if "max_abs" in raw and ({"min", "max"} & set(raw)):
+        raise SpecError(f"{where}: '{term}': give max_abs or min/max, not both", parameter=term)
+    if "max_abs" in raw:
+        bound = _value(raw["max_abs"], term, "max_abs", where, si_unit)
+        if bound < 0:
+            raise SpecError(f"{where}: '{term}' max_abs must not be negative", parameter=term)
+        return Limit(term, -bound, bound, unit)
+    low = _value(raw["min"], term, "min", where, si_unit) if "min" in raw else -math.inf
+    high = _value(raw["max"], term, "max", where, si_unit) if "max" in raw else math.inf
+    if low > high:
+        raise SpecError(f"{where}: '{term}': min is above max", parameter=term)
+    return Limit(term, low, high, unit)
+
+
+def _unknown(name: str, known, what: str, where: str) -> SpecError:
+    near = difflib.get_close_matches(name, known, n=1)
+    hint = f"; did you mean '{near[0]}'?" if near else f"; {what} are: {', '.join(known)}"
+    return SpecError(f"{where}: '{name}' is not one of the {what}{hint}", parameter=name)
 
 
 SI_UNITS = {
@@ -129,28 +176,21 @@ def load_spec(path: str | Path) -> Spec:
     """
     where = str(path)
     data = read_toml_file(path, "spec file", SpecError)
+    residual = data.pop("residual", {})
     limits = []
     for term, raw in data.items():
         if term not in TERMS:
-            near = difflib.get_close_matches(term, TERMS, n=1)
-            hint = f"; did you mean '{near[0]}'?" if near else f"; limits name coefficients: {', '.join(TERMS)}"
-            raise SpecError(f"{where}: '{term}' is not a coefficient{hint}", parameter=term)
-        if not isinstance(raw, dict) or not raw or set(raw) - {"max_abs", "min", "max"}:
-            raise SpecError(f"{where}: '{term}' must be a table of max_abs, or min and/or max, e.g. "
-                            f"{term} = {{max_abs = \"1 {TERMS[term].unit}\"}}", parameter=term)
-        if "max_abs" in raw and ({"min", "max"} & set(raw)):
-            raise SpecError(f"{where}: '{term}': give max_abs or min/max, not both", parameter=term)
-        if "max_abs" in raw:
-            bound = _value(raw["max_abs"], term, "max_abs", where)
-            if bound < 0:
-                raise SpecError(f"{where}: '{term}' max_abs must not be negative", parameter=term)
-            low, high = -bound, bound
-        else:
-            low = _value(raw["min"], term, "min", where) if "min" in raw else -math.inf
-            high = _value(raw["max"], term, "max", where) if "max" in raw else math.inf
-            if low > high:
-                raise SpecError(f"{where}: '{term}': min is above max", parameter=term)
-        limits.append(Limit(term, low, high))
-    if not limits:
+            raise _unknown(term, list(TERMS), "coefficients (a residual goes in the [residual] table)", where)
+        limits.append(_limit(term, raw, where, SI_UNITS[term], TERMS[term].unit))
+    if not isinstance(residual, dict):
+        raise SpecError(f"{where}: 'residual' must be a table of residual limits, e.g. [residual] bias = "
+                        "{max_abs = \"20 deg/h\"}", parameter="residual")
+    residual_limits = []
+    for name, raw in residual.items():
+        if name not in RESIDUALS:
+            raise _unknown(name, list(RESIDUALS), "residuals", f"{where} [residual]")
+        unit, si_unit, _ = RESIDUALS[name]
+        residual_limits.append(_limit(name, raw, f"{where} [residual]", si_unit, unit))
+    if not limits and not residual_limits:
         raise SpecError(f"{where}: no limits; give at least one, e.g. bias_fz = {{max_abs = \"100 deg/h/g\"}}")
-    return Spec(tuple(limits), where)
+    return Spec(tuple(limits), where, tuple(residual_limits))

@@ -1,190 +1,78 @@
-"""The report of a calibration: what physics predicts, what the lab identified, what compensation removed, what noise is left, and where the paper's model holds.
+"""The calibration certificate: what was calibrated, under which conditions, what was found with which confidence, how it holds on data the fit never saw, and whether the unit meets its specification.
 
-`build_report(out, cal, logs=…, device=…, truth=…, static=…)` writes ``out`` (one self-contained
-HTML file). Every figure is drawn from the `Log` objects and the `Calibration` it is given; which
-figure a log gets follows its test kind (`Log.test`: its metadata, else what its columns show), never
-its file name. Truth columns appear only when a truth calibration is given (simulated data).
+`build_report(out, cal, logs=…, device=…, truth=…, static=…, spec=…, serial=…, pdf=…)` writes
+``out`` (one self-contained HTML file, printable) and, given ``pdf``, the same certificate printed
+by headless Chromium. Every figure and table is drawn from the `Log` objects and the `Calibration`
+it is given. Which figure a log gets follows its test kind (`Log.test`: its metadata, else what its
+columns show), never its file name. The held-out logs are those whose metadata say
+``role = "heldout"``. Truth columns appear only when a truth calibration is given (simulated data).
 """
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
 from .. import __version__, physics
-from ..allan_analysis import analyse
 from ..calib.logs import to_si, windows
-from ..errormodel import TERMS, evaluate, invert
-from ..units import G, from_si, kelvin_to_celsius
-from .allan_figure import draw_allan
-from .html import Report, figure_png, pyplot
+from . import figures
+from .certificate import SIGNIFICANCE, UNCERTAIN_Z, coefficient_entries, condition_rows, identity_rows, spec_check
+from .html import Report
+from .validation import BLOCK_WINDOWS, validate
+
+__all__ = ["build_report", "coefficient_rows"]
 
 
-def summary_rows(cal, device=None, truth=None) -> list[list]:
-    """Return the rows of the summary table: term, predicted, identified, ±σ, truth, IEEE 1431 name, unit.
+def _number(value: float, digits: str = ".4g") -> str:
+    return f"{value:{digits}}" if math.isfinite(value) else "—"
 
-    Parameters
-    ----------
-    cal : tfgyro.calib.Calibration
-        The calibration.
-    device : tfgyro.device.Device, optional
-        For the predicted column.
-    truth : tfgyro.calib.Calibration, optional
-        For the truth column (simulated data).
 
-    Returns
-    -------
-    list of list of str
-        One row per term of `TERMS`.
+def coefficient_rows(entries, with_prediction: bool, with_truth: bool) -> tuple[list[str], list[list], list[list]]:
+    """Return the coefficient table: header, rows and each cell's CSS class.
+
+    A term the fit kept gets its value, σ, significance (p of the t test that it is zero) and its
+    distance to the prediction and to the truth in σ; a term without a value says why.
     """
-    predicted = physics.predict(device, "pll", device.reference_temperature, 0.0, 0.0, 0.0).coefficients if device else {}
-    rows = []
-    identified_terms = cal.coefficients
-    truth_terms = truth.coefficients if truth is not None else {}
-    for name, term in TERMS.items():
-        entry = identified_terms.get(name)
-        identified = f"{entry.value:.6g}" if entry else "not identified"
-        sigma = f"{entry.sigma:.3g}" if entry else ""
-        pred = f"{from_si(predicted[name], term.unit):.6g}" if name in predicted else "—"
-        row = [name, pred, identified, sigma]
-        if truth is not None:
-            t = truth_terms.get(name)
-            row.append(f"{t.value:.6g}" if t else "0")
-        rows += [row + [term.ieee1431, term.unit]]
-    return rows
-
-
-def _sf_vs_temperature(parts, cal):
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
-    c, t_ref = cal.coefficients_si, cal.reference_temperature_c
-    temps, ks = [], []
-    for w in parts:
-        moving = np.abs(w.rate) > math.radians(5.0)
-        if moving.sum() < 4:
-            continue
-        slope = np.polyfit(w.rate[moving], w.output[moving], 1)[0]
-        temps.append(float(kelvin_to_celsius(np.mean(w.temperature[moving]))))
-        ks.append((slope - 1.0) * 1e6)
-    grid = np.linspace(-45, 90, 100)
-    model = (evaluate(c, math.radians(1.0), grid - t_ref, 0.0, G) - evaluate(c, 0.0, grid - t_ref, 0.0, G)) / math.radians(1.0)
-    ax.plot(grid, (model - 1.0) * 1e6, "-", color="C1", label="calibrated model (f_z = 1 g)")
-    ax.plot(temps, ks, "o", color="C0", label="rate-table runs (measured)")
-    ax.set_xlabel("temperature (°C)")
-    ax.set_ylabel("scale-factor error (ppm)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    return figure_png(fig)
-
-
-def _bias_vs_f(tumble, cal):
-    plt = pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
-    c, t_ref = cal.coefficients_si, cal.reference_temperature_c
-    bias = from_si(tumble.output - tumble.rate, "deg/h")
-    dT = kelvin_to_celsius(tumble.temperature) - t_ref
-    for ax, (values, label) in zip(axes[:2], ((tumble.fx, "f_x"), (tumble.fz, "f_z")), strict=True):
-        ax.plot(values / G, bias, ".", ms=3, color="C0", label="tumble windows (measured)")
-        # f_x and f_z change together around the tumble: the model at each window's own (f_x, f_z)
-        model = from_si(evaluate(c, 0.0, dT, tumble.fx, tumble.fz), "deg/h")
-        ax.plot(values / G, model, "x", ms=6, color="C1", label="calibrated model at the same (f_x, f_z)")
-        ax.set_xlabel(f"{label} (g)")
-        ax.set_ylabel("bias (deg/h)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-    fx, fz = np.meshgrid(np.linspace(-6, 6, 61), np.linspace(-6, 6, 61))
-    surface = from_si(evaluate(c, 0.0, 0.0, fx * G, fz * G) - evaluate(c, 0.0, 0.0, 0.0, 0.0), "deg/h")
-    mesh = axes[2].contourf(fx, fz, surface, levels=20, cmap="RdBu_r")
-    fig.colorbar(mesh, ax=axes[2], label="bias change (deg/h)")
-    axes[2].set_xlabel("f_x (g)")
-    axes[2].set_ylabel("f_z (g)")
-    axes[2].set_title("calibrated bias over f_x, f_z", fontsize=9)
-    return figure_png(fig)
-
-
-def _before_after(parts, cal, title):
-    """Residual against the true rate, before and after compensation, per window."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
-    c, t_ref = cal.coefficients_si, cal.reference_temperature_c
-    for w in parts:
-        dT = kelvin_to_celsius(w.temperature) - t_ref
-        comp = invert(c, w.output, dT, w.fx, w.fz, w.dtdt)
-        ax.plot(np.degrees(w.rate), from_si(w.output - w.rate, "deg/h"), ".", ms=3, color="C3")
-        ax.plot(np.degrees(w.rate), from_si(comp - w.rate, "deg/h"), ".", ms=3, color="C2")
-    ax.plot([], [], ".", color="C3", label="before compensation")
-    ax.plot([], [], ".", color="C2", label="after compensation")
-    ax.set_xlabel("true rate (deg/s)")
-    ax.set_ylabel("output − true rate (deg/h)")
-    ax.set_yscale("symlog", linthresh=10.0)
-    ax.set_title(title, fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    return figure_png(fig)
-
-
-def _ramp(ramp_log, cal):
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
-    c, t_ref = cal.coefficients_si, cal.reference_temperature_c
-    w = windows(ramp_log, 1.0, settle=0.0)
-    dT = kelvin_to_celsius(w.temperature) - t_ref
-    comp = invert(c, w.output, dT, w.fx, w.fz, w.dtdt)
-    minutes = np.arange(w.output.size) / 60.0
-    ax.plot(minutes, from_si(w.output - w.rate, "deg/h"), color="C3", lw=1, label="before compensation")
-    ax.plot(minutes, from_si(comp - w.rate, "deg/h"), color="C2", lw=1, label="after compensation")
-    twin = ax.twinx()
-    twin.plot(minutes, kelvin_to_celsius(w.temperature), color="0.6", lw=0.8, ls="--")
-    twin.set_ylabel("temperature (°C)", color="0.4")
-    ax.set_xlabel("time (min)")
-    ax.set_ylabel("output − true rate, 1 s means (deg/h)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
-    return figure_png(fig)
-
-
-def _allan(raw, comp, fs):
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7.2, 4.8), constrained_layout=True)
-    summary = {}
-    for data, name, color in ((raw, "raw", "C3"), (comp, "compensated", "C0")):
-        a = analyse(data, fs=fs, what=f"{name} static log")
-        summary[name] = a.noise
-        if name == "compensated":
-            draw_allan(ax, a.result, a.low, a.high, a.fit, a.noise, "deg/s", label="compensated static log")
+    header = ["coefficient", "value", "± σ", "unit", "significant"] + \
+             (["predicted", "(identified − predicted)/σ"] if with_prediction else []) + \
+             (["truth", "(identified − truth)/σ"] if with_truth else [])
+    rows, classes = [], []
+    for e in entries:
+        if e.status == "identified":
+            p = f"p = {e.p_value:.2g}" if e.p_value > 0 else "p < 1e-300"
+            flag = f"{'yes' if e.significant else 'no'}, {p}" if math.isfinite(e.p_value) else "p not recorded"
+            row = [e.term, _number(e.value, ".6g"), _number(e.sigma, ".3g"), e.unit, flag]
+            cells = ["", "", "", "", "pass" if e.significant else "muted"]
         else:
-            ax.loglog(a.result.tau, a.result.deviation, "s--", color=color, ms=3, lw=0.8, label="raw static log")
-    ax.legend(fontsize=7, loc="lower left")
-    ax.set_title("Allan deviation of the static log", fontsize=9)
-    return figure_png(fig), summary
+            row = [e.term, e.status, "", e.unit, e.reason]
+            cells = ["", "muted", "", "", "text"]
+        if with_prediction:
+            row += [_number(e.predicted, ".4g"), _number(e.z_predicted, "+.2f")]
+            cells += ["", ""]
+        if with_truth:
+            row += [_number(e.truth, ".4g"), _number(e.z_truth, "+.2f")]
+            cells += ["", ""]
+        rows.append(row)
+        classes.append(cells)
+    return header, rows, classes
 
 
-def _paper_comparison(device):
-    from ..sim import Segment, build_profile, simulate
-
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
-    before, after = (0.0, 0.0, 1.0), (0.0, 0.0, 21.0)
-    profile = build_profile([Segment(0.3, 0.0, before), Segment(1.2, 0.0, after)])
-    run = simulate(device, profile, "carrier", "pll")
-    t, out = run["time_s"] - 0.3, from_si(np.radians(run["gyro_dps"]), "deg/h")
-    out = out - out[(t > -0.2) & (t < 0)].mean()
-    ours = float(from_si(physics.output_rate(device, 0.0, 0.0, 0.0, 21 * G) - physics.output_rate(device, 0.0, 0.0, 0.0, G),
-                         "deg/h"))
-    paper = float(from_si(physics.paper_bias_eq12(device, 0.0, 21 * G) - physics.paper_bias_eq12(device, 0.0, G), "deg/h"))
-    ax.plot(t, out, color="C0", lw=1, label="simulation (carrier rate)")
-    ax.axhline(ours, color="C2", ls="--", label=f"tfgyro steady state: {ours:.3g} deg/h")
-    ax.axhline(paper, color="C3", ls=":", label=f"paper eq. (12): {paper:.3g} deg/h")
-    ax.set_xlabel("time after a 20 g step of f_z (s)")
-    ax.set_ylabel("output change (deg/h)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    return figure_png(fig), ours, paper
+def _noise(static):
+    """Return the static log's Allan figure and noise terms, raw and compensated, less a true rate that moves."""
+    raw, comp = static["gyro_dps"], static["gyro_comp_dps"]
+    if "rate_true_dps" in static and np.ptp(static["rate_true_dps"]) > 0:
+        truth_rate = np.asarray(static["rate_true_dps"])
+        raw, comp = raw - truth_rate, comp - truth_rate
+    # a constant true rate (Earth rate, or none) is left in: Allan deviations do not see a constant, and
+    # the columns of a long log (memory-mapped) are then analysed without a copy
+    return figures.allan(raw, comp, static.fs)
 
 
-def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_figure: bool = True) -> dict:
-    """Write the report of a calibration to ``out``; return the numbers it shows (for cross-checks).
+def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_figure: bool = True, spec=None,
+                 serial: str | None = None, pdf=None) -> dict:
+    """Write the calibration certificate to ``out`` (and ``pdf``); return the numbers it shows.
 
     Parameters
     ----------
@@ -193,9 +81,10 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
     cal : tfgyro.calib.Calibration
         The calibration.
     logs : sequence of Log
-        The calibration logs to plot; each gets the figures of its test kind (`Log.test`).
+        The calibration logs, and the held-out logs (``role = "heldout"``); each gets the figures of
+        its test kind (`Log.test`).
     device : tfgyro.device.Device, optional
-        For the predicted column and the paper comparison.
+        For the identity, the predicted column and the paper comparison.
     truth : tfgyro.calib.Calibration, optional
         The truth of a simulated campaign.
     static : Log, optional
@@ -203,73 +92,165 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
         known) for the noise section.
     paper_figure : bool
         Draw the paper comparison (needs ``device``; simulates 1.5 s at the carrier rate).
+    spec : tfgyro.fleet.spec.Spec, optional
+        The specification; its verdict stands at the top.
+    serial : str, optional
+        The unit's serial number.
+    pdf : str or pathlib.Path, optional
+        Also print the certificate to this PDF (headless Chromium, A4).
 
     Returns
     -------
     dict
-        ``summary`` (the table's rows) and ``noise`` (the noise terms, raw and compensated).
+        ``entries`` (the coefficients), ``validation`` (the held-out logs' residuals or None), ``noise``
+        (raw and compensated noise terms, where a static log is given), ``verdict`` (PASS, FAIL,
+        INCOMPLETE, or None without a spec) and ``spec`` (its rows).
 
     Examples
     --------
     >>> build_report("report.html", cal, campaign.fit_logs, device, campaign.truth)  # doctest: +SKIP
     """
-    report = Report(f"tfgyro report: {cal.device}",
-                    f"calibration {cal.source}, created {cal.created}; tfgyro {__version__}")
-    report.heading("Summary: the error model")
-    header = ["coefficient", "predicted from physics", "identified", "± σ"] + (["truth"] if truth else []) + \
-             ["IEEE 1431", "unit"]
-    rows = summary_rows(cal, device, truth)
-    report.table(header, rows, table_id="summary")
-    for line in cal.not_identifiable:
-        report.paragraph("Not identifiable: " + line)
+    predicted = physics.predict(device, "pll", device.reference_temperature, 0.0, 0.0, 0.0).coefficients \
+        if device is not None else None
+    entries = coefficient_entries(cal, predicted, truth)
+    heldout = [log for log in logs if log.metadata.get("role") == "heldout"]
+    validation = validate(heldout, cal) if heldout else None
+    check = spec_check(spec, entries, validation.residuals() if validation else None) if spec is not None else None
+    shown = {"entries": entries, "validation": validation, "verdict": check.verdict if check else None,
+             "spec": check.rows if check else None}
+    noise_png, noise = _noise(static) if static is not None else (None, None)
+
+    title = f"Calibration certificate: {cal.device}" + (f", serial {serial}" if serial else "")
+    report = Report(title, f"calibration {cal.source}, created {cal.created}; tfgyro {__version__}")
+    if check is not None:
+        failed = sum(r.result.startswith("fail") for r in check.rows)
+        unverified = sum(r.result == "not verified" for r in check.rows)
+        report.verdict(f"Verdict: {check.verdict} against {Path(check.source).name} ({len(check.rows)} limits; {failed} failed, "
+                       f"{unverified} not verified)", check.verdict)
+    else:
+        report.verdict("Verdict: none (no specification given: tfgyro report --spec SPEC.toml)", "NONE")
+
+    report.heading("Identity", anchor="identity")
+    identity = identity_rows(cal, device, serial)
+    report.table(["field", "value"], identity, table_id="identity", classes=[["", "text"]] * len(identity))
+    report.heading("Test conditions", anchor="conditions")
+    report.table(["log", "test", "duration", "rates", "temperature", "f_x", "f_z", "sample rate", "origin"],
+                 condition_rows(logs), table_id="conditions")
+    report.paragraph("Rates are the true (table) rates; a static log's rate is Earth's. Held-out logs are not "
+                     "fitted: they check the result (\"Validation on the held-out logs\").")
+
+    if check is not None:
+        report.heading("Specification", anchor="specification")
+        report.table(["quantity", "limit", "found", "result", "note"],
+                     [[r.quantity, r.limit, r.value, r.result, r.note] for r in check.rows], table_id="spec",
+                     classes=[["", "", "", "fail" if r.result.startswith("fail") else
+                               ("muted" if r.result == "not verified" else "pass"), "text"] for r in check.rows])
+        report.paragraph(f"Decision rule: simple acceptance, a value inside its limits passes. 'Uncertain' marks a "
+                         f"limit within {UNCERTAIN_Z} σ of the value (its 95 % interval crosses the limit). A term "
+                         "dropped by BIC is checked at zero; a term not identified, or a residual the held-out log "
+                         "cannot give, is not verified, and the verdict is then INCOMPLETE unless a limit failed.")
+
+    report.heading("Coefficients", new_page=True, anchor="coefficients")
+    header, rows, classes = coefficient_rows(entries, predicted is not None, truth is not None)
+    report.table(header, rows, table_id="summary", classes=classes)
     fit = cal.summary
-    report.paragraph(f"Fit: {fit.get('method', '')}; {fit.get('windows', '?')} windows; residual "
-                     f"{fit.get('residual_rms_deg_h', float('nan')):.3g} deg/h rms.")
-    fitted = [log for log in logs if log.metadata.get("role") != "heldout"]
+    report.paragraph(f"Significance: the two-sided t test of 'the coefficient is zero'; significant where p < "
+                     f"{SIGNIFICANCE:g}. A term that is not significant is consistent with zero at that level. "
+                     f"Fit: {fit.get('method', '')}; {fit.get('windows', '?')} windows of {fit.get('window_s', 1):g} s; "
+                     f"residual {fit.get('residual_rms_deg_h', float('nan')):.3g} deg/h rms; term selection: "
+                     f"{fit.get('selection', 'none')}.")
+    heat = figures.correlation_heatmap(cal)
+    if heat is not None:
+        report.figure(heat, "Correlation of the fitted coefficients: near ±1, two terms are told apart only "
+                      "weakly and their σ grow together.")
+
+    if validation is not None:
+        report.heading("Validation on the held-out logs", new_page=True, anchor="validation")
+        report.paragraph(f"{validation.source}: {validation.settled_seconds:.0f} s of settled 1 s windows the fit "
+                         f"never saw" + (f" ({validation.stepped} window across a temperature step left out)"
+                                         if validation.stepped else "") + ".")
+        report.table(["temperature", "bias before (deg/h)", "bias after (deg/h)", "± σ (deg/h)"],
+                     [[f"{t:g} °C", f"{b:.4g}", f"{a:.3g}", f"{s:.2g}"] for t, b, a, s in validation.bias],
+                     table_id="heldout-bias")
+        report.figure(figures.heldout_bias(validation), "Bias at rest over the held-out temperatures, before and "
+                      "after compensation (deg/h; after with the standard error of its mean).")
+        instability = noise["compensated"].get("bias_instability") if noise else None
+        if instability is not None and not figures.supported(instability):
+            instability = None
+        report.paragraph("σ is the scatter of the held-out windows about their mean. Between logs the bias also "
+                         "wanders by the gyro's bias instability" +
+                         (f" (B = {instability['value']:.3g} deg/h on the static log)" if instability else "") +
+                         ", which no σ here includes: a bias left of a few B is that wander, not a model error. So is a "
+                         "scale-factor residual at a low rate, taken from two directions recorded apart.")
+        report.table(["temperature", "|rate| (deg/s)", "SF residual before (ppm)", "after (ppm)", "± σ (ppm)"],
+                     [[f"{t:g} °C", f"{r:g}", f"{b:.4g}", f"{a:.3g}", f"{s:.2g}"]
+                      for t, r, b, a, s in validation.scale_factor], table_id="heldout-sf")
+        report.figure(figures.heldout_scale_factor(validation), "Scale-factor residual after compensation against "
+                      "rate at each held-out temperature (ppm, from the pair of directions).")
+        report.table(["temperature", f"nonlinearity before (% of {validation.full_scale_dps:g} deg/s)", "after"],
+                     [[f"{t:g} °C", f"{b:.3g}", f"{a:.3g}"] for t, b, a in validation.nonlinearity],
+                     table_id="heldout-nonlinearity")
+        rms_rows = []
+        for label, (b, a, n) in validation.rms.items():
+            rms_rows.append([label, f"{b:.4g}" if n else "—", f"{a:.3g}" if n else
+                             f"needs {BLOCK_WINDOWS} s of settled data", str(n)])
+        report.table(["means over", "RMS before (deg/h)", "RMS after (deg/h)", "means"], rms_rows, table_id="heldout-rms")
+
     by_kind: dict[str, list] = {}
-    for log in fitted:
-        by_kind.setdefault(log.test, []).append(log)
+    for log in logs:
+        if log.metadata.get("role") != "heldout":
+            by_kind.setdefault(log.test, []).append(log)
     rate_parts = [windows(to_si(log)) for log in by_kind.get("rate_table", [])]
+    significant = {e.term for e in entries if e.significant}
+    if rate_parts or by_kind.get("tumble") or by_kind.get("thermal_ramp"):
+        report.heading("The calibration data", new_page=True, anchor="data")
     if rate_parts:
-        report.heading("Scale factor versus temperature")
-        report.figure(_sf_vs_temperature(rate_parts, cal), "Scale-factor error of each rate-table run against "
+        report.figure(figures.sf_vs_temperature(rate_parts, cal), title="Scale factor versus temperature", caption="Scale-factor error of each rate-table run against "
                       "the calibrated model (ppm against °C).")
-        report.heading("Rate-table residuals before and after compensation")
-        report.figure(_before_after(rate_parts, cal, "rate tables, 1 s windows"),
-                      "Output minus true rate (deg/h, symmetric log scale) against the true rate (deg/s).")
+        report.figure(figures.before_after(rate_parts, cal, "rate tables, 1 s windows"),
+                      title="Rate-table residuals before and after compensation", caption="Output minus true rate (deg/h, symmetric log scale) against the true rate (deg/s).")
     if by_kind.get("tumble"):
-        report.heading("Bias versus specific force")
-        report.figure(_bias_vs_f(windows(to_si(by_kind["tumble"][0])), cal), "Bias (deg/h) against f_x and f_z (g) "
-                      "in the tumble, with the calibrated model; right: the calibrated bias surface over f_x and f_z.")
+        png, drawn = figures.bias_vs_f(windows(to_si(by_kind["tumble"][0])), cal, significant)
+        left_out = [t for t in figures.F_TERMS if t not in drawn]
+        note = (f" The surface is drawn from {', '.join(drawn)} only" + (f"; {', '.join(left_out)} "
+                f"{'is' if len(left_out) == 1 else 'are'} not significant and left out." if left_out else ".")) \
+            if drawn else " No f term is significant, so no surface is drawn."
+        report.figure(png, title="Bias versus specific force",
+                      caption="Bias (deg/h) against f_x and f_z (g) in the tumble, with the calibrated model." + note)
     if by_kind.get("thermal_ramp"):
-        report.heading("Thermal ramp before and after compensation")
-        report.figure(_ramp(to_si(by_kind["thermal_ramp"][0]), cal), "Output minus true rate (1 s means, deg/h) "
-                      "through the thermal ramp; dashed: temperature (°C).")
-    shown = {"summary": rows}
-    if static is not None:
-        report.heading("Noise left after compensation")
-        raw, comp = static["gyro_dps"], static["gyro_comp_dps"]
-        if "rate_true_dps" in static and np.ptp(static["rate_true_dps"]) > 0:
-            truth_rate = np.asarray(static["rate_true_dps"])
-            raw, comp = raw - truth_rate, comp - truth_rate
-        # a constant true rate (Earth rate, or none) is left in: Allan deviations do not see a constant, and
-        # the columns of a long log (memory-mapped) are then analysed without a copy
-        png, summary = _allan(raw, comp, static.fs)
-        report.figure(png, "Overlapping Allan deviation (deg/s) of the raw and compensated static log, with the "
-                      "fitted noise terms and their 68.3 % confidence band.")
-        report.table(["noise term", "raw", "compensated", "unit"],
-                     [[k, f"{summary['raw'][k]['value']:.4g}", f"{summary['compensated'][k]['value']:.4g}",
-                       summary['compensated'][k]['unit']] for k in summary["raw"]], table_id="noise")
+        report.figure(figures.ramp(to_si(by_kind["thermal_ramp"][0]), cal), title="Thermal ramp before and after "
+                      "compensation", caption="Output minus true rate (1 s means, "
+                      "deg/h) through the thermal ramp; dashed: temperature (°C).")
+
+    if noise_png is not None and noise is not None:
+        report.heading("Noise", new_page=True, anchor="noise")
+        summary = noise
+        report.figure(noise_png, "Overlapping Allan deviation (deg/s) of the raw and compensated static log, with the "
+                      "supported noise terms of the compensated log (± σ) and the 68.3 % confidence band.")
+        noise_rows = []
+        for k in summary["raw"]:
+            cells = [k]
+            for name in ("raw", "compensated"):
+                e = summary[name][k]
+                cells += [f"{e['value']:.4g}", f"{e['sigma']:.2g}"] if figures.supported(e) else \
+                    [f"not supported (< {figures.SUPPORT_Z:g} σ)", f"{e['sigma']:.2g}"]
+            noise_rows.append(cells + [summary["compensated"][k]["unit"]])
+        report.table(["noise term", "raw", "± σ", "compensated", "± σ", "unit"], noise_rows, table_id="noise")
+        report.paragraph(f"A term whose fitted value is below {figures.SUPPORT_Z:g} σ is not supported by the data and "
+                         "is given as no value: the record is too short or too quiet at the τ that term governs. On "
+                         "a static log at one temperature compensation removes the constant bias, which the Allan "
+                         "deviation does not see: the noise left is the gyro's own.")
         shown["noise"] = summary
-        report.paragraph("On a static log at one temperature compensation removes the constant bias, which the "
-                         "Allan deviation does not see: the noise left is the gyro's own, and its terms are the same "
-                         "before and after.")
     if paper_figure and device is not None:
-        report.heading("Where the paper's model holds")
-        png, ours, paper = _paper_comparison(device)
+        report.heading("Where the paper's model holds", new_page=True, anchor="paper")
+        png, ours, paper = figures.paper_comparison(device)
         report.figure(png, "Simulated response to a 20 g step of f_z against tfgyro's steady state and the "
                       "paper's eq. (12) (docs/physics.md §9).")
         report.paragraph(f"After the sense mode's ringing the simulation settles at {ours:.3g} deg/h, tfgyro's "
                          f"prediction, not at the paper's {paper:.3g} deg/h.")
     report.write(out)
+    if pdf is not None:
+        from .browser import print_pdf
+
+        print_pdf(out, pdf)
     return shown

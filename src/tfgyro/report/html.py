@@ -17,12 +17,28 @@ STYLE = """
 body { font-family: -apple-system, 'Segoe UI', Roboto, Helvetica, Arial, sans-serif; max-width: 1100px;
        margin: 2em auto; padding: 0 1em; color: #222; line-height: 1.45; }
 h1 { font-size: 1.7em; margin-bottom: 0.2em; } h2 { border-bottom: 1px solid #ccc; margin-top: 1.8em; }
+h3 { font-size: 1.05em; margin: 1.2em 0 0.3em; }
 table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.92em; }
-th, td { border: 1px solid #ccc; padding: 3px 8px; text-align: right; }
-th { background: #f2f2f2; } td.name, th.name { text-align: left; }
-figure { margin: 1em 0; page-break-inside: avoid; } figure img { max-width: 100%; border: 1px solid #eee; }
+th, td { border: 1px solid #ccc; padding: 3px 8px; text-align: right; vertical-align: top; }
+th { background: #f2f2f2; } td.name, th.name, td.text { text-align: left; }
+td.text { max-width: 34em; }
+figure { margin: 1em 0; break-inside: avoid; page-break-inside: avoid; }
+figure img { max-width: 100%; border: 1px solid #eee; }
 figcaption { font-size: 0.9em; color: #555; } .meta { color: #666; font-size: 0.9em; }
-@media print { body { max-width: none; } h2 { page-break-after: avoid; } }
+.verdict { font-size: 1.35em; font-weight: bold; padding: 0.5em 0.8em; border: 2px solid; margin: 0.8em 0; }
+.verdict.PASS { color: #14532d; border-color: #16a34a; background: #f0fdf4; }
+.verdict.FAIL { color: #7f1d1d; border-color: #dc2626; background: #fef2f2; }
+.verdict.INCOMPLETE, .verdict.NONE { color: #713f12; border-color: #ca8a04; background: #fefce8; }
+td.pass { color: #15803d; } td.fail { color: #b91c1c; font-weight: bold; } td.muted { color: #777; }
+@page { size: A4; margin: 15mm 13mm 15mm 13mm; }
+@media print {
+  body { max-width: none; margin: 0; padding: 0; font-size: 9.5pt; }
+  section.part.newpage { break-before: page; page-break-before: always; }
+  h2 { break-after: avoid; page-break-after: avoid; margin-top: 0.6em; }
+  table, tr, figure, img, .verdict { break-inside: avoid; page-break-inside: avoid; }
+  figure img { max-height: 215mm; width: auto; }
+  table { font-size: 8.5pt; }
+}
 """
 
 
@@ -56,39 +72,54 @@ def figure_png(fig, dpi: int = 110) -> bytes:
 
 
 class Report:
-    """An HTML report under construction."""
+    """An HTML report under construction: sections of headings, paragraphs, tables and figures."""
 
     def __init__(self, title: str, subtitle: str = ""):
         self.title, self.subtitle = title, subtitle
         self.parts: list[str] = []
+        self.top: list[str] = []
 
-    def heading(self, text: str) -> None:
-        """Add a section heading."""
-        self.parts.append(f"<h2>{html.escape(text)}</h2>")
+    def verdict(self, text: str, state: str) -> None:
+        """Put a verdict at the top of the page (``state``: PASS, FAIL, INCOMPLETE or NONE)."""
+        self.top.append(f'<div class="verdict {html.escape(state)}" id="verdict">{html.escape(text)}</div>')
+
+    def heading(self, text: str, new_page: bool = False, anchor: str = "") -> None:
+        """Start a section; on paper, ``new_page`` starts it on a new page."""
+        ident = f' id="{html.escape(anchor)}"' if anchor else ""
+        self.parts.append(f'</section><section class="part{" newpage" if new_page else ""}"{ident}>'
+                          f"<h2>{html.escape(text)}</h2>")
 
     def paragraph(self, text: str) -> None:
         """Add a paragraph of text."""
         self.parts.append(f"<p>{html.escape(text)}</p>")
 
-    def table(self, header: list[str], rows: list[list], table_id: str = "") -> None:
-        """Add a table (the first column left-aligned, as names)."""
+    def table(self, header: list[str], rows: list[list], table_id: str = "", classes: list[list[str]] | None = None) -> None:
+        """Add a table (the first column left-aligned, as names); ``classes`` gives a CSS class per cell."""
         ident = f' id="{html.escape(table_id)}"' if table_id else ""
         head = "".join(f'<th class="{"name" if i == 0 else ""}">{html.escape(str(h))}</th>' for i, h in enumerate(header))
-        body = "".join("<tr>" + "".join(f'<td class="{"name" if i == 0 else ""}">{html.escape(str(c))}</td>'
-                                          for i, c in enumerate(row)) + "</tr>" for row in rows)
+
+        def cls(r, i):
+            extra = classes[r][i] if classes and r < len(classes) and i < len(classes[r]) else ""
+            return " ".join(c for c in ("name" if i == 0 else "", extra) if c)
+        body = "".join("<tr>" + "".join(f'<td class="{cls(r, i)}">{html.escape(str(c))}</td>'
+                                          for i, c in enumerate(row)) + "</tr>" for r, row in enumerate(rows))
         self.parts.append(f"<table{ident}><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
 
-    def figure(self, png: bytes, caption: str) -> None:
-        """Add a PNG figure with its caption, embedded."""
+    def figure(self, png: bytes, caption: str, title: str = "") -> None:
+        """Add a PNG figure with its caption, embedded; a title stays on its page with it."""
         data = base64.b64encode(png).decode("ascii")
-        self.parts.append(f'<figure><img alt="{html.escape(caption)}" src="data:image/png;base64,{data}">'
+        head = f"<h3>{html.escape(title)}</h3>" if title else ""
+        self.parts.append(f'<figure>{head}<img alt="{html.escape(caption)}" src="data:image/png;base64,{data}">'
                           f"<figcaption>{html.escape(caption)}</figcaption></figure>")
 
     def write(self, path: str | Path) -> None:
         """Write the page atomically: a half-written report never looks complete."""
+        body = "".join(self.parts)
+        body = (body[len("</section>"):] if body.startswith("</section>") else '<section class="part">' + body) \
+            + "</section>"
         page = (f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>{html.escape(self.title)}</title>'
                 f"<style>{STYLE}</style></head><body><h1>{html.escape(self.title)}</h1>"
-                f'<p class="meta">{html.escape(self.subtitle)}</p>' + "\n".join(self.parts) + LOAD_CHECK +
+                f'<p class="meta">{html.escape(self.subtitle)}</p>' + "".join(self.top) + body + LOAD_CHECK +
                 "</body></html>\n")
         with atomic_path(Path(path)) as tmp:
             tmp.write_text(page, encoding="utf-8")

@@ -5,8 +5,8 @@
 - an 8-position tumble about Y (45° steps, so f_x·f_z ≠ 0), Earth rate at the given latitude;
 - a thermal ramp from the coldest to the hottest soak;
 - a centrifuge run (centripetal f along X, so |f| > 1 g and f_x·f_z grows);
-- a held-out rate-table and tumble log at another temperature, for checking compensation
-  (``role = "heldout"`` in its metadata: calibration from a folder leaves it out).
+- held-out rate-table and tumble logs at two other temperatures (50 and 0 °C), for checking
+  compensation (``role = "heldout"`` in their metadata: calibration from a folder leaves them out).
 It returns the logs as objects with the truth, a `Calibration` of the coefficients the simulation
 embodies (`physics.predict` at T_ref, f = 0, Ω = 0); `Campaign.write` puts them in a folder.
 """
@@ -30,6 +30,8 @@ SOAKS_C = (-40.0, 25.0, 85.0)
 RATES_DPS = (5.0, 20.0, 50.0, 100.0, 200.0, 300.0)
 OUTPUT_RATE_HZ = 100.0
 HELDOUT = "heldout"
+HELDOUT_C = (50.0, 0.0)
+"""The held-out logs' temperatures, °C, one log each (``heldout``, ``heldout_+0C``): between the soaks."""
 
 
 def campaign_profiles(latitude_deg: float = 45.0, quick: bool = False) -> dict[str, Profile]:
@@ -56,9 +58,10 @@ def campaign_profiles(latitude_deg: float = 45.0, quick: bool = False) -> dict[s
     out["tumble"] = labtests.tumble(8, "y", latitude_deg, dwell=3 * dwell, settle=1.0)
     out["thermal_ramp"] = labtests.thermal_ramp(SOAKS_C[0], SOAKS_C[-1], 20.0 if quick else 5.0, hold=2 * dwell)
     out["centrifuge"] = labtests.centrifuge((2.0, 4.0, 6.0), "x", dwell=2 * dwell, settle=1.0)
-    held_rates = labtests.rate_table((10.0, 150.0), dwell=dwell, settle=1.0, temperature_c=50.0)
-    held_tumble = labtests.tumble(8, "y", latitude_deg, dwell=dwell, settle=1.0, temperature_c=50.0)
-    out[HELDOUT] = concatenate([held_rates, held_tumble])
+    for t in HELDOUT_C:
+        name = HELDOUT if t == HELDOUT_C[0] else f"{HELDOUT}_{t:+.0f}C"
+        out[name] = concatenate([labtests.rate_table((10.0, 150.0), dwell=dwell, settle=1.0, temperature_c=t),
+                                 labtests.tumble(8, "y", latitude_deg, dwell=dwell, settle=1.0, temperature_c=t)])
     return out
 
 
@@ -87,7 +90,7 @@ class Campaign:
     Attributes
     ----------
     logs : dict
-        {log name: Log}; the held-out one has ``role = "heldout"``.
+        {log name: Log}; the held-out ones have ``role = "heldout"``.
     truth : Calibration
         The coefficients the simulation embodies (σ = 0).
 
@@ -104,13 +107,18 @@ class Campaign:
 
     @property
     def fit_logs(self) -> list[Log]:
-        """The logs to calibrate from (all but the held-out one)."""
+        """The logs to calibrate from (all but the held-out ones)."""
         return [log for log in self.logs.values() if log.metadata.get("role") != HELDOUT]
 
     @property
     def heldout(self) -> Log:
-        """The held-out validation log."""
+        """The held-out validation log at 50 °C."""
         return self.logs[HELDOUT]
+
+    @property
+    def heldout_logs(self) -> list[Log]:
+        """Every held-out validation log (one per temperature of `HELDOUT_C`)."""
+        return [log for log in self.logs.values() if log.metadata.get("role") == HELDOUT]
 
     def write(self, folder: str | Path) -> dict:
         """Write every log as ``NAME.parquet`` and the truth as ``truth.json`` into a folder.
@@ -172,7 +180,7 @@ def run_campaign(device: Device, seed: int = 0, quick: bool = False, latitude_de
         log = simulate(device, profile, "envelope", "pll", output_rate=OUTPUT_RATE_HZ, noise=noise,
                        seed=seed * 1000 + index)
         log.name = f"{name}.parquet"
-        if name == HELDOUT:
+        if name.startswith(HELDOUT):
             log.metadata["role"] = HELDOUT
         logs[name] = log
         if progress:

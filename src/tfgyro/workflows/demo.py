@@ -2,8 +2,9 @@
 
 `run_demo(device, folder, seed, quick, say)` simulates the lab campaign (`campaign.run_campaign`)
 and a long static run, calibrates, compensates the held-out and static logs, analyses the noise
-left and writes ``folder/report.html`` last, so an interrupted demo leaves no report that looks
-complete. Every stage hands the next its objects; files are written for the user, never read back.
+left and writes the calibration certificate against the shipped spec, ``folder/report.html`` and
+(where headless Chromium is installed) ``folder/report.pdf``, last, so an interrupted demo leaves no
+report that looks complete. Every stage hands the next its objects; files are written for the user, never read back.
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..calib.procedure import calibrate
+from ..fleet import shipped_file
+from ..fleet.spec import load_spec
 from ..report.build import build_report
 from ..sim import labtests, simulate
 from .campaign import run_campaign
@@ -24,12 +27,13 @@ STATIC_SEED_OFFSET = 99
 
 @dataclass
 class DemoResult:
-    """What the demo wrote: the report, the calibration file, the logs' folder, and the report's numbers."""
+    """What the demo wrote: the certificate, the calibration file, the logs' folder, the certificate's numbers, the PDF."""
 
     report: Path
     calibration: Path
     logs: Path
     shown: dict
+    pdf: Path | None = None
 
 
 def run_demo(device, folder: str | Path, seed: int = 0, quick: bool = False, say=print) -> DemoResult:
@@ -75,12 +79,27 @@ def run_demo(device, folder: str | Path, seed: int = 0, quick: bool = False, say
     cal = calibrate(campaign.fit_logs)
     cal_path = folder / "calibration.json"
     cal.to_file(cal_path)
+    cal.source = str(cal_path)
     say("4/5 compensating the held-out and static logs")
-    heldout = cal.compensate(campaign.heldout)
-    heldout.write(logs_dir / "heldout_compensated.parquet")
+    for log in campaign.heldout_logs:
+        cal.compensate(log).write(logs_dir / log.name.replace(".parquet", "_compensated.parquet"))
     static_comp = cal.compensate(static)
     static_comp.write(logs_dir / "static_compensated.parquet")
-    say("5/5 analysing the noise left and writing the report")
+    say("5/5 analysing the noise left and writing the certificate")
     report = folder / "report.html"
-    shown = build_report(report, cal, campaign.fit_logs + [campaign.heldout], device, campaign.truth, static_comp)
-    return DemoResult(report, cal_path, logs_dir, shown)
+    pdf = folder / "report.pdf" if _can_print() else None
+    shown = build_report(report, cal, campaign.fit_logs + campaign.heldout_logs, device, campaign.truth, static_comp,
+                         spec=load_spec(shipped_file("unit_spec.toml")), pdf=pdf)
+    if pdf is None:
+        say("report.pdf not written: headless Chromium is needed to print it (Debian: apt-get install chromium)")
+    return DemoResult(report, cal_path, logs_dir, shown, pdf)
+
+
+def _can_print() -> bool:
+    from ..report.browser import BrowserError, chromium
+
+    try:
+        chromium()
+    except BrowserError:
+        return False
+    return True

@@ -1,0 +1,246 @@
+"""The certificate's tables: what was calibrated, under which conditions, what was found, and the verdict.
+
+Pure functions of the calibration, its logs, the device and the spec: `identity_rows`,
+`condition_rows`, `coefficient_entries` (each coefficient's status, value, σ, significance and
+distances to prediction and truth) and `spec_check` (each limit's result and the verdict). The
+page (`build.build_report`) only lays them out.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+
+import numpy as np
+
+from .. import __version__
+from ..errormodel import TERMS
+from ..units import from_si
+
+__all__ = ["Entry", "SpecRow", "SIGNIFICANCE", "UNCERTAIN_Z", "coefficient_entries", "condition_rows",
+           "identity_rows", "spec_check", "KEY_PARAMETERS"]
+
+SIGNIFICANCE = 0.05
+"""A coefficient is significant when the two-sided t test of 'it is zero' gives p below this."""
+UNCERTAIN_Z = 1.96
+"""A limit within this many σ of the value: conformance is uncertain (the 95 % interval crosses it)."""
+KEY_PARAMETERS = ("drive_frequency", "sense_frequency", "drive_q", "sense_q", "proof_mass", "drive_amplitude",
+                  "angle_random_walk", "bias_instability")
+"""The device parameters the certificate names."""
+FIELD_PARAMETER_UNITS = {"angle_random_walk": "deg/sqrt(h)", "bias_instability": "deg/h"}
+"""Device parameters shown in the field's unit rather than SI."""
+
+
+@dataclass
+class Entry:
+    """One coefficient on the certificate (field units).
+
+    Attributes
+    ----------
+    term : str
+    status : str
+        "identified", "dropped by BIC", "not identified" or "not fitted".
+    value, sigma : float
+        NaN unless identified.
+    p_value : float
+        Of the t test that the coefficient is zero (NaN where the file has none).
+    reason : str
+        Why a term has no value: the BIC step, or the identifiability verdict with the test that
+        would identify it.
+    z_predicted, z_truth : float
+        (identified − predicted)/σ and (identified − truth)/σ, NaN where not known.
+    """
+
+    term: str
+    status: str
+    value: float = math.nan
+    sigma: float = math.nan
+    p_value: float = math.nan
+    reason: str = ""
+    predicted: float = math.nan
+    truth: float = math.nan
+    z_predicted: float = math.nan
+    z_truth: float = math.nan
+
+    @property
+    def unit(self) -> str:
+        """The field unit."""
+        return TERMS[self.term].unit
+
+    @property
+    def significant(self) -> bool:
+        """Whether the t test rejects 'zero' at `SIGNIFICANCE`."""
+        return self.status == "identified" and self.p_value < SIGNIFICANCE
+
+
+def coefficient_entries(cal, predicted_si: dict | None = None, truth=None) -> list[Entry]:
+    """Return one `Entry` per term of `TERMS`.
+
+    Parameters
+    ----------
+    cal : tfgyro.calib.Calibration
+    predicted_si : dict, optional
+        {term: SI value} from physics (`physics.predict`).
+    truth : tfgyro.calib.Calibration, optional
+        The truth of a simulated campaign.
+
+    Returns
+    -------
+    list of Entry
+    """
+    fit = cal.summary
+    dropped, p_values = set(fit.get("dropped", [])), fit.get("p_values", {})
+    verdicts = cal.not_identifiable
+    truth_terms = truth.coefficients if truth is not None else {}
+    out = []
+    for name, term in TERMS.items():
+        entry = cal.coefficients.get(name)
+        pred = from_si(predicted_si[name], term.unit) if predicted_si and name in predicted_si else math.nan
+        true = (truth_terms[name].value if name in truth_terms else 0.0) if truth is not None else math.nan
+        if entry is not None:
+            e = Entry(name, "identified", entry.value, entry.sigma, float(p_values.get(name, math.nan)),
+                      predicted=pred, truth=true)
+            if entry.sigma > 0:
+                e.z_predicted = (entry.value - pred) / entry.sigma
+                e.z_truth = (entry.value - true) / entry.sigma
+        elif name in dropped:
+            e = Entry(name, "dropped by BIC", reason="backward elimination by BIC removed it: the data are told "
+                      "better without it (its effect is below what they resolve), not a gap in the test plan",
+                      predicted=pred, truth=true)
+        else:
+            verdict = next((v for v in verdicts if re.search(rf"\b{re.escape(name)}\b", v)), None)
+            if verdict is not None:
+                e = Entry(name, "not identified", reason=verdict, predicted=pred, truth=true)
+            else:
+                e = Entry(name, "not fitted", reason="not among the terms the calibration was asked to fit",
+                          predicted=pred, truth=true)
+        out.append(e)
+    return out
+
+
+def identity_rows(cal, device=None, serial: str | None = None, now: datetime | None = None) -> list[list[str]]:
+    """Return the identity table: (field, value) rows of what was calibrated, by what, and when."""
+    from ..calib.calfile import MODEL_VERSION
+
+    rows = [["device", cal.device], ["serial number", serial or "not given"],
+            ["calibration file", str(cal.source)], ["calibration file SHA-256", cal.sha256],
+            ["calibrated", str(cal.created)], ["certificate issued", (now or datetime.now(UTC)).isoformat(timespec="seconds")],
+            ["software", f"tfgyro {__version__}"], ["error model", f"version {MODEL_VERSION}, {len(TERMS)} terms"],
+            ["reference temperature", f"{cal.reference_temperature_c:g} °C"]]
+    if device is not None:
+        parameters = device.to_json_dict()["parameters"]
+        for key in KEY_PARAMETERS:
+            p = parameters[key]
+            value, unit = p["value"], p["unit"]
+            if key in FIELD_PARAMETER_UNITS:
+                value, unit = from_si(value, FIELD_PARAMETER_UNITS[key]), FIELD_PARAMETER_UNITS[key]
+            rows.append([f"device: {key.replace('_', ' ')}", f"{value:.4g}" + ("" if unit == "1" else f" {unit}")])
+    return rows
+
+
+def _span(values, unit_text: str, digits: str = ".3g") -> str:
+    values = np.asarray(values, dtype=float)
+    low, high = float(np.min(values)), float(np.max(values))
+    return f"{low:{digits}} {unit_text}" if math.isclose(low, high, abs_tol=1e-9) else \
+        f"{low:{digits}} to {high:{digits}} {unit_text}"
+
+
+def condition_rows(logs) -> list[list[str]]:
+    """Return one row per log: name, test, duration, rates, temperatures, f_x, f_z, sample rate, seed or source."""
+    rows = []
+    for log in logs:
+        c = log.columns
+        fs = log.fs
+        duration = len(log) / fs if fs else math.nan
+        seed = log.metadata.get("seed")
+        origin = f"simulated, seed {seed}" if seed is not None else f"file {log.where or log.name}"
+        role = " (held out)" if log.metadata.get("role") == "heldout" else ""
+        rows.append([log.name or log.where or "log", log.test + role, f"{duration:.0f} s",
+                     _span(c["rate_true_dps"], "deg/s") if "rate_true_dps" in c else "not recorded",
+                     _span(c["temp_c"], "°C") if "temp_c" in c else "not recorded",
+                     _span(c["fx_g"], "g") if "fx_g" in c else "not recorded",
+                     _span(c["fz_g"], "g") if "fz_g" in c else "not recorded",
+                     f"{fs:g} Hz" if fs else "unknown", origin])
+    return rows
+
+
+@dataclass
+class SpecRow:
+    """One limit's check on the certificate."""
+
+    quantity: str
+    limit: str
+    value: str
+    result: str   # "pass", "pass (uncertain)", "fail", "fail (uncertain)", "not verified"
+    note: str = ""
+
+
+@dataclass
+class SpecCheck:
+    """The rows and the verdict: FAIL if a limit fails, else INCOMPLETE if one is not verified, else PASS."""
+
+    rows: list = field(default_factory=list)
+    source: str = ""
+
+    @property
+    def verdict(self) -> str:
+        """PASS, FAIL or INCOMPLETE."""
+        results = [r.result for r in self.rows]
+        if any(r.startswith("fail") for r in results):
+            return "FAIL"
+        if any(r == "not verified" for r in results):
+            return "INCOMPLETE"
+        return "PASS"
+
+
+def _judge(limit, value_si: float, sigma_si: float) -> str:
+    inside = not bool(limit.fails([value_si])[0])
+    margin = min(abs(value_si - limit.low), abs(value_si - limit.high))
+    uncertain = math.isfinite(sigma_si) and sigma_si > 0 and margin < UNCERTAIN_Z * sigma_si
+    return ("pass" if inside else "fail") + (" (uncertain)" if uncertain else "")
+
+
+def spec_check(spec, entries: list[Entry], residuals: dict | None) -> SpecCheck:
+    """Check a spec's limits against the certificate's coefficients and held-out residuals.
+
+    Parameters
+    ----------
+    spec : tfgyro.fleet.spec.Spec
+    entries : list of Entry
+        From `coefficient_entries`.
+    residuals : dict or None
+        `Validation.residuals()` (SI), None without a held-out log.
+
+    Returns
+    -------
+    SpecCheck
+        The decision rule is simple acceptance: a value inside its limits passes. Where a limit lies
+        within 1.96 σ of the value the result says "uncertain". A term dropped by BIC is checked at
+        zero; a term not identified, or a residual the held-out log cannot give, is not verified.
+    """
+    from ..units import to_si
+
+    check = SpecCheck(source=spec.source)
+    by_term = {e.term: e for e in entries}
+    for limit in spec.limits:
+        e = by_term[limit.term]
+        if e.status == "identified":
+            value, sigma = to_si(e.value, e.unit), to_si(e.sigma, e.unit)
+            check.rows.append(SpecRow(limit.term, limit.text(), f"{e.value:.4g} ± {e.sigma:.2g} {e.unit}",
+                                      _judge(limit, value, sigma)))
+        elif e.status == "dropped by BIC":
+            check.rows.append(SpecRow(limit.term, limit.text(), f"0 {e.unit} (dropped by BIC)", _judge(limit, 0.0, 0.0),
+                                      "checked at zero: the data do not resolve it from zero"))
+        else:
+            check.rows.append(SpecRow(limit.term, limit.text(), e.status, "not verified", e.reason))
+    for limit in spec.residual_limits:
+        value = (residuals or {}).get(limit.term, math.nan)
+        if not math.isfinite(value):
+            why = "no held-out log" if residuals is None else "the held-out log cannot give it"
+            check.rows.append(SpecRow(f"residual: {limit.term}", limit.text(), "not measured", "not verified", why))
+            continue
+        check.rows.append(SpecRow(f"residual: {limit.term}", limit.text(), f"{from_si(value, limit.unit):.4g} {limit.unit}",
+                                  _judge(limit, value, math.nan)))
+    return check

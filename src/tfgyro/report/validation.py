@@ -1,0 +1,176 @@
+"""What compensation leaves on data the fit never saw: a held-out log's residuals, before and after.
+
+`validate(log, cal)` averages the log over its settled 1 s windows (`calib.logs.windows`: windows in
+which the true rate and specific force are steady, after a settling time). On each, output − true
+rate is taken before compensation and after (`errormodel.invert` with the calibration). From them:
+- the bias at each temperature: the mean over the windows at rest (|Ω| < 1 deg/s; Earth rate is in
+  the true rate);
+- the scale-factor residual at each rate and temperature, ppm, from the pair of directions
+  ((out(+Ω) − out(−Ω))/2Ω − 1, so a bias does not enter), or from one direction less the bias;
+- the nonlinearity, % of full scale: the largest deviation of output − true rate from its
+  least-squares line in Ω, at each temperature, over the full scale (the largest |Ω| the calibration
+  is valid for);
+- the RMS of 1 s and of 100 s means of output − true rate, in time order (100 consecutive settled
+  windows make a 100 s mean).
+A window across a step of temperature (more than `STEP_K` within it: a chamber's set point changed
+inside one log) is left out: its dT/dt is no rate the gyro lived through, and the model's dT/dt term
+would take it literally.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..calib.logs import to_si, windows
+from ..errormodel import invert
+from ..log import Log
+from ..units import from_si, kelvin_to_celsius
+
+__all__ = ["Validation", "validate", "AT_REST_DPS", "BLOCK_WINDOWS", "STEP_K"]
+
+AT_REST_DPS = 1.0
+"""A window with |true rate| below this (deg/s) is at rest: it measures the bias."""
+BLOCK_WINDOWS = 100
+"""Settled 1 s windows per long mean: the RMS over 100 s."""
+WINDOW_ARRAYS = ("output", "rate", "fx", "fz", "temperature", "dtdt", "sigma", "time")
+"""The per-window arrays of `calib.logs.Windows`."""
+STEP_K = 1.0
+"""A window whose temperature changes by more than this (K) is across a step, and left out."""
+
+
+@dataclass
+class Validation:
+    """A held-out log's residuals (field units), before and after compensation.
+
+    Attributes
+    ----------
+    source : str
+        The logs.
+    bias : list of tuple
+        (temperature °C, before deg/h, after deg/h, σ of after deg/h) per temperature; σ is the standard
+        error of the mean of the windows at rest.
+    scale_factor : list of tuple
+        (temperature °C, |rate| deg/s, before ppm, after ppm, σ of after ppm) per rate and temperature;
+        σ from the windows' scatter.
+    nonlinearity : list of tuple
+        (temperature °C, before % FS, after % FS) per temperature with moving windows.
+    full_scale_dps : float
+        The full scale the nonlinearity is counted in, deg/s.
+    rms : dict
+        {"1 s": (before, after, means), "100 s": (before, after, means)}, deg/h; NaN where the log
+        has fewer than 100 s of settled data.
+    settled_seconds : float
+        Settled data, s.
+    stepped : int
+        Windows left out across a step of temperature.
+    """
+
+    source: str
+    bias: list
+    scale_factor: list
+    nonlinearity: list
+    full_scale_dps: float
+    rms: dict
+    settled_seconds: float
+    stepped: int = 0
+
+    def residuals(self) -> dict:
+        """Return what a spec's ``[residual]`` table limits, SI (NaN where the log cannot say)."""
+        def largest(values):
+            values = [abs(v) for v in values if math.isfinite(v)]
+            return max(values) if values else math.nan
+        return {"bias": math.radians(largest(b[2] for b in self.bias) / 3600.0),
+                "scale_factor": largest(s[3] for s in self.scale_factor) * 1e-6,
+                "nonlinearity": largest(n[2] for n in self.nonlinearity) / 100.0,
+                "rms_1s": math.radians(self.rms["1 s"][1] / 3600.0),
+                "rms_100s": math.radians(self.rms["100 s"][1] / 3600.0)}
+
+
+def validate(logs, cal, full_scale_dps: float | None = None) -> Validation:
+    """Measure compensation on logs the fit never saw.
+
+    Parameters
+    ----------
+    logs : tfgyro.log.Log or sequence of Log
+        Logs with the true rate (``rate_true_dps``), specific force and temperature. A 100 s mean
+        is taken within one log.
+    cal : tfgyro.calib.Calibration
+        The calibration to check.
+    full_scale_dps : float, optional
+        The full scale of the nonlinearity, deg/s; by default the largest |rate| of the calibration's
+        valid range.
+
+    Returns
+    -------
+    Validation
+    """
+    logs = [logs] if isinstance(logs, Log) else list(logs)
+    parts = [windows(to_si(log)) for log in logs]
+    # each log's windows in time order, the logs one after another (a 100 s mean never spans two logs)
+    which = np.concatenate([np.full(p.output.size, k) for k, p in enumerate(parts)])
+    joined: dict[str, Any] = {k: np.concatenate([getattr(p, k) for p in parts]) for k in WINDOW_ARRAYS}
+    steady = np.abs(joined["dtdt"]) * 1.0 <= STEP_K
+    stepped = int(np.sum(~steady))
+    which = which[steady]
+    w = dataclasses.replace(parts[0], **{k: v[steady] for k, v in joined.items()})
+    t_ref = cal.reference_temperature_c
+    temp_c = np.asarray(kelvin_to_celsius(w.temperature))
+    dT = temp_c - t_ref
+    after = invert(cal.coefficients_si, w.output, dT, w.fx, w.fz, w.dtdt) - w.rate
+    before = w.output - w.rate
+    rate_dps = np.degrees(w.rate)
+    if full_scale_dps is None:
+        full_scale_dps = max(abs(v) for v in cal.valid_ranges.get("rate_dps", [300.0]))
+    rest = np.abs(rate_dps) < AT_REST_DPS
+    soaks = np.round(temp_c)
+    bias, scale, linear = [], [], []
+    for t in np.unique(soaks):
+        here = soaks == t
+        if np.any(here & rest):
+            n = int(np.sum(here & rest))
+            spread = float(from_si(after[here & rest].std(ddof=1) / math.sqrt(n), "deg/h")) if n > 1 else math.nan
+            bias.append((float(t), float(from_si(before[here & rest].mean(), "deg/h")),
+                         float(from_si(after[here & rest].mean(), "deg/h")), spread))
+        moving = here & ~rest
+        magnitudes = np.unique(np.round(np.abs(rate_dps[moving]), 3))
+        for r in magnitudes:
+            pick = {sign: moving & (np.round(rate_dps, 3) == sign * r) for sign in (1, -1)}
+            row = [float(t), float(r)]
+            for err in (before, after):
+                if pick[1].any() and pick[-1].any():
+                    ppm = (err[pick[1]].mean() - err[pick[-1]].mean()) / (2 * math.radians(r)) * 1e6
+                else:
+                    side = pick[1] if pick[1].any() else pick[-1]
+                    offset = err[here & rest].mean() if np.any(here & rest) else 0.0
+                    ppm = (err[side].mean() - offset) / math.radians(float(np.sign(rate_dps[side][0]) * r)) * 1e6
+                row.append(float(ppm))
+            # the noise of the answer: each direction's standard error of its mean
+            sides = [after[p] for p in pick.values() if p.sum() > 1]
+            noise = math.sqrt(sum(float(np.var(d, ddof=1)) / d.size for d in sides)) / len(sides) if sides else math.nan
+            row.append(noise / math.radians(r) * 1e6)
+            scale.append(tuple(row))
+        if magnitudes.size:
+            row = [float(t)]
+            for err in (before, after):
+                line = np.polyfit(w.rate[here], err[here], 1)
+                deviation = np.max(np.abs(err[here] - np.polyval(line, w.rate[here])))
+                row.append(float(deviation / math.radians(full_scale_dps) * 100.0))
+            linear.append(tuple(row))
+    rms = {}
+    for label, block in (("1 s", 1), ("100 s", BLOCK_WINDOWS)):
+        means: dict[str, list] = {"before": [], "after": []}
+        for k in range(len(parts)):
+            order = np.flatnonzero(which == k)[np.argsort(w.time[which == k])]
+            for key, err in (("before", before), ("after", after)):
+                n = order.size // block
+                means[key].append(err[order[: n * block]].reshape(n, block).mean(axis=1))
+        b, a = (np.concatenate(means[key]) for key in ("before", "after"))
+        rms[label] = (float(from_si(np.sqrt(np.mean(b**2)), "deg/h")) if b.size else math.nan,
+                      float(from_si(np.sqrt(np.mean(a**2)), "deg/h")) if a.size else math.nan, int(b.size))
+    source = ", ".join(log.name or log.where or "held-out log" for log in logs)
+    return Validation(source, bias, scale, linear, float(full_scale_dps), rms, float(w.output.size * 1.0), stepped)
