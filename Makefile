@@ -13,6 +13,8 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -q -e '.[test,bench,lint]'
 	@# numba compiles its kernels once, here, not at a user's first command (cached in __pycache__)
 	@scratch=$$(mktemp -d) && $(BIN)/tfgyro demo --quick --out $$scratch/warm > /dev/null 2>&1; rm -rf $$scratch
+	@# and the Allan kernels for the read-only arrays a log file arrives as (scripts/warm_kernels.py)
+	$(BIN)/python scripts/warm_kernels.py
 	touch $(STAMP)
 
 # a Debian package the tests need: installed as root, otherwise a note says what to install

@@ -336,6 +336,43 @@ def test_edf_white_fm_overlapping_allan_tends_to_the_classic_approximation(m):
     assert edf_greenhall(0, 2, m, n, overlapping=True) == pytest.approx(classic, rel=0.02)
 
 
+@pytest.mark.parametrize("d, modified, alphas", [(2, False, (2, 1, 0, -1, -2)), (3, False, (2, 1, 0, -1, -2, -3, -4)),
+                                                  (2, True, (2, 1, 0, -1, -2))])
+def test_edf_beyond_the_exact_lags_equals_the_whole_sum(d, modified, alphas):
+    """Past J_EXACT lags the edf comes from a smaller factor (or white PM's few lags): within 1e-6 of every lag."""
+    from tfgyro.allan_edf import J_EXACT
+
+    for alpha in alphas:
+        for m in (J_EXACT, 2**13 + 1, 2**15):
+            for per_m in (1.0, 1.7, 5.0, 40.0):   # terms per m: the record's length in units of τ
+                n = int(per_m * m + m * (d + 1)) + 3
+                fast = edf_greenhall(alpha, d, m, n, True, modified)
+                assert fast == pytest.approx(edf_greenhall(alpha, d, m, n, True, modified, exact=True), rel=1e-6), \
+                    (alpha, m, per_m)
+
+
+def test_noise_types_from_cached_block_means_equal_those_from_the_samples():
+    """A long log's factors share one pass (block means of block means): the same α as averaging each anew."""
+    from tfgyro.allan_edf import noise_type_lag1
+
+    rng = np.random.default_rng(8)
+    y = rng.standard_normal(2**21 + 77) + np.cumsum(rng.standard_normal(2**21 + 77)) * 0.02
+    for factors in ([1, 2, 4, 8, 16, 64, 256, 1024], [1, 2, 5, 10, 20, 50, 100, 500, 1000]):
+        direct = [noise_type_lag1(y, m, phase=False) for m in factors]
+        assert list(noise_types(y, factors, phase=False)) == direct
+
+
+def test_confidence_interval_is_chi_squared_of_the_edf():
+    from scipy.stats import chi2
+
+    dev, edf = np.array([1.0, 2.0, 3.0]), np.array([1.5, 12.0, 900.0])
+    for confidence in (0.683, 0.95):
+        low, high = confidence_interval(dev, edf, confidence)
+        tail = (1 - confidence) / 2
+        assert np.allclose(low, dev * np.sqrt(edf / chi2.ppf(1 - tail, edf)), rtol=1e-12)
+        assert np.allclose(high, dev * np.sqrt(edf / chi2.ppf(tail, edf)), rtol=1e-12)
+
+
 def test_fit_recovers_the_simulated_devices_noise(default_device):
     from tfgyro.sim import labtests, simulate
 

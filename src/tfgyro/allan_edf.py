@@ -6,7 +6,9 @@ Holds
   exponent α (S_y(f) ∝ f^α: 2 white PM, 1 flicker PM, 0 white FM, −1 flicker FM, −2 random-walk FM,
   −3, −4), after C. A. Greenhall and W. J. Riley, "Uncertainty of stability variances based on
   finite differences", PTTI 2003 (the algorithm Stable32 and NIST SP 1065 use). The paper's sum
-  is evaluated exactly at every size; the paper replaces it by fitted tables for large sizes.
+  is evaluated exactly up to `J_EXACT` lags (the paper replaces it by fitted tables for large
+  sizes); beyond, it is the same sum at a smaller factor, where it has converged, or (white PM) its
+  few non-zero lags, so the cost no longer grows with τ.
 - `noise_type_lag1(x, m, …)`: the dominant noise type at an averaging factor from the lag-1
   autocorrelation (W. J. Riley and C. A. Greenhall, "Power law noise identification using the lag 1
   autocorrelation", EFTF 2004).
@@ -59,12 +61,20 @@ J_MAX = 100
 F = ∞ (its second difference with step 1/m would lose digits to cancellation at large m)."""
 
 
-def edf_greenhall(alpha: int, d: int, m: int, n: int, overlapping: bool = True, modified: bool = False) -> float:
+J_EXACT = 6000
+"""Above this many lags an overlapping variance's edf is that of the same estimate at a smaller
+factor m' (with (d + 1)·m' ≈ `J_EXACT` lags) and the same number of terms per m: the sum is a
+Riemann sum in t = lag/m that has converged there (relative change below 1e-6 from m' to ∞,
+`tests/test_allan.py`), so its cost no longer grows with τ."""
+
+
+def edf_greenhall(alpha: int, d: int, m: int, n: int, overlapping: bool = True, modified: bool = False,
+                  exact: bool = False) -> float:
     """Equivalent degrees of freedom of an Allan-family variance (Greenhall & Riley 2003).
 
     alpha: noise exponent (2 … −4); d: difference order (2 Allan, 3 Hadamard; modified Allan uses
     d = 2 with ``modified``); m: averaging factor; n: number of phase points; overlapping: stride
-    τ0 (True) or τ (False).
+    τ0 (True) or τ (False); exact: sum every lag, however many (see `J_EXACT`).
     """
     f = 1.0 if modified else float(m)
     s = float(m) if overlapping else 1.0
@@ -72,11 +82,31 @@ def edf_greenhall(alpha: int, d: int, m: int, n: int, overlapping: bool = True, 
     terms = 1 + math.floor(s * (n - length) / m)
     if terms < 1:
         raise ValueError(f"m = {m} leaves no terms of the estimate with {n} points")
+    if overlapping and not exact and (d + 1) * m > J_EXACT:
+        if modified or alpha <= 0:   # F = 1, or F = ∞: the sum is a Riemann sum in lag/m
+            small = J_EXACT // (d + 1)
+            return _edf_sum(alpha, d, small, terms * small / m, float(small), 1.0 if modified else float(small),
+                            modified)
+        if alpha == 2:   # white PM, F = m: sz(lag/m) vanishes but at whole multiples of m
+            return _edf_sum(alpha, d, m, float(terms), s, f, modified, integer_lags=True)
+    return _edf_sum(alpha, d, m, float(terms), s, f, modified)
+
+
+def _edf_sum(alpha: int, d: int, m: int, terms: float, s: float, f: float, modified: bool,
+             integer_lags: bool = False) -> float:
+    """Greenhall–Riley's edf from its sum over lags (``terms`` may be fractional: a scaled estimate).
+
+    ``integer_lags`` sums only the lags that are whole multiples of ``s``, where alone the white-PM
+    sz(lag/s) with F = m is non-zero (`tests/test_allan.py` checks it against every lag).
+    """
     j = int(min(terms, (d + 1) * s))
     if not modified and alpha <= 0 and m * (d + 1) > J_MAX:
         f = math.inf  # the paper's case 2; for α = 1, 2 it keeps F = m
     z0 = float(_sz(0.0, f, alpha, d))
     total = z0 * z0 + (1.0 - j / terms) * float(_sz(j / s, f, alpha, d)) ** 2
+    if integer_lags:
+        lags = s * np.arange(1, math.ceil(j / s), dtype=float)
+        return terms * z0 * z0 / (total + float(np.sum(2.0 * (1.0 - lags / terms) * _sz(lags / s, f, alpha, d) ** 2)))
     for first in range(1, j, LAG_CHUNK):  # J reaches N/2 at long τ: bounded memory
         lags = np.arange(first, min(j, first + LAG_CHUNK), dtype=float)
         total += float(np.sum(2.0 * (1.0 - lags / terms) * _sz(lags / s, f, alpha, d) ** 2))
@@ -105,19 +135,36 @@ def edf_totdev(alpha: int, m: int, n: int) -> float:
     return edf_greenhall(alpha, 2, m, n, overlapping=True, modified=False)
 
 
-def noise_type_lag1(x: np.ndarray, m: int, phase: bool = True, d_max: int = 2) -> int:
-    """Dominant power-law noise exponent α at averaging factor m from the lag-1 autocorrelation.
+def _lag1_series(x: np.ndarray, m: int, phase: bool, base: dict | None = None) -> np.ndarray:
+    """The series the lag-1 estimate reads at factor m: phase decimated by m, rate averaged over m.
 
-    Phase data are decimated by m, frequency (rate) data averaged over m; the series is
-    differenced until δ = r1/(1 + r1) < 0.25 (or d_max differences); then p = −round(2δ) − 2d and
-    α = p + 2 for phase data, α = p for frequency data (Riley & Greenhall 2004).
+    ``base`` caches the block means of a factor whose series spans the whole log; a later factor
+    that is a multiple of it averages those means instead of the samples again (one pass over a
+    long log for all its octave or decade factors).
     """
     z = np.asarray(x)
     points = min(z.size // m, MAX_POINTS_LAG1)  # bounded memory on long logs
     if phase:
-        z = np.asarray(z[: points * m : m], dtype=float)
-    else:
-        z = np.asarray(z[: points * m], dtype=float).reshape(-1, m).mean(axis=1)
+        return np.asarray(z[: points * m : m], dtype=float)
+    if base is not None and points * m > z.size - m:   # this factor's means span the whole log
+        for b, means in base.items():
+            if m % b == 0 and (m // b) * points <= means.size:
+                return means[: points * (m // b)].reshape(points, m // b).mean(axis=1)
+        means = np.asarray(z[: points * m], dtype=float).reshape(-1, m).mean(axis=1)
+        base[m] = means
+        return means
+    return np.asarray(z[: points * m], dtype=float).reshape(-1, m).mean(axis=1)
+
+
+def noise_type_lag1(x: np.ndarray, m: int, phase: bool = True, d_max: int = 2, base: dict | None = None) -> int:
+    """Dominant power-law noise exponent α at averaging factor m from the lag-1 autocorrelation.
+
+    Phase data are decimated by m, frequency (rate) data averaged over m; the series is
+    differenced until δ = r1/(1 + r1) < 0.25 (or d_max differences); then p = −round(2δ) − 2d and
+    α = p + 2 for phase data, α = p for frequency data (Riley & Greenhall 2004). ``base``: see
+    `_lag1_series`.
+    """
+    z = _lag1_series(x, m, phase, base)
     d = 0
     while True:
         if z.size < 3:
@@ -135,12 +182,13 @@ def noise_type_lag1(x: np.ndarray, m: int, phase: bool = True, d_max: int = 2) -
 
 def confidence_interval(deviation, edf, confidence: float = 0.683):
     """(low, high) bounds of a deviation from χ² with ``edf`` degrees of freedom; low ≤ dev ≤ high."""
-    from scipy.stats import chi2
+    # chdtri(ν, q) is the χ² quantile with upper tail q: scipy.special's, a tenth of scipy.stats' import
+    from scipy.special import chdtri
 
     deviation, edf = np.asarray(deviation, dtype=float), np.asarray(edf, dtype=float)
     tail = (1.0 - confidence) / 2.0
-    low = deviation * np.sqrt(edf / chi2.ppf(1.0 - tail, edf))
-    high = deviation * np.sqrt(edf / chi2.ppf(tail, edf))
+    low = deviation * np.sqrt(edf / chdtri(edf, tail))
+    high = deviation * np.sqrt(edf / chdtri(edf, 1.0 - tail))
     return low, high
 
 
@@ -198,9 +246,10 @@ def noise_types_clamped(data: np.ndarray, factors, phase: bool, d_max: int = 2) 
     n = np.asarray(data).size
     alphas = []
     last = 0
+    base: dict = {}
     for m in factors:
         if n // int(m) >= MIN_POINTS_LAG1:
-            last = noise_type_lag1(data, int(m), phase=phase, d_max=d_max)
+            last = noise_type_lag1(data, int(m), phase=phase, d_max=d_max, base=base)
         alphas.append(last)
     raw = np.array(alphas, dtype=int)
     floor = lowest_alpha(d_max)
