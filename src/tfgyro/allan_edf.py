@@ -136,7 +136,7 @@ def edf_totdev(alpha: int, m: int, n: int) -> float:
 
 
 def _lag1_series(x: np.ndarray, m: int, phase: bool, base: dict | None = None) -> np.ndarray:
-    """The series the lag-1 estimate reads at factor m: phase decimated by m, rate averaged over m.
+    """Return the series the lag-1 estimate reads at factor m: phase decimated by m, rate averaged over m.
 
     ``base`` caches the block means of a factor whose series spans the whole log; a later factor
     that is a multiple of it averages those means instead of the samples again (one pass over a
