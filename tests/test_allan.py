@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from conftest import DATA, adis16405_log
 
-from tfgyro.allan import BLOCK, DEVIATIONS, AllanError, allan_deviation, tau_list
+from tfgyro.allan import BLOCK, AllanError, allan_deviation, tau_list, tau_rounding
+from tfgyro.allan_kinds import BLOCK_PASS
 
 NIST = DATA / "nist"
 
@@ -29,7 +30,7 @@ def ocxo():
 
 
 @pytest.mark.parametrize("suffix", ["", "_octave"])
-@pytest.mark.parametrize("kind", DEVIATIONS)
+@pytest.mark.parametrize("kind", BLOCK_PASS)
 def test_phase_dat_matches_stable32(phase_dat, kind, suffix):
     factors, counts, reference = stable32(NIST / "phasedat" / f"phase_dat_{kind}{suffix}.txt")
     result = allan_deviation(phase_dat, tau0=1.0, kind=kind, taus=factors.astype(float), phase=True)
@@ -92,7 +93,7 @@ def test_nbs14_10_point(kind):
 
 def test_rate_and_phase_input_agree(phase_dat):
     rate = np.diff(phase_dat)
-    for kind in DEVIATIONS:
+    for kind in BLOCK_PASS:
         a = allan_deviation(phase_dat, tau0=1.0, kind=kind, phase=True)
         b = allan_deviation(rate, tau0=1.0, kind=kind)
         assert np.allclose(a.deviation, b.deviation, rtol=1e-12), kind
@@ -240,7 +241,7 @@ def test_fused_sums_are_the_same_bits_on_one_thread_and_two():
     assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=False))
 
 
-@pytest.mark.parametrize("kind", DEVIATIONS)
+@pytest.mark.parametrize("kind", BLOCK_PASS)
 def test_a_late_bad_sample_is_named_and_overflow_is_said(kind):
     y = np.random.default_rng(5).standard_normal(50_000)
     y[41_234] = np.inf
@@ -284,8 +285,12 @@ def test_bad_input(data, message):
 def test_tau_choices():
     assert tau_list(1000, 1.0, "octave").tolist() == [1, 2, 4, 8, 16, 32, 64, 128, 256, 512]
     assert tau_list(1000, 1.0, "decade").tolist()[:6] == [1, 2, 4, 10, 20, 40]
-    with pytest.raises(AllanError, match="not a whole multiple"):
-        tau_list(1000, 0.01, [0.015])
+    # a τ between multiples of τ0 takes the factor below, as allantools' tau_generator does; the
+    # decimal τ that name a multiple keep it although 0.3/0.1 and 0.7/0.1 are not whole in binary
+    assert tau_list(1000, 0.01, [0.015, 0.029, 0.3, 0.7]).tolist() == [1, 2, 30, 70]
+    assert tau_rounding([0.015, 0.02, 0.3], 0.01) == [(0.015, 0.01)]
+    with pytest.raises(AllanError, match="shorter than the sample interval"):
+        tau_list(1000, 0.01, [0.005])
 
 
 # --- noise identification, confidence intervals, the command line -----------------------------

@@ -44,8 +44,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit, prange
 
-from .allan_kinds import DEVIATIONS
+from .allan_edf import noise_types
+from .allan_gaps import gap_resistant_variance
+from .allan_kinds import BLOCK_PASS, DEVIATIONS
+from .allan_total import EXTENDED, WORK_LIMIT, bias, extended_variance, points_needed, theo1_factors, work
 from .errors import TfgyroError
+from .time_error import TIME_ERRORS, time_error
 from .units import HOUR
 
 
@@ -58,7 +62,10 @@ class AllanResult:
     """Deviations at each τ, with the number of terms each estimate averages.
 
     tau (s), deviation (the data's rate unit, or fractional frequency for phase in seconds),
-    factor (m = τ/τ0), terms (number of differences summed), left_out (τ dropped, with why).
+    factor (m = τ/τ0; Theo1's τ is 0.75 m τ0), terms (number of differences, subsequences or windows
+    averaged), left_out (τ dropped, with why), rounded ((asked, used) τ pairs of a τ list that were
+    not whole multiples of τ0), gaps (NaN samples skipped, ``gradev`` only). MTIE and TIE rms are
+    in the phase unit (angle for gyro rate in deg/s: deg).
 
     Examples
     --------
@@ -75,6 +82,8 @@ class AllanResult:
     terms: np.ndarray
     tau0: float
     left_out: list = field(default_factory=list)
+    rounded: list = field(default_factory=list)
+    gaps: int = 0
 
 
 BLOCK = 4096
@@ -482,7 +491,11 @@ def _difference_sums(y, factors, order, non_overlapping, local=False):
 
 
 def tau_list(n_points: int, tau0: float, taus="octave") -> np.ndarray:
-    """Averaging factors m (ascending, unique) for ``taus`` = octave | decade | all | sequence of τ in s."""
+    """Averaging factors m (ascending, unique) for ``taus`` = octave | decade | all | sequence of τ in s.
+
+    A τ that is not a whole multiple of τ0 takes m = ⌊τ/τ0⌋, as allantools does (`tau_rounding`
+    lists them); a τ below τ0 has no factor and is an error.
+    """
     if isinstance(taus, str):
         if taus == "octave":
             return 2 ** np.arange(0, max(1, int(math.log2(max(n_points, 2))) + 1))
@@ -495,11 +508,29 @@ def tau_list(n_points: int, tau0: float, taus="octave") -> np.ndarray:
     values = np.asarray(taus, dtype=float)
     if values.size == 0 or not np.all(np.isfinite(values)) or np.any(values <= 0):
         raise AllanError(f"τ values must be positive numbers of seconds, not {values.tolist()}", parameter="taus")
-    factors = np.rint(values / tau0).astype(np.int64)
-    if np.any(np.abs(factors * tau0 - values) > 1e-9 * values) or np.any(factors < 1):
-        bad = values[(np.abs(factors * tau0 - values) > 1e-9 * values) | (factors < 1)][0]
-        raise AllanError(f"τ = {bad:g} s is not a whole multiple of the sample interval τ0 = {tau0:g} s")
+    factors = _floor_factors(values, tau0)
+    if np.any(factors < 1):
+        bad = values[factors < 1][0]
+        raise AllanError(f"τ = {bad:g} s is shorter than the sample interval τ0 = {tau0:g} s", parameter="taus")
     return np.unique(factors)
+
+
+TAU_SLACK = 1e-9
+"""Relative slack of ⌊τ/τ0⌋, so that a τ written in decimals (0.3 s at 10 Hz is 2.9999…·τ0 in
+binary) takes the factor it names."""
+
+
+def _floor_factors(values: np.ndarray, tau0: float) -> np.ndarray:
+    return np.floor(values / tau0 * (1.0 + TAU_SLACK)).astype(np.int64)
+
+
+def tau_rounding(taus, tau0: float) -> list[tuple[float, float]]:
+    """Return the (asked, used) τ pairs, s, of a τ list whose values are not whole multiples of τ0 (m = ⌊τ/τ0⌋)."""
+    if isinstance(taus, str):
+        return []
+    values = np.asarray(taus, dtype=float)
+    used = _floor_factors(values, tau0) * tau0
+    return [(float(a), float(u)) for a, u in zip(values, used, strict=True) if abs(a - u) > TAU_SLACK * a]
 
 
 CHECK_CHUNK = 1 << 22
@@ -523,7 +554,8 @@ def _check(data: np.ndarray, what: str, finite: bool = True) -> np.ndarray:
         count += bad.size
     if count:
         raise AllanError(f"{what}: row {(first or 0) + 1} is {data[first or 0]}; {count} samples are NaN or "
-                         "infinite; remove or fill them (a gap changes the statistics, it is not skipped silently)")
+                         "infinite; remove or fill them (a gap changes the statistics, it is not skipped silently), or take "
+                         "--deviation gradev, which leaves out the differences that span a NaN")
     return data
 
 
@@ -576,7 +608,8 @@ def _total_edge_sum(x: np.ndarray, m: int) -> float:
 
 
 def allan_deviation(data, fs: float | None = None, tau0: float | None = None, kind: str = "oadev",
-                    taus="octave", phase: bool = False, what: str = "data") -> AllanResult:
+                    taus="octave", phase: bool = False, what: str = "data",
+                    bias_removal: bool = False) -> AllanResult:
     """Allan-family deviation of rate samples (default) or phase samples (``phase=True``).
 
     Parameters
@@ -587,13 +620,17 @@ def allan_deviation(data, fs: float | None = None, tau0: float | None = None, ki
     fs, tau0 : float, optional
         Sample rate (Hz) or sample interval (s); one of them.
     kind : str
-        One of `DEVIATIONS`.
+        One of `DEVIATIONS`. ``gradev`` takes NaN samples as gaps; the others refuse them.
     taus : {"octave", "decade", "all"} or array_like
-        τ values in s (whole multiples of τ0).
+        τ values in s; one that is not a whole multiple of τ0 is rounded down to one (listed in
+        ``rounded``). Theo1 takes the even factors at or above them, τ = 0.75 m τ0.
     phase : bool
         The samples are phase, not rate.
     what : str
         Name of the data in messages (file and column).
+    bias_removal : bool
+        ``htotdev``, ``mtotdev``, ``ttotdev``: divide by their bias at the identified noise type
+        (`tfgyro.allan_total.bias`); the other statistics have none to remove.
 
     Returns
     -------
@@ -619,6 +656,10 @@ def allan_deviation(data, fs: float | None = None, tau0: float | None = None, ki
     tau0 = float(tau0) if tau0 is not None else 1.0 / float(fs)  # type: ignore[arg-type]  # one of them is given
     if not (tau0 > 0 and math.isfinite(tau0)):
         raise AllanError(f"sample interval {tau0:g} s must be a positive number")
+    if kind not in BLOCK_PASS:
+        result = _other_statistic(kind, data, tau0, taus, phase, what, bias_removal)
+        result.rounded = tau_rounding(taus, tau0)
+        return result
     data = _check(data, what, finite=False)  # the block pass finds a sample that is not finite
     if phase:
         if data.size < 3:
@@ -655,7 +696,7 @@ def allan_deviation(data, fs: float | None = None, tau0: float | None = None, ki
         raise AllanError(f"{what}: the sums of the samples overflow (largest magnitude "
                          f"{float(np.max(np.abs(rate))):g}); give the data in a smaller unit")
     return AllanResult(kind=kind, tau=tau, deviation=np.sqrt(np.maximum(var, 0.0)), factor=usable,
-                       terms=np.asarray(terms), tau0=tau0, left_out=left_out)
+                       terms=np.asarray(terms), tau0=tau0, left_out=left_out, rounded=tau_rounding(taus, tau0))
 
 
 def _variances(kind, rate, tau0, usable, summed, windows, over, over_n, non, non_n):
@@ -677,6 +718,73 @@ def _variances(kind, rate, tau0, usable, summed, windows, over, over_n, non, non
     else:
         var, terms = non / ((2.0 if windows == 2 else 6.0) * usable**2 * non_n), non_n
     return var, terms
+
+
+def _gap_checked(data: np.ndarray, what: str) -> tuple[np.ndarray, int]:
+    """Return the samples as float64 and the number of NaN among them; an infinite sample is an error, not a gap."""
+    values = np.asarray(data, dtype=np.float64)
+    infinite = np.flatnonzero(np.isinf(values))
+    if infinite.size:
+        raise AllanError(f"{what}: row {int(infinite[0]) + 1} is {values[infinite[0]]}; {infinite.size} samples "
+                         "are infinite (a gap is NaN); remove or mark them NaN")
+    return values, int(np.count_nonzero(np.isnan(values)))
+
+
+def _other_statistic(kind, data, tau0, taus, phase, what, bias_removal) -> AllanResult:
+    """Compute the statistics outside the block pass: Howe's total deviations, Theo1, gradev, MTIE and TIE rms."""
+    data = _check(data, what, finite=kind != "gradev")
+    gaps = 0
+    if kind == "gradev":
+        x, gaps = _gap_checked(data, what)
+        if gaps == x.size:
+            raise AllanError(f"{what}: every sample is NaN")
+        points = x.size + (0 if phase else 1)
+    else:
+        if data.size < (3 if phase else 2):
+            raise AllanError(f"{what}: {data.size} samples; at least {3 if phase else 2} are needed")
+        # rate is integrated about its mean, as allantools does: the statistics see the angle's wander
+        with np.errstate(over="ignore", invalid="ignore"):
+            x = data.astype(np.float64) if phase else _drift_free_phase(np.asarray(data, dtype=np.float64), tau0)
+        if not np.all(np.isfinite(x)):
+            raise AllanError(f"{what}: the sums of the samples overflow (largest magnitude "
+                             f"{float(np.max(np.abs(data))):g}); give the data in a smaller unit")
+        points = x.size
+    factors = tau_list(points - 1, tau0, taus)
+    if kind == "theo1":
+        factors = theo1_factors(factors)
+    values, terms, kept, left_out = [], [], [], []
+    spent = 0.0
+    for m in (int(f) for f in factors):
+        need = 2 * m + 1 if kind == "gradev" else (m + 1 if kind in TIME_ERRORS else points_needed(kind, m))
+        if need > points:
+            left_out.append((float(m * tau0), f"needs {need} phase points (τ = {m} τ0), the data give {points}"))
+            continue
+        cost = work(kind, points, m) if kind in EXTENDED else 0.0
+        if spent + cost > WORK_LIMIT:
+            left_out.append((float(m * tau0), f"would take {cost:.2g} operations, past the limit of "
+                             f"{WORK_LIMIT:.0e} for this τ list; use a shorter log or fewer τ"))
+            continue
+        spent += cost
+        if kind == "gradev":
+            value, count = gap_resistant_variance(x, m, phase, tau0)
+            if count == 0:
+                left_out.append((float(m * tau0), "every difference at this τ spans a gap"))
+                continue
+        elif kind in TIME_ERRORS:
+            value, count = time_error(kind, x, m)
+            value = value**2
+        else:
+            value, count = extended_variance(kind, x, m, tau0)
+        values.append(value)
+        terms.append(count)
+        kept.append(m)
+    usable = np.asarray(kept, dtype=np.int64)
+    var = np.asarray(values, dtype=float)
+    if bias_removal and usable.size:
+        var = var / bias(kind, usable, noise_types(data, usable, phase, d_max=3 if kind == "htotdev" else 2))
+    tau = usable * tau0 * (0.75 if kind == "theo1" else 1.0)
+    return AllanResult(kind=kind, tau=tau, deviation=np.sqrt(np.maximum(var, 0.0)), factor=usable,
+                       terms=np.asarray(terms, dtype=np.int64), tau0=tau0, left_out=left_out, gaps=gaps)
 
 
 # --- noise identification (five-term model) --------------------------------------------------

@@ -26,16 +26,17 @@ from .allan import (
     noise_in_field_units,
 )
 from .allan_edf import intervals, noise_types_clamped
+from .allan_kinds import NO_INTERVALS
 from .errors import TfgyroWarning
 from .log import Log
 from .timebase import sample_rate
 from .units import DEG, RATE_UNITS
 
-__all__ = ["AllanAnalysis", "analyse", "rate_column", "CONFIDENCE", "FIT_KINDS"]
+__all__ = ["AllanAnalysis", "analyse", "rate_column", "statistic_unit", "CONFIDENCE", "FIT_KINDS"]
 
 CONFIDENCE = 0.683
 """Confidence level of the intervals (one sigma)."""
-FIT_KINDS = ("oadev", "adev")
+FIT_KINDS = ("oadev", "adev", "gradev")
 """The deviations whose noise terms are fitted (IEEE Std 952's model is of the Allan variance)."""
 
 
@@ -122,6 +123,7 @@ class AllanAnalysis:
     noise_type_clamped: np.ndarray
     fit: NoiseFit | None
     noise: dict
+    confidence: float = 0.683
 
     @property
     def minimum(self) -> dict | None:
@@ -146,16 +148,37 @@ class AllanAnalysis:
         r = self.result
         return {"file": file, "column": column, "unit": self.unit, "fs_hz": self.fs, "samples": self.samples,
                 "deviation_kind": r.kind, "tau_s": r.tau.tolist(), "deviation": r.deviation.tolist(),
-                "ci_low": self.low.tolist(), "ci_high": self.high.tolist(), "edf": self.edf.tolist(),
+                "ci_low": _finite_or_none(self.low), "ci_high": _finite_or_none(self.high),
+                "edf": _finite_or_none(self.edf),
                 "noise_alpha": self.alphas.tolist(), "noise_type_clamped": self.noise_type_clamped.tolist(),
-                "terms": r.terms.tolist(), "confidence": CONFIDENCE,
-                "ci_method": "chi-squared with the Greenhall-Riley edf; noise type per tau from the lag-1 "
-                             "autocorrelation (clamped where band-limited data are smoother than any power law "
-                             "the variance converges for)",
+                "terms": r.terms.tolist(), "confidence": self.confidence,
+                "statistic_unit": statistic_unit(r.kind, self.unit),
+                "ci_method": None if r.kind in NO_INTERVALS else
+                             "chi-squared with the edf of the statistic (NIST SP 1065 section 5.3); noise type "
+                             "per tau from the lag-1 autocorrelation (clamped where band-limited data are smoother "
+                             "than any power law the variance converges for)",
+                "tau_rounded": [{"asked_s": a, "used_s": u} for a, u in r.rounded],
+                "gaps": r.gaps,
                 "left_out": [{"tau_s": t, "why": why} for t, why in r.left_out],
                 "noise": self.noise,
                 "noise_fit_tau_range_s": list(self.fit.tau_range) if self.fit else None,
                 "allan_minimum": self.minimum}
+
+
+def _finite_or_none(values: np.ndarray) -> list:
+    """JSON has no NaN: a statistic without an interval gives null."""
+    return [float(v) if np.isfinite(v) else None for v in values]
+
+
+PHASE_KINDS = ("tdev", "ttotdev", "mtie", "tierms")
+"""Statistics in the phase unit (angle, for a gyro), not the rate unit."""
+
+
+def statistic_unit(kind: str, unit: str) -> str:
+    """Return the unit of a statistic of data in rate unit ``unit``: the angle unit for `PHASE_KINDS` (deg/s → deg)."""
+    if kind not in PHASE_KINDS:
+        return unit
+    return unit[:-2] if unit.endswith("/s") else f"{unit}·s"
 
 
 MOVING_SPREAD_DPS = 1e-6
@@ -179,7 +202,7 @@ def _warn_if_moving(columns: Mapping, metadata: dict, what: str) -> None:
 
 def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", phase: bool = False,
             unit: str = "deg/s", fit_taus: tuple[float, float] | None = None, column: str | None = None,
-            what: str = "data") -> AllanAnalysis:
+            what: str = "data", confidence: float = CONFIDENCE, bias_removal: bool = False) -> AllanAnalysis:
     """Run the whole Allan analysis of a gyro's rate (or angle) samples.
 
     Parameters
@@ -203,6 +226,10 @@ def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", p
         The column of a log or dict.
     what : str
         Names the data in messages.
+    confidence : float
+        Two-sided confidence level of the intervals, 0 < confidence < 1 (0.683: 1σ).
+    bias_removal : bool
+        Remove the total deviations' bias at the identified noise type (htotdev, mtotdev, ttotdev).
 
     Returns
     -------
@@ -225,6 +252,9 @@ def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", p
     """
     if unit not in RATE_UNITS:
         raise AllanError(f"unknown rate unit '{unit}'; use one of {', '.join(RATE_UNITS)}", parameter="unit")
+    if not 0.0 < confidence < 1.0:
+        raise AllanError(f"confidence level {confidence:g} must lie between 0 and 1 (0.683 for 1σ, 0.95)",
+                         parameter="confidence")
     if isinstance(data, Log):
         what = data.where or what
         _warn_if_moving(data.columns, data.metadata, what)
@@ -243,13 +273,16 @@ def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", p
         samples = data
     if not np.issubdtype(np.asarray(samples[:1]).dtype, np.number):
         raise AllanError(f"{what} is not numeric", parameter="column")
-    result = allan_deviation(samples, fs=rate_hz, kind=kind, taus=taus, phase=phase, what=what)
+    result = allan_deviation(samples, fs=rate_hz, kind=kind, taus=taus, phase=phase, what=what,
+                             bias_removal=bias_removal)
     if not np.any(result.deviation > 0):
         raise AllanError(f"{what}: every deviation is zero (the rate does not vary at all): a dead sensor or the "
                          "wrong column", parameter="column")
-    d = 3 if kind in ("hdev", "ohdev") else 2
-    alphas, clamped = noise_types_clamped(samples, result.factor, phase, d_max=d)
-    _, edf, low, high = intervals(kind, result.factor, result.deviation, samples, phase, CONFIDENCE, alphas=alphas)
+    d = 3 if kind in ("hdev", "ohdev", "htotdev") else 2
+    present = samples if not result.gaps else np.asarray(samples)[~np.isnan(np.asarray(samples))]
+    alphas, clamped = noise_types_clamped(present, result.factor, phase, d_max=d)
+    _, edf, low, high = intervals(kind, result.factor, result.deviation, samples, phase, confidence, alphas=alphas,
+                                  terms=result.terms)
     fit, noise = None, {}
     if kind in FIT_KINDS:
         fit = fit_noise(result, edf, fit_taus)
@@ -259,4 +292,4 @@ def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", p
                 f"{what}: the noise fit has {fit.points} τ values for {len(NOISE_TERMS)} terms "
                 f"(τ {fit.tau_range[0]:g} … {fit.tau_range[1]:g} s): the terms are not all determined; use a longer "
                 "log or a wider τ range (taus all)"), stacklevel=2)
-    return AllanAnalysis(result, unit, rate_hz, len(samples), alphas, edf, low, high, clamped, fit, noise)
+    return AllanAnalysis(result, unit, rate_hz, len(samples), alphas, edf, low, high, clamped, fit, noise, confidence)

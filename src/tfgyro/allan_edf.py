@@ -14,6 +14,8 @@ Holds
   autocorrelation", EFTF 2004).
 - `edf_totdev(alpha, m, n)`: the total variance's edf, b·T/τ − c for the FM noises (NIST SP 1065
   §5.2.11, after Howe and Greenhall); for PM noise, the overlapping Allan variance's.
+- `edf_mtotdev`, `edf_htotdev`, `edf_theo1`: the modified and Hadamard total variances' and
+  Theo1's fitted forms (SP 1065 §5.3; Howe and Tasset 2005), checked against simulation.
 - `confidence_interval(deviation, edf, confidence)`: χ² bounds, low ≤ deviation ≤ high.
 
 α is the exponent of the fractional-frequency (for a gyro: rate) spectrum; a gyro's angle random
@@ -133,6 +135,64 @@ def edf_totdev(alpha: int, m: int, n: int) -> float:
         b, c = TOTVAR_EDF[alpha]
         return b * (n - 1) / m - c
     return edf_greenhall(alpha, 2, m, n, overlapping=True, modified=False)
+
+
+MTOT_EDF = {2: (1.90, 2.1), 1: (1.20, 1.40), 0: (1.10, 1.2), -1: (0.85, 0.50), -2: (0.75, 0.31)}
+"""(b, c) of the modified total variance's edf = b·T/τ − c (NIST SP 1065 §5.3, Table 8)."""
+
+HTOT_EDF = {0: (0.559, 1.004), -1: (0.868, 1.140), -2: (0.938, 1.696), -3: (0.974, 2.554), -4: (1.276, 3.149)}
+"""(b0, b1) of the Hadamard total variance's edf = (T/τ) / (b0 + b1 τ/T) (Howe and Tasset 2005, Table I)."""
+
+EDF_FORMULA_FROM = 8
+"""The b·T/τ − c forms are fitted for long τ (SP 1065 quotes τ ≥ 16 τ0); simulated on 1001 points
+(`scripts/make_edf_monte_carlo.py`) they hold within 17 % from m = 8 but overstate the edf up to 4×
+below (white PM, m = 1 and 2). There the edf is the smaller of the form and the modified Allan (Hadamard) variance's
+Greenhall–Riley edf: the wider interval."""
+
+
+def edf_mtotdev(alpha: int, m: int, n: int) -> float:
+    """Edf of MTOTVAR (and TTOTVAR) at factor m from n phase points (SP 1065 Table 8, `EDF_FORMULA_FROM`)."""
+    b, c = MTOT_EDF[min(max(alpha, -2), 2)]
+    value = max(b * (n - 1) / m - c, 1.0)
+    if m >= EDF_FORMULA_FROM:
+        return value
+    return min(value, edf_greenhall(alpha, 2, m, n, overlapping=True, modified=True))
+
+
+def edf_htotdev(alpha: int, m: int, n: int) -> float:
+    """Edf of HTOTVAR at factor m from n phase points (Howe and Tasset for FM noise, `EDF_FORMULA_FROM`).
+
+    PM noise, for which no form is given, takes the overlapping Hadamard variance's edf.
+    """
+    hadamard = edf_greenhall(alpha, 3, m, n, overlapping=True, modified=False)
+    if alpha not in HTOT_EDF:
+        return hadamard
+    b0, b1 = HTOT_EDF[alpha]
+    ratio = (n - 1) / m
+    value = max(ratio / (b0 + b1 / ratio), 1.0)
+    return value if m >= EDF_FORMULA_FROM else min(value, hadamard)
+
+
+def edf_theo1(alpha: int, m: int, n: int) -> float:
+    """Edf of Theo1 at even factor m from n phase points, r = 0.75 m (NIST SP 1065 §5.3, Table 11).
+
+    The fitted forms of Howe and Peppler hold for τ ≤ T/10 and the five power laws from white PM to
+    random-walk FM; outside the latter the value is that of the nearest.
+    """
+    r, big = 0.75 * m, float(n)
+    a = min(max(alpha, -2), 2)
+    if a == 2:
+        value = 0.86 * (big + 1) * (big - 4 * r / 3) / (big - r) * r / (r + 1.14)
+    elif a == 1:
+        value = (4.798 * big**2 - 6.374 * big * r + 12.387 * r) / (math.sqrt(r + 36.6) * (big - r)) * r / (r + 0.3)
+    elif a == 0:
+        value = ((4.1 * big + 0.8) / r - (3.1 * big + 6.5) / big) * r**1.5 / (r**1.5 + 5.2)
+    elif a == -1:
+        value = (2 * big**2 - 1.3 * big * r - 3.5 * r) / (big * r) * r**3 / (r**3 + 2.3)
+    else:
+        q = 4.4 * big - 1
+        value = (4.4 * big - 2) / (2.9 * r) * (q**2 - 8.6 * r * q + 11.4 * r**2) / (4.4 * big - 3) ** 2
+    return max(value, 1.0)
 
 
 def _lag1_series(x: np.ndarray, m: int, phase: bool, base: dict | None = None) -> np.ndarray:
@@ -261,23 +321,43 @@ def noise_types(data: np.ndarray, factors, phase: bool, d_max: int = 2) -> np.nd
     return noise_types_clamped(data, factors, phase, d_max)[0]
 
 
-def intervals(kind: str, factors, deviation, data, phase: bool, confidence: float = 0.683, alphas=None):
+def intervals(kind: str, factors, deviation, data, phase: bool, confidence: float = 0.683, alphas=None,
+              terms=None):
     """Noise type, edf and (low, high) bounds for an Allan-family result (NIST SP 1065 §5.3).
 
-    ``alphas`` overrides the identified noise types (e.g. to reproduce another tool's intervals).
+    ``alphas`` overrides the identified noise types (e.g. to reproduce another tool's intervals);
+    ``terms`` (gradev) are the complete differences at each factor.
 
-    Greenhall–Riley edf for adev/oadev/mdev/tdev/hdev/ohdev; `edf_totdev` for totdev.
+    Greenhall–Riley edf for adev/oadev/mdev/tdev/hdev/ohdev; `edf_totdev` for totdev; the total
+    deviations' and Theo1's from `tfgyro.allan_total`; gradev the overlapping Allan variance's over
+    its complete terms; MTIE and TIE rms none (NaN).
     """
-    d = 3 if kind in ("hdev", "ohdev") else 2
-    n_phase = np.asarray(data).size + (0 if phase else 1)
+    from .allan_kinds import NO_INTERVALS
+
+    d = 3 if kind in ("hdev", "ohdev", "htotdev") else 2
+    values = np.asarray(data)
+    if kind == "gradev":
+        values = values[~np.isnan(values)]  # the noise type of the samples present
+    n_phase = values.size + (0 if phase else 1)
     if alphas is None:
-        alphas = noise_types(data, factors, phase, d_max=d)
+        alphas = noise_types(values, factors, phase, d_max=d)
     overlapping = kind not in ("adev", "hdev")
     modified = kind in ("mdev", "tdev")
-    if kind == "totdev":
-        edf = np.array([edf_totdev(int(a), int(m), n_phase) for a, m in zip(alphas, factors, strict=True)])
+    pairs = list(zip((int(a) for a in alphas), (int(m) for m in factors), strict=True))
+    if kind in NO_INTERVALS:
+        edf = np.full(len(pairs), np.nan)
+    elif kind == "totdev":
+        edf = np.array([edf_totdev(a, m, n_phase) for a, m in pairs])
+    elif kind in ("mtotdev", "ttotdev"):
+        edf = np.array([edf_mtotdev(a, m, n_phase) for a, m in pairs])
+    elif kind == "htotdev":
+        edf = np.array([edf_htotdev(a, m, n_phase) for a, m in pairs])
+    elif kind == "theo1":
+        edf = np.array([edf_theo1(a, m, n_phase) for a, m in pairs])
+    elif kind == "gradev":
+        edf = np.array([edf_greenhall(a, d, m, int(t) + 2 * m, True, False)
+                        for (a, m), t in zip(pairs, terms, strict=True)])
     else:
-        edf = np.array([edf_greenhall(int(a), d, int(m), n_phase, overlapping, modified)
-                        for a, m in zip(alphas, factors, strict=True)])
+        edf = np.array([edf_greenhall(a, d, m, n_phase, overlapping, modified) for a, m in pairs])
     low, high = confidence_interval(deviation, edf, confidence)
     return alphas, edf, low, high

@@ -5,21 +5,28 @@
 
 A file appears under its name only when it is complete: it is written beside its target under a
 temporary name and renamed at the end, so an interrupted run leaves no truncated output.
+
+pyarrow is imported by the functions that read or write CSV and Parquet, so that a command on a
+``.npy`` log does not pay its import (0.1 s).
 """
 
 from __future__ import annotations
 
 import json
 import os
+import sys
 from collections.abc import Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pyarrow as pa
 
 from .errors import TfgyroError
+
+if TYPE_CHECKING:
+    import pyarrow as pa
 
 __all__ = ["LogError", "FolderBusyError", "FileColumns", "text_layout", "abandon_writes", "atomic_path", "writing_folder", "check_complete", "INCOMPLETE", "log_format", "write_log", "read_metadata", "read_table", "column_names",
            "iter_batches", "stream_to_memmap", "READ_FORMATS", "STREAM_ROWS"]
@@ -218,6 +225,8 @@ def log_format(path: str | Path) -> str:
 
 def _table(columns: Mapping) -> pa.Table:
     """Numeric columns as float64; text columns (labels) as strings."""
+    import pyarrow as pa
+
     return pa.table({name: pa.array(values if np.asarray(values).dtype.kind in "UO" else np.asarray(values, dtype=np.float64))
                      for name, values in columns.items()})
 
@@ -275,6 +284,7 @@ def read_metadata(path: str | Path) -> dict:
     LogError
         Metadata that are present but not readable JSON.
     """
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
     path = Path(path)
@@ -409,7 +419,11 @@ def _arrow_errors(path: Path, kind: str):
         raise LogError("no such file", file=path) from None
     except IsADirectoryError:
         raise LogError("is a folder, not a log file; give a log file", file=path) from None
-    except (OSError, ValueError, KeyError, EOFError, pa.ArrowException) as exc:
+    except Exception as exc:
+        arrow = sys.modules.get("pyarrow")  # loaded by the reader that can raise its errors
+        if not isinstance(exc, (OSError, ValueError, KeyError, EOFError)) and not (
+                arrow is not None and isinstance(exc, arrow.ArrowException)):
+            raise
         first = (str(exc).splitlines() or [type(exc).__name__])[0]
         where = _row_of(first)
         raise LogError(f"cannot read it as {kind} ({first}){where}", file=path) from None
@@ -596,6 +610,7 @@ def stream_to_memmap(path: str | Path, names: list[str], folder: str | Path) -> 
     LogError
         A non-numeric column (named), an unreadable file, or no rows.
     """
+    import pyarrow as pa
     import pyarrow.compute as pc
 
     path = Path(path)

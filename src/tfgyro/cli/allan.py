@@ -32,11 +32,14 @@ def _range(text: str) -> tuple[float, float]:
               help="the column's rate unit (angle unit × 1 s with --phase)")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None, help="figure file, .png or .svg")
 @click.option("--fit-taus", default=None, help="τ range of the noise fit, MIN:MAX in s [default: from 10 τ0]")
+@click.option("--confidence", type=click.FloatRange(0.0, 1.0, min_open=True, max_open=True), default=0.683,
+              show_default=True, help="two-sided confidence level of the intervals (0.683 is 1σ)")
+@click.option("--bias-removal", is_flag=True, help="htotdev, mtotdev, ttotdev: remove their bias at the identified noise type")
 @click.option("--json", "as_json", is_flag=True, help="print JSON")
 @force_option
-def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json, force):
+def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, confidence, bias_removal, as_json, force):
     """Allan-family deviation of a gyro log, and its noise terms (IEEE Std 952 Annex C)."""
-    from ..allan_analysis import FIT_KINDS, analyse, rate_column
+    from ..allan_analysis import FIT_KINDS, analyse, rate_column, statistic_unit
     from ..io import FileColumns, column_names, read_metadata
     from ..log import Log, read_log
     from .common import floats
@@ -53,21 +56,31 @@ def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, as_json
         else:
             data = read_log(log)
         result = analyse(data, fs, kind, tau_choice, phase, unit, _range(fit_taus) if fit_taus else None,
-                         column=name, what=log)
+                         column=name, what=log, confidence=confidence, bias_removal=bias_removal)
         if plot_path:
             from ..report.allan_figure import plot_allan
 
             plot_allan(result.result, result.low, result.high, result.fit, result.noise, plot_path, unit,
-                       title=f"{Path(log).name}: {name}")
+                       title=f"{Path(log).name}: {name}", confidence=confidence)
     out = result.to_document(str(log), name)
     if as_json:
         click.echo(json.dumps(out, indent=1))
         return
     r = result.result
     click.echo(f"{log}: column {name} ({unit}), {result.samples} samples at {result.fs:g} Hz, {kind}")
-    click.echo(f"  {'tau (s)':>12s} {f'dev ({unit})':>12s} {'ci low':>12s} {'ci high':>12s} {'terms':>10s}")
+    value_unit = statistic_unit(kind, unit)
+    click.echo(f"  {'tau (s)':>12s} {f'{kind} ({value_unit})':>14s} {'ci low':>12s} {'ci high':>12s} {'terms':>10s}"
+               f"   ({confidence:g} confidence)")
     for row in zip(r.tau, r.deviation, result.low, result.high, r.terms, strict=True):
-        click.echo(f"  {row[0]:12.5g} {row[1]:12.5g} {row[2]:12.5g} {row[3]:12.5g} {row[4]:10d}")
+        bounds = " ".join(f"{v:12.5g}" if v == v else f"{'—':>12s}" for v in row[2:4])
+        click.echo(f"  {row[0]:12.5g} {row[1]:14.5g} {bounds} {row[4]:10d}")
+    if kind in ("mtie", "tierms"):
+        click.echo(f"  {kind} has no χ² interval" + ("" if phase else "; the rate is integrated about its mean rate"))
+    for asked, used in r.rounded:
+        click.echo(f"  τ = {asked:g} s is not a whole multiple of τ0 = {r.tau0:g} s: used {used:g} s (rounded down, "
+                   "as allantools does)")
+    if r.gaps:
+        click.echo(f"  {r.gaps} NaN samples taken as gaps: the differences that span one are left out")
     for t, why in r.left_out:
         click.echo(f"  τ = {t:g} s left out: {why}")
     if result.noise_type_clamped.any():

@@ -14,7 +14,8 @@ LABELS = {"quantization": "Q", "angle_random_walk": "N (ARW)", "bias_instability
           "rate_random_walk": "K (RRW)", "rate_ramp": "R"}
 
 
-def plot_allan(result, low, high, fit, field, path, unit: str = "deg/s", title: str = "") -> None:
+def plot_allan(result, low, high, fit, field, path, unit: str = "deg/s", title: str = "",
+               confidence: float = 0.683) -> None:
     """Write the figure to ``path`` (.png or .svg); ``fit``/``field`` may be None (no noise lines)."""
     import matplotlib
 
@@ -22,15 +23,18 @@ def plot_allan(result, low, high, fit, field, path, unit: str = "deg/s", title: 
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.5, 5.2), constrained_layout=True)
-    draw_allan(ax, result, low, high, fit, field, unit, title)
+    draw_allan(ax, result, low, high, fit, field, unit, title, confidence=confidence)
     path = Path(path)
     fig.savefig(path, dpi=120 if path.suffix.lower() == ".png" else None)
     plt.close(fig)
 
 
-def draw_allan(ax, result, low, high, fit, field, unit: str = "deg/s", title: str = "", label: str = "") -> None:
-    """Draw an Allan deviation with its band and (optionally) the fitted noise lines on ``ax``."""
-    ax.fill_between(result.tau, low, high, color="C0", alpha=0.25, lw=0, label="confidence interval (68.3 %)")
+def draw_allan(ax, result, low, high, fit, field, unit: str = "deg/s", title: str = "", label: str = "",
+               confidence: float = 0.683) -> None:
+    """Draw an Allan-family statistic with its band (where it has one) and the fitted noise lines on ``ax``."""
+    if np.any(np.isfinite(low)):
+        ax.fill_between(result.tau, low, high, color="C0", alpha=0.25, lw=0,
+                        label=f"confidence interval ({100 * confidence:g} %)")
     ax.loglog(result.tau, result.deviation, "o-", color="C0", ms=3.5, lw=1.2, label=label or f"{result.kind}")
     if fit is not None:
         tau = np.geomspace(result.tau[0], result.tau[-1], 200)
@@ -48,7 +52,10 @@ def draw_allan(ax, result, low, high, fit, field, unit: str = "deg/s", title: st
         if fit.values["bias_instability"] > 0:
             ax.axhline(FLICKER_FLOOR * fit.values["bias_instability"], color="0.6", lw=0.6, ls=":")
     ax.set_xlabel("averaging time τ (s)")
-    ax.set_ylabel(f"Allan deviation ({unit})")
+    from ..allan_analysis import statistic_unit
+    from ..allan_kinds import NAMES
+
+    ax.set_ylabel(f"{NAMES[result.kind]} ({statistic_unit(result.kind, unit)})")
     ax.grid(True, which="both", lw=0.3, alpha=0.6)
     ax.set_title(title or "Allan deviation")
     ax.legend(fontsize=7.5, loc="lower left")

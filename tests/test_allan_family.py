@@ -1,0 +1,276 @@
+"""The rest of the Allan family against Stable32's tables of PHASE.DAT, definitions and simulation.
+
+mtotdev, ttotdev, htotdev (raw and bias-removed), Theo1, MTIE and TIE rms against the Stable32
+tables vendored from allantools' suite (every data row, also those the suite comments out);
+gradev against the overlapping Allan deviation and the definition written out; the edf of the
+total deviations and Theo1 against the simulation of scripts/make_edf_monte_carlo.py.
+"""
+
+import csv
+import re
+
+import numpy as np
+import pytest
+from conftest import DATA
+
+from tfgyro.allan import AllanError, allan_deviation
+from tfgyro.allan_analysis import analyse
+from tfgyro.allan_edf import (
+    EDF_FORMULA_FROM,
+    edf_greenhall,
+    edf_htotdev,
+    edf_mtotdev,
+    edf_theo1,
+    intervals,
+    noise_types,
+)
+from tfgyro.allan_total import bias
+
+TABLES = DATA / "nist" / "phasedat"
+ROW = re.compile(r"^#?\s*(\d+)\s+(\S+)\s+(\S+)\s+(.*)$")
+
+
+def table(name, value_column):
+    """(factor, tau, count, alpha, value, low, high) of every data row, commented out or not.
+
+    Rows are AF, Tau, #, Alpha, Min, value, Max (MTIE, TIE rms: AF, Tau, #, value)."""
+    rows = []
+    for line in (TABLES / name).read_text(encoding="latin-1").splitlines():
+        match = ROW.match(line)
+        if not match:
+            continue
+        fields = [match.group(1), match.group(2), match.group(3), *match.group(4).split()]
+        try:
+            values = [float(v) for v in fields]
+        except ValueError:
+            continue
+        if value_column == 3:
+            rows.append((values[0], values[1], values[2], np.nan, np.nan, values[3], np.nan))
+        else:
+            rows.append(tuple(values[:7]))
+    out = np.array(rows)
+    return out[:, 0].astype(int), out[:, 1], out[:, 2].astype(int), out[:, 3], out[:, 5], out[:, 4], out[:, 6]
+
+
+@pytest.fixture(scope="module")
+def phase_dat():
+    return np.loadtxt(TABLES / "PHASE.DAT", comments="#")
+
+
+PRINTED = 5e-5
+"""Stable32 prints five significant digits: a relative rounding of at most 5e-5 (leading digit 1)."""
+
+
+@pytest.mark.parametrize(("kind", "name"), [
+    ("mtotdev", "phase_dat_mtotdev_octave.txt"), ("mtotdev", "phase_dat_mtotdev_octave_alpha0.txt"),
+    ("mtotdev", "phase_dat_mtotdev_decade.txt"), ("ttotdev", "phase_dat_ttotdev_octave.txt"),
+    ("ttotdev", "phase_dat_ttotdev_decade.txt"), ("htotdev", "phase_dat_htotdev_octave_nobias.txt"),
+    ("theo1", "phase_dat_theo1_alpha0.txt"), ("theo1", "phase_dat_theo1_alpha0_decade.txt"),
+    ("mtie", "phase_dat_mtie.txt"), ("tierms", "phase_dat_tierms.txt")])
+def test_phase_dat_matches_stable32(phase_dat, kind, name):
+    factor, tau, count, _, value, _, _ = table(name, 3 if kind in ("mtie", "tierms") else 5)
+    taus = factor.astype(float)
+    result = allan_deviation(phase_dat, tau0=1.0, kind=kind, taus=taus, phase=True)
+    assert result.factor.tolist() == factor.tolist()
+    assert np.allclose(result.tau, tau, rtol=1e-12)  # Theo1's τ is 0.75 m τ0
+    assert np.allclose(result.terms, count, rtol=PRINTED, atol=0)  # Theo1's count is printed as %.4e
+    assert np.max(np.abs(result.deviation / value - 1)) < PRINTED
+
+
+@pytest.mark.parametrize(("kind", "name"), [("htotdev", "phase_dat_htotdev_octave.txt"),
+                                          ("mtotdev", "phase_dat_mtotdev.txt"), ("ttotdev", "phase_dat_ttotdev_all.txt")])
+def test_bias_removal_at_stable32s_noise_types_matches_its_tables(phase_dat, kind, name):
+    """HTOTVAR over 1 + a(α) (−0.005 for white FM, none at m = 1 or for PM); Stable32 1.53's all-τ
+    MTOTVAR and TTOTVAR over B(α), 0.73 at its white-FM rows and 0.83 at its flicker-PM rows."""
+    factor, _, _, alpha, value, _, _ = table(name, 5)
+    raw = allan_deviation(phase_dat, tau0=1.0, kind=kind, taus=factor.astype(float), phase=True)
+    assert np.max(np.abs(raw.deviation / np.sqrt(bias(kind, factor, alpha)) / value - 1)) < PRINTED
+    assert set(alpha.astype(int)) == {0, 1}  # both kinds of row are there
+
+
+def test_bias_removal_divides_by_the_bias_at_the_identified_noise_types(phase_dat):
+    factors = np.array([1, 2, 4, 8, 16, 32])
+    raw = allan_deviation(phase_dat, tau0=1.0, kind="htotdev", taus=factors.astype(float), phase=True)
+    removed = allan_deviation(phase_dat, tau0=1.0, kind="htotdev", taus=factors.astype(float), phase=True,
+                              bias_removal=True)
+    alphas = noise_types(phase_dat, factors, True, d_max=3)
+    assert alphas.tolist() == [0] * 6  # Stable32's at these τ, where 30 points or more remain
+    assert np.allclose(removed.deviation, raw.deviation / np.sqrt([1, *[0.995] * 5]), rtol=1e-12)
+
+
+def test_the_alpha_1_theo1_table_is_the_raw_theo1_times_one_constant(phase_dat):
+    """Stable32's Theo1 table headed Alpha = 1 is the raw Theo1 (its Alpha = 0 table, which tfgyro
+    matches) times 0.77639 at all 181 τ: a fixed flicker-PM factor that tfgyro does not apply."""
+    factor, _, _, _, value, _, _ = table("phase_dat_theo1.txt", 5)
+    result = allan_deviation(phase_dat, tau0=1.0, kind="theo1", taus=factor.astype(float), phase=True)
+    assert np.max(np.abs(value / result.deviation / 0.77639 - 1)) < 2 * PRINTED
+
+
+def test_mtie_and_tierms_are_their_definitions():
+    rng = np.random.default_rng(11)
+    x = np.cumsum(rng.standard_normal(300))
+    result_mtie = allan_deviation(x, tau0=0.5, kind="mtie", taus="all", phase=True)
+    result_tie = allan_deviation(x, tau0=0.5, kind="tierms", taus="all", phase=True)
+    for m, mtie, tie in zip(result_mtie.factor, result_mtie.deviation, result_tie.deviation, strict=True):
+        windows = [x[i:i + m + 1] for i in range(x.size - m)]
+        assert mtie == max(w.max() - w.min() for w in windows)
+        assert tie == pytest.approx(np.sqrt(np.mean([(x[i + m] - x[i]) ** 2 for i in range(x.size - m)])), rel=1e-12)
+
+
+def test_time_total_is_tau_over_root3_times_modified_total(phase_dat):
+    mod = allan_deviation(phase_dat, tau0=2.0, kind="mtotdev", phase=True)
+    time = allan_deviation(phase_dat, tau0=2.0, kind="ttotdev", phase=True)
+    assert np.allclose(time.deviation, mod.deviation * mod.tau / np.sqrt(3), rtol=1e-13)
+
+
+def test_total_deviations_of_rate_equal_those_of_its_phase(phase_dat):
+    rate = np.diff(phase_dat) / 2.0
+    for kind in ("mtotdev", "htotdev", "theo1", "tierms", "mtie"):
+        a = allan_deviation(phase_dat, tau0=2.0, kind=kind, phase=True)
+        b = allan_deviation(rate, tau0=2.0, kind=kind)
+        if kind in ("tierms", "mtie"):  # rate is integrated about its mean: the phase less its line
+            line = phase_dat[0] + (phase_dat[-1] - phase_dat[0]) * np.arange(phase_dat.size) / (phase_dat.size - 1)
+            a = allan_deviation(phase_dat - line, tau0=2.0, kind=kind, phase=True)
+        assert np.allclose(a.deviation, b.deviation, rtol=1e-9), kind
+
+
+def test_theo1_reaches_three_quarters_of_the_record_where_allan_stops_at_half(phase_dat):
+    theo = allan_deviation(phase_dat, tau0=1.0, kind="theo1", taus=[1000.0], phase=True)
+    assert theo.factor.tolist() == [1000] and theo.tau.tolist() == [750.0]
+    oadev = allan_deviation(phase_dat, tau0=1.0, kind="oadev", taus=[750.0], phase=True)
+    assert oadev.factor.size == 0 and "needs 1500" in oadev.left_out[0][1]
+
+
+def test_gradev_without_gaps_is_the_overlapping_allan_deviation(phase_dat):
+    for phase, data in ((True, phase_dat), (False, np.diff(phase_dat))):
+        a = allan_deviation(data, tau0=1.0, kind="gradev", phase=phase)
+        b = allan_deviation(data, tau0=1.0, kind="oadev", phase=phase)
+        assert np.allclose(a.deviation, b.deviation, rtol=1e-10) and a.terms.tolist() == b.terms.tolist()
+        assert a.gaps == 0
+
+
+def test_gradev_leaves_out_each_difference_that_reads_a_gap():
+    rng = np.random.default_rng(12)
+    y = rng.standard_normal(4000)
+    gaps = np.zeros(y.size, bool)
+    gaps[[5, 700, 701, 702, 3999]] = True
+    gaps[2000:2150] = True
+    y[gaps] = np.nan
+    result = allan_deviation(y, tau0=0.1, kind="gradev", taus=[0.1, 0.4, 5.0, 25.0])
+    assert result.gaps == int(gaps.sum())
+    for m, dev, terms in zip(result.factor, result.deviation, result.terms, strict=True):
+        kept = [np.mean(y[i + m:i + 2 * m]) - np.mean(y[i:i + m]) for i in range(y.size - 2 * m + 1)
+                if not gaps[i:i + 2 * m].any()]
+        assert terms == len(kept)
+        assert dev == pytest.approx(np.sqrt(np.mean(np.square(kept)) / 2), rel=1e-10)
+    x = np.concatenate([[0.0], np.cumsum(rng.standard_normal(999))])
+    x[[10, 500]] = np.nan
+    phase = allan_deviation(x, tau0=1.0, kind="gradev", taus=[1.0, 7.0], phase=True)
+    for m, dev, terms in zip(phase.factor, phase.deviation, phase.terms, strict=True):
+        d = x[2 * m:] - 2 * x[m:-m] + x[:-2 * m]
+        d = d[np.isfinite(d)]
+        assert terms == d.size and dev == pytest.approx(np.sqrt(np.mean(d**2) / 2) / m, rel=1e-10)
+
+
+def test_gradev_refuses_infinity_and_names_the_row():
+    y = np.ones(100)
+    y[3], y[40] = np.nan, np.inf
+    with pytest.raises(AllanError, match="row 41 is inf"):
+        allan_deviation(y, tau0=1.0, kind="gradev")
+    with pytest.raises(AllanError, match="or take --deviation gradev"):
+        allan_deviation(np.where(np.isinf(y), 0.0, y), tau0=1.0, kind="oadev")
+
+
+def test_a_tau_the_work_limit_cannot_afford_is_left_out_with_the_reason(monkeypatch):
+    import tfgyro.allan as allan
+
+    monkeypatch.setattr(allan, "WORK_LIMIT", 1e6)
+    result = allan_deviation(np.random.default_rng(1).standard_normal(5000), tau0=1.0, kind="mtotdev", taus=[1, 2, 64])
+    assert result.factor.tolist() == [1, 2]
+    assert "operations" in result.left_out[0][1]
+
+
+def monte_carlo():
+    with open(DATA / "edf_monte_carlo.csv", newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+EDF_FORM = {"mtotdev": edf_mtotdev, "htotdev": edf_htotdev, "theo1": edf_theo1}
+
+
+@pytest.mark.parametrize("row", monte_carlo(), ids=lambda r: f"{r['kind']}-a{r['alpha']}-m{r['m']}")
+def test_edf_against_simulation(row):
+    """Where the published forms are fitted (total deviations from m = 8; Theo1 for τ ≤ T/10) within
+    17 % of the simulated edf, or 3 standard errors; below, never above it by more than that (the
+    smaller of two forms: a wider interval, never a narrower one), but at m = 1."""
+    kind, alpha, m, points = row["kind"], int(row["alpha"]), int(row["m"]), int(row["points"])
+    simulated, se = float(row["edf"]), float(row["se"])
+    value = EDF_FORM[kind](alpha, m, points)
+    tolerance = max(0.17 * simulated, 3 * se)
+    fitted = 0.75 * m <= (points - 1) / 10 if kind == "theo1" else m >= EDF_FORMULA_FROM
+    if fitted:
+        assert abs(value - simulated) < tolerance
+    elif m == 1:
+        # Greenhall–Riley's edf (Stable32's) at m = 1: white FM 17–20 % above the exact discrete-time
+        # value, 2M/3 for the Allan variance (tests/test_allan.py); the simulation sees that value
+        assert value < 1.2 * simulated + 3 * se
+    else:
+        assert value < simulated + tolerance
+
+
+def test_a_selectable_confidence_level_widens_the_interval_as_chi_squared_says():
+    y = np.random.default_rng(3).standard_normal(4000)
+    one = analyse(y, fs=10.0, kind="mtotdev", taus="octave")
+    two = analyse(y, fs=10.0, kind="mtotdev", taus="octave", confidence=0.95)
+    assert np.array_equal(one.edf, two.edf)
+    assert np.all(two.low < one.low) and np.all(two.high > one.high)
+    # white FM at m = 1: edf from Greenhall's MVAR form, bounds √(ν/χ²) of scipy's quantiles
+    from scipy.stats import chi2
+
+    nu = two.edf[0]
+    assert two.high[0] == pytest.approx(two.result.deviation[0] * np.sqrt(nu / chi2.ppf(0.025, nu)), rel=1e-9)
+    assert two.to_document()["confidence"] == 0.95
+    with pytest.raises(AllanError, match="between 0 and 1"):
+        analyse(y, fs=10.0, confidence=1.5)
+
+
+def test_the_family_in_the_analysis_document_has_no_nan():
+    y = np.random.default_rng(4).standard_normal(5000)
+    y[100:110] = np.nan
+    for kind in ("mtie", "gradev"):
+        doc = analyse(y if kind == "gradev" else np.nan_to_num(y), fs=1.0, kind=kind).to_document()
+        assert all(v is None or np.isfinite(v) for v in doc["ci_low"] + doc["ci_high"] + doc["edf"])
+        assert (doc["ci_low"][0] is None) == (kind == "mtie")
+    assert doc["gaps"] == 10 and doc["noise"]  # gradev is fitted like oadev
+
+
+def test_intervals_of_theo1_use_its_own_edf(phase_dat):
+    result = allan_deviation(phase_dat, tau0=1.0, kind="theo1", taus=[10.0, 100.0], phase=True)
+    alphas, edf, _, _ = intervals("theo1", result.factor, result.deviation, phase_dat, True, alphas=[0, 0])
+    assert edf.tolist() == [edf_theo1(0, 10, 1001), edf_theo1(0, 100, 1001)]
+    assert edf[0] != edf_greenhall(0, 2, 10, 1001)
+
+
+def test_the_command_prints_each_statistic_in_its_unit_and_says_what_it_did(capsys, tmp_path):
+    import json
+
+    from tfgyro.cli import main
+
+    path = tmp_path / "rate.npy"
+    y = np.random.default_rng(5).standard_normal(3000)
+    y[1000] = np.nan
+    np.save(path, y)
+    assert main(["allan", str(path), "--fs", "100", "--deviation", "gradev", "--taus", "0.015,0.1,0.2,0.4,1,2,4",
+                 "--confidence", "0.95"]) == 0
+    out = capsys.readouterr().out
+    assert "gradev (deg/s)" in out and "(0.95 confidence)" in out
+    assert "τ = 0.015 s is not a whole multiple of τ0 = 0.01 s: used 0.01 s" in out
+    assert "1 NaN samples taken as gaps" in out
+    np.save(path, np.nan_to_num(y))
+    assert main(["allan", str(path), "--fs", "100", "--deviation", "mtie", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["statistic_unit"] == "deg" and doc["ci_low"][0] is None and doc["ci_method"] is None
+    assert main(["allan", str(path), "--fs", "100", "--deviation", "mtie"]) == 0
+    assert "mtie (deg)" in capsys.readouterr().out
+    assert main(["allan", str(path), "--fs", "100", "--confidence", "1.2"]) == 2
+    assert "1.2" in capsys.readouterr().err
