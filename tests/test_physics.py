@@ -130,8 +130,10 @@ def test_output_is_unity_scale_and_zero_bias_for_a_perfect_device(default_device
 
 # --- symmetry -------------------------------------------------------------------------------
 def _balanced(device):
+    # isoelastic: the resonator's Z deflection M_res f/k_z equals a tine's X deflection m f/k_x
     return device.replace(com_offset_x=0.0, com_offset_z=0.0, mass_mismatch=0.0,
-                          suspension_stiffness_z=device.drive_stiffness0)
+                          suspension_stiffness_z=device.drive_stiffness0 * device.resonator_mass**2
+                          / (2.0 * device.proof_mass**2))
 
 
 @pytest.mark.parametrize("drive", physics.DRIVE_MODES)
@@ -252,3 +254,21 @@ def test_brownian_arw_formula(default_device):
     gain = 4 * d.proof_mass * d.lever_arm * omega * amplitude
     damping = d.sense_inertia * d.sense_omega0 / d.sense_q
     assert physics.brownian_arw(d, t) == pytest.approx(math.sqrt(4 * 1.380649e-23 * t * damping) / gain, rel=1e-6)
+
+
+# --- the torques from the tines' positions (the simulator's) against eqs. (5)-(9) ----------------
+def test_the_torque_summed_over_the_displaced_tines_is_eqs_5_and_8_corrected(default_device):
+    """Σ m (z f_x − x f_z) over the tines at their displaced positions and the frame equals eq. (5)
+    plus eq. (8) corrected, term by term; the printed (8) has twice the 1/k_x term."""
+    from tfgyro.sim.tines import specific_force_torque
+
+    d = default_device.replace(mass_mismatch=0.02, com_offset_x=0.3e-6, com_offset_z=-0.2e-6)
+    fx, fz, dT = np.array([3.0, -7.0, 0.0, 9.81]), np.array([-9.81, 2.0, 5.0, 0.0]), np.array([0.0, 20.0, -10.0, 5.0])
+    static, per_drive = specific_force_torque(d, fx, fz, dT)
+    assert np.allclose(static, physics.disturbance_torque(d, fx, fz, dT), rtol=1e-12, atol=0)
+    assert np.allclose(per_drive, -d.mass_difference * fz, rtol=1e-12, atol=0)
+    balanced = d.replace(mass_mismatch=0.0, resonator_mass=2 * d.proof_mass)
+    printed = physics.torque_anisoelastic_paper(balanced, fx, fz, dT)
+    ours = physics.torque_anisoelastic(balanced, fx, fz, dT)
+    z_part = 4 * d.proof_mass**2 * fx * fz / d.suspension_stiffness_z
+    assert np.allclose(printed - z_part, 2 * (ours - z_part), rtol=1e-12, atol=0)

@@ -194,7 +194,20 @@ def torque_mass_imbalance(device: Device, fx, fz):
 
 
 def torque_anisoelastic(device: Device, fx, fz, dT=0.0):
-    """M_dy2 = 4 m² f_x f_z (1/k_z − 1/k_x), N·m (eq. 8): deflections 2m f/k with k_x ≠ k_z."""
+    """M_dy2 = f_x f_z (M_res²/k_z − (m_L² + m_R²)/k_x), N·m: eq. (8) corrected (docs/physics.md §3).
+
+    The resonator (mass M_res) deflects along Z by M_res f_z/k_z, the deflection of eq. (21); each
+    tine along X on its own drive springs by m_i f_x/k_x, k_x of eq. (1). The paper's 2m f/k for
+    both counts the pair on one tine's spring along X: its 1/k_x term is twice this one. With
+    M_res = 2m and δm = 0 the 1/k_z term is the paper's.
+    """
+    m, dm = device.proof_mass, device.mass_difference
+    tines = 2.0 * m**2 + dm**2 / 2.0
+    return fx * fz * (device.resonator_mass**2 / device.suspension_stiffness_z - tines / device.drive_stiffness(dT))
+
+
+def torque_anisoelastic_paper(device: Device, fx, fz, dT=0.0):
+    """M_dy2 = 4 m² f_x f_z (1/k_z − 1/k_x), N·m: eq. (8) as the paper prints it (for `paper_bias_eq12`)."""
     m = device.proof_mass
     return 4.0 * m**2 * fx * fz * (1.0 / device.suspension_stiffness_z - 1.0 / device.drive_stiffness(dT))
 
@@ -303,7 +316,8 @@ def paper_bias_eq12(device: Device, fx, fz, dT=0.0, drive: str = "pll"):
     """
     omega, amplitude = drive_state(device, dT, drive)
     gain = coriolis_gain(device, omega, amplitude, dT) * np.abs(sense_compliance(device, omega, dT))
-    return -disturbance_torque(device, fx, fz, dT) / (device.sense_stiffness(dT) * gain)
+    torque = torque_mass_imbalance(device, fx, fz) + torque_anisoelastic_paper(device, fx, fz, dT)
+    return -torque / (device.sense_stiffness(dT) * gain)
 
 
 def brownian_arw(device: Device, temperature_k: float, drive: str = "pll") -> float:

@@ -46,6 +46,7 @@ from ..units import G, kelvin_to_celsius
 from . import kernels as K
 from .noise import NoiseConfig, OutputNoise, electronic_arw
 from .profile import Profile, ProfileError, check_temperatures
+from .tines import specific_force_torque
 
 METHODS = ("carrier", "envelope")
 MIN_SAMPLES_PER_CYCLE = 8
@@ -95,6 +96,7 @@ def block_inputs(device: Device, drive: str, rate, force, temperature, noise: No
     """Evaluate the device (PHYSICS §5) and torque coefficients (§3–§4) for each block."""
     dT = temperature - device.reference_temperature
     fx, fz = force[:, 0], force[:, 2]
+    static, per_drive = specific_force_torque(device, fx, fz, dT)
     omega, amp = physics.drive_control(device, dT, drive)
     lever = device.lever_arm_at(dT, lever_arm_expands)
     dy = device.sense_damping(dT)
@@ -105,9 +107,9 @@ def block_inputs(device: Device, drive: str, rate, force, temperature, noise: No
         ktheta=device.sense_stiffness(dT), inertia=device.sense_inertia_at(dT, rate), dy=dy,
         # Coriolis 4 m l0 Ω ẋ (masses at ±(l0 + x): the x ẋ part is at 2ω and is left out) + D_xy ẋ
         cv=4.0 * device.proof_mass * lever * rate + physics.anisodamping(device, dT),
-        # k_xy x, and −δm f_z x from the f_z force on masses at ±(l0 + x(t))
-        cx=physics.quadrature_stiffness(device, dT) - device.mass_difference * fz,
-        md=physics.disturbance_torque(device, fx, fz, dT),
+        # k_xy x, and the specific force's torque on the tines at their displaced positions
+        cx=physics.quadrature_stiffness(device, dT) + per_drive,
+        md=static,
         gain=device.pickoff_gain_at(dT, fz),
         inv_l0=1.0 / (device.lever_arm * device.temperature_factors(dT)[1]),
         ref_phase=physics.coriolis_phase(device) + physics.demodulation_phase_error(device, dT),
