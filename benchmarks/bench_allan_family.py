@@ -6,7 +6,8 @@ For each statistic both are whole processes on the same `.npy` of white rate noi
 τ: tfgyro gives the statistic, its intervals and noise types (`--json`), allantools the statistic.
 They run in turn, A B A B …, and the ratio is taken pair by pair; the median is quoted. The totals
 and Theo1 cost N·m per τ in both, so they run on 1e4 samples (allantools' Python loops take about
-3.5 minutes a run there), one pair; MTIE, TIE rms and gradev on 1e6, three pairs.
+3.5 minutes a run there), one pair; so does MTIE, three pairs; TIE rms and gradev on 1e6.
+`bench_allan_family.py KIND …` runs only those.
 """
 
 import statistics
@@ -18,9 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-CASES = (("mtotdev", 10_000, 1), ("htotdev", 10_000, 1), ("theo1", 10_000, 1), ("mtie", 1_000_000, 3),
+CASES = (("mtotdev", 10_000, 1), ("htotdev", 10_000, 1), ("theo1", 10_000, 1), ("mtie", 10_000, 3),
          ("tierms", 1_000_000, 3), ("gradev", 1_000_000, 3))
-"""(statistic, samples, pairs): allantools' totals and Theo1 take minutes a run at 1e4 samples, so one pair."""
+"""(statistic, samples, pairs): allantools' totals and Theo1 take minutes a run at 1e4 samples, so one
+pair; its MTIE holds a window of every τ at every position (N·m), so 1e4 samples."""
 
 
 def wall(args) -> float:
@@ -33,6 +35,8 @@ def main():
     python = sys.executable
     with tempfile.TemporaryDirectory() as folder:
         for kind, samples, runs in CASES:
+            if len(sys.argv) > 1 and kind not in sys.argv[1:]:
+                continue
             data = Path(folder) / f"y{samples}.npy"
             if not data.exists():
                 np.save(data, np.random.default_rng(0).standard_normal(samples))
