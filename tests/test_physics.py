@@ -272,3 +272,179 @@ def test_the_torque_summed_over_the_displaced_tines_is_eqs_5_and_8_corrected(def
     ours = physics.torque_anisoelastic(balanced, fx, fz, dT)
     z_part = 4 * d.proof_mass**2 * fx * fz / d.suspension_stiffness_z
     assert np.allclose(printed - z_part, 2 * (ours - z_part), rtol=1e-12, atol=0)
+
+
+# --- each phasor of PHYSICS §4 restated from the device's parameters (mutation testing) -----------
+def test_every_sense_phasor_at_a_temperature_restated_from_the_parameters(default_device):
+    """Coriolis, quadrature, anisodamping, mass-mismatch and tilt phasors at ΔT, Ω, f, written out
+    here from PHYSICS §3–§4 and eqs. (13)–(22): each source with its own temperature law."""
+    from tfgyro.sim.tines import specific_force_torque
+
+    d = default_device.replace(damping_temperature_coefficient=2e-3, mass_mismatch=0.01, com_offset_z=0.4e-6)
+    dT, rate, fx, fz = 30.0, 0.7, 4.0, -6.0
+    p = physics.sense_phasors(d, rate, dT, fx, fz, "pll")
+    omega, amp = physics.drive_state(d, dT, "pll")
+    a, b = 1 + d.modulus_temperature_coefficient * dT, 1 + d.expansion_coefficient * dT
+    k_theta = d.sense_stiffness0 * a * b**3
+    inertia = (d.sense_inertia + d.lambda_rate(dT) * rate**2) * b**2
+    h = 1 / (k_theta - inertia * omega**2 + 1j * d.sense_damping0 * (1 + 2e-3 * dT) * omega)
+    gain = d.pickoff_gain * b * (1 + d.lambda_fz * fz)
+    m, l0 = d.proof_mass, d.lever_arm
+    assert p.coriolis == pytest.approx(gain * h * 1j * 4 * m * l0 * omega * amp * rate, rel=1e-12, abs=0)
+    quadrature = 4 * m * l0 * d.drive_omega0 * d.quadrature_rate * a * b   # a stiffness, like k_x (eq. 14)
+    assert p.quadrature == pytest.approx(gain * h * quadrature * amp, rel=1e-12, abs=0)
+    anisodamping = 4 * m * l0 * d.anisodamping_rate * (1 + 2e-3 * dT)      # a damping, like D_y
+    assert p.anisodamping == pytest.approx(gain * h * 1j * omega * anisodamping * amp, rel=1e-12, abs=0)
+    assert p.mass_mismatch == pytest.approx(gain * h * (-d.mass_difference * fz) * amp, rel=1e-12, abs=0)
+    torque, _ = specific_force_torque(d, fx, fz, dT)
+    assert p.static_tilt == pytest.approx(gain * (torque / k_theta) * amp / (l0 * b), rel=1e-12, abs=0)
+    phase = np.angle(1j / (d.sense_stiffness0 - d.sense_inertia * d.drive_omega0**2
+                           + 1j * d.sense_damping0 * d.drive_omega0))
+    assert p.reference_phase == pytest.approx(phase + d.demodulation_phase_error + d.demodulation_phase_drift * dT,
+                                              rel=1e-12, abs=0)
+
+
+def test_the_defaults_are_the_reference_state(default_device):
+    """A function called without ΔT, rate or f is the one at T_ref, Ω = 0, f = 0."""
+    d = default_device.replace(damping_temperature_coefficient=2e-3)
+    omega, amp = physics.drive_state(d, 0.0)
+    assert physics.drive_state(d) == (omega, amp)
+    assert physics.drive_control(d) == physics.drive_control(d, 0.0, "pll")
+    assert physics.coriolis_gain(d, omega, amp) == physics.coriolis_gain(d, omega, amp, 0.0, False)
+    assert physics.anisodamping(d) == physics.anisodamping(d, 0.0)
+    assert physics.quadrature_stiffness(d) == physics.quadrature_stiffness(d, 0.0)
+    assert physics.demodulation_phase_error(d) == d.demodulation_phase_error
+    assert physics.disturbance_torque(d, 3.0, 5.0) == physics.disturbance_torque(d, 3.0, 5.0, 0.0)
+    assert physics.torque_anisoelastic_paper(d, 3.0, 5.0) == physics.torque_anisoelastic_paper(d, 3.0, 5.0, 0.0)
+    assert physics.lambda_rate_paper(d) == physics.lambda_rate_paper(d, 0.0)
+    assert physics.mechanical_sensitivity(d) == physics.mechanical_sensitivity(d, 0.0, 0.0, "pll", False)
+    assert physics.paper_bias_eq12(d, 2.0, 3.0) == physics.paper_bias_eq12(d, 2.0, 3.0, 0.0, "pll")
+    assert d.lever_arm_at(40.0) == d.lever_arm
+    assert d.sense_inertia_at(10.0) == d.sense_inertia_at(10.0, 0.0)
+    assert d.pickoff_gain_at(10.0) == d.pickoff_gain_at(10.0, 0.0)
+    assert physics.mechanical_sensitivity(d, 40.0) == physics.mechanical_sensitivity(d, 40.0, 0.0, "pll", False)
+    at_rest = physics.sense_phasors(d, 0.2)
+    assert at_rest.static_tilt == 0 and at_rest.mass_mismatch == 0
+    assert at_rest.coriolis == physics.sense_phasors(d, 0.2, 0.0, 0.0, 0.0, "pll", False).coriolis
+
+
+def test_the_lever_arm_expands_in_the_coriolis_gain_only_when_asked(default_device):
+    d, dT = default_device, 40.0
+    omega, amp = physics.drive_state(d, dT)
+    fixed = 4 * d.proof_mass * d.lever_arm * omega * amp
+    assert physics.coriolis_gain(d, omega, amp, dT) == pytest.approx(fixed, rel=1e-14, abs=0)
+    grown = fixed * (1 + d.expansion_coefficient * dT)
+    assert physics.coriolis_gain(d, omega, amp, dT, lever_arm_expands=True) == pytest.approx(grown, rel=1e-14, abs=0)
+    ratio = (physics.mechanical_sensitivity(d, dT, lever_arm_expands=True)
+             / physics.mechanical_sensitivity(d, dT, lever_arm_expands=False))
+    assert ratio == pytest.approx(1 + d.expansion_coefficient * dT, rel=1e-12, abs=0)
+    p = physics.sense_phasors(d, 0.3, dT, lever_arm_expands=True)
+    ratio = p.coriolis / physics.sense_phasors(d, 0.3, dT).coriolis
+    assert ratio == pytest.approx(1 + d.expansion_coefficient * dT, rel=1e-12, abs=0)
+
+
+def test_the_sensitivity_follows_the_rate_through_the_sense_inertia(default_device):
+    """Eq. (22): Ω adds λ_ω Ω² to J_θ; |H| restated at Ω = 3 rad/s."""
+    d, rate = default_device, 3.0
+    omega, amp = physics.drive_state(d, 0.0)
+    def h(inertia):
+        return abs(1 / (d.sense_stiffness0 - inertia * omega**2 + 1j * d.sense_damping0 * omega))
+    expected = h(d.sense_inertia + d.lambda_rate(0.0) * rate**2) / h(d.sense_inertia)
+    assert physics.mechanical_sensitivity(d, rate=rate) / physics.mechanical_sensitivity(d) == pytest.approx(expected,
+                                                                                                          rel=1e-12, abs=0)
+    assert expected != 1.0
+
+
+def test_the_paper_forms_are_what_it_prints(default_device):
+    """Eqs. (4), (22), (23) and the reading of (12) as printed, written out from the paper's text."""
+    d = default_device
+    m, l0, w, f0 = d.proof_mass, d.lever_arm, d.drive_omega0, d.drive_force
+    kx, ky, dx, dy = d.drive_stiffness0, d.sense_stiffness0, d.drive_damping0, d.sense_damping0
+    eq4 = 4 * m * w * l0 * f0 * math.sqrt(m * d.sense_inertia * d.pickoff_gain) / math.sqrt(kx * ky * dx * dy)
+    assert physics.sensitivity_eq4_paper(d) == pytest.approx(eq4, rel=1e-14, abs=0)
+    dT, rate, fz = 25.0, 3e4, 7.0   # a rate far past any gyro's, so that the λ Ω² term shows
+    a, b = 1 + d.modulus_temperature_coefficient * dT, 1 + d.expansion_coefficient * dT
+    lam = 2 * m * l0 * m * l0 / (kx * a * b)        # (2 Σ m_i |x_i0|) m l0 / (k_x0 (1+αΔT)(1+βΔT)), Σ = m l0
+    assert physics.lambda_rate_paper(d, dT) == pytest.approx(lam, rel=1e-14, abs=0)
+    eq23 = (4 * m * w * l0 * f0 * math.sqrt(m * (d.sense_inertia + lam * rate**2) * d.pickoff_gain * b
+                                            * (1 + d.lambda_fz * fz))
+            / math.sqrt(kx * ky * dx * dy * a))
+    assert physics.sensitivity_eq23_paper(d, dT, fz, rate) == pytest.approx(eq23, rel=1e-14, abs=0)
+    fx = 3.0
+    torque = (2 * m * fx * d.com_offset_z - 2 * m * fz * d.com_offset_x
+              + 4 * m**2 * fx * fz * (1 / d.suspension_stiffness_z - 1 / (kx * a * b)))
+    omega, amp = physics.drive_state(d, dT)
+    k_theta = ky * a * b**3
+    h = abs(1 / (k_theta - d.sense_inertia * b**2 * omega**2 + 1j * dy * omega))
+    expected = -torque / (k_theta * 4 * m * l0 * omega * amp * h)
+    assert physics.paper_bias_eq12(d, fx, fz, dT) == pytest.approx(expected, rel=1e-12, abs=0)
+
+
+def test_the_prediction_records_its_operating_point_and_modes(default_device):
+    d = default_device
+    p = physics.predict(d, "pll-agc", temperature_k=d.reference_temperature + 20.0, fx=0.5 * G, fz=-2 * G,
+                        rate=math.radians(30.0))
+    assert (p.device, p.drive) == (d.name, "pll-agc")
+    assert p.temperature_c == pytest.approx(d.reference_temperature - 273.15 + 20.0, rel=1e-12, abs=0)
+    assert (p.fx_g, p.fz_g) == pytest.approx((0.5, -2.0), rel=1e-12, abs=0)
+    assert p.rate_dps == pytest.approx(30.0, rel=1e-12, abs=0)
+    a, b = 1 + d.modulus_temperature_coefficient * 20.0, 1 + d.expansion_coefficient * 20.0
+    inertia = (d.sense_inertia + d.lambda_rate(20.0) * math.radians(30.0) ** 2) * b**2
+    f_y = math.sqrt(d.sense_stiffness0 * a * b**3 / inertia) / (2 * math.pi)
+    assert p.sense_frequency_hz == pytest.approx(f_y, rel=1e-12, abs=0)
+    assert physics.predict(d).temperature_c == pytest.approx(d.reference_temperature - 273.15, rel=1e-12, abs=0)
+
+
+def test_the_quadratic_temperature_terms_are_the_curvature_of_the_output(default_device):
+    """sf_temp2 and bias_temp2 against a quadratic fitted to the modelled output over ±10 K, the span the
+    prediction's second difference takes for a PLL drive (the local curvature at 0 K differs by 0.25 %)."""
+    d = default_device.replace(damping_temperature_coefficient=5e-3, demodulation_phase_drift=2e-4)
+    c = physics.predict(d, "pll").coefficients
+    dT = np.linspace(-10.0, 10.0, 21)
+    s0 = physics.nominal_scale_factor(d)
+    rate = math.radians(50.0)
+    bias = physics.output_rate(d, 0.0, dT, scale0=s0)
+    scale = (physics.output_rate(d, rate, dT, scale0=s0) - physics.output_rate(d, -rate, dT, scale0=s0)) / (2 * rate)
+    bias_fit, scale_fit = np.polyfit(dT, bias, 2), np.polyfit(dT, scale, 2)
+    assert c["bias_temp2"] == pytest.approx(bias_fit[0], rel=1e-3, abs=0)
+    assert c["sf_temp2"] == pytest.approx(scale_fit[0] / scale_fit[2], rel=1e-3, abs=0)
+    assert c["bias_temp2"] != 0 and c["sf_temp2"] != 0
+
+
+def test_an_expanding_lever_arm_adds_beta_to_the_scale_factor_temperature_coefficient(default_device):
+    d = default_device
+    fixed = physics.predict(d, "pll").coefficients["sf_temp"]
+    grown = physics.predict(d, "pll", lever_arm_expands=True).coefficients["sf_temp"]
+    assert grown - fixed == pytest.approx(d.expansion_coefficient, rel=1e-4, abs=0)
+
+
+def test_damping_that_grows_with_temperature_lowers_the_scale_factor_as_the_drive_and_sense_q_say(
+        default_device, matched_device):
+    """D_x, D_y ∝ (1 + c ΔT). PLL drive at fixed F0: X ∝ 1/D_x, so sf_temp falls by c; matched modes
+    also lose Q_y ∝ 1/D_y: 2c. Amplitude control holds X: no change (split modes barely see Q_y)."""
+    c = 1e-3
+
+    def shift(device, drive):
+        base = physics.predict(device, drive).coefficients["sf_temp"]
+        return physics.predict(device.replace(damping_temperature_coefficient=c), drive).coefficients["sf_temp"] - base
+
+    assert shift(default_device, "pll") == pytest.approx(-c, rel=2e-4, abs=0)
+    assert abs(shift(default_device, "pll-agc")) < 1e-4 * c
+    assert shift(matched_device, "pll") == pytest.approx(-2 * c, rel=2e-4, abs=0)
+
+
+def test_the_paper_column_is_the_derivatives_of_eqs_12_and_23_as_printed(default_device):
+    """The paper's coefficients, differentiated by hand from (12) with the printed (8) and from (23)."""
+    d = default_device.replace(com_offset_x=0.2e-6, com_offset_z=-0.3e-6)
+    paper = physics.predict(d, "pll").paper
+    omega, amp = physics.drive_state(d, 0.0)
+    h = abs(1 / (d.sense_stiffness0 - d.sense_inertia * omega**2 + 1j * d.sense_damping0 * omega))
+    k = d.sense_stiffness0 * 4 * d.proof_mass * d.lever_arm * omega * amp * h
+    m, aniso = d.proof_mass, 1 / d.suspension_stiffness_z - 1 / d.drive_stiffness0
+    assert paper["bias_fx"] == pytest.approx(-2 * m * d.com_offset_z / k, rel=1e-6, abs=0)
+    assert paper["bias_fz"] == pytest.approx(2 * m * d.com_offset_x / k, rel=1e-6, abs=0)
+    assert paper["bias_fxfz"] == pytest.approx(-4 * m**2 * aniso / k, rel=1e-6, abs=0)
+    beta, alpha = d.expansion_coefficient, d.modulus_temperature_coefficient
+    assert paper["sf_temp"] == pytest.approx((beta - alpha) / 2, rel=1e-3, abs=0)   # S ∝ √((1+βΔT)/(1+αΔT))
+    lam = physics.lambda_rate_paper(d)
+    assert paper["sf_rate2"] == pytest.approx(lam / (2 * d.sense_inertia), rel=1e-3, abs=0)   # S ∝ √(J + λΩ²)
