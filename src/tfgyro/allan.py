@@ -47,7 +47,7 @@ from numba import njit, prange
 from .allan_edf import noise_types
 from .allan_gaps import gap_resistant_variance
 from .allan_kinds import BLOCK_PASS, DEVIATIONS
-from .allan_total import EXTENDED, WORK_LIMIT, bias, extended_variance, points_needed, theo1_factors, work
+from .allan_total import BIASED, EXTENDED, WORK_LIMIT, bias, extended_variance, points_needed, theo1_factors, work
 from .errors import TfgyroError
 from .time_error import TIME_ERRORS, time_error
 from .units import HOUR
@@ -780,7 +780,7 @@ def _other_statistic(kind, data, tau0, taus, phase, what, bias_removal) -> Allan
         kept.append(m)
     usable = np.asarray(kept, dtype=np.int64)
     var = np.asarray(values, dtype=float)
-    if bias_removal and usable.size:
+    if bias_removal and kind in BIASED and usable.size:
         var = var / bias(kind, usable, noise_types(data, usable, phase, d_max=3 if kind == "htotdev" else 2))
     tau = usable * tau0 * (0.75 if kind == "theo1" else 1.0)
     return AllanResult(kind=kind, tau=tau, deviation=np.sqrt(np.maximum(var, 0.0)), factor=usable,

@@ -28,6 +28,8 @@ import math
 
 import numpy as np
 
+from .allan_kinds import NO_INTERVALS
+
 
 def _sw(t, alpha: int):
     """Generalised structure function of power-law noise of exponent α (up to a constant), vectorised."""
@@ -328,12 +330,10 @@ def intervals(kind: str, factors, deviation, data, phase: bool, confidence: floa
     ``alphas`` overrides the identified noise types (e.g. to reproduce another tool's intervals);
     ``terms`` (gradev) are the complete differences at each factor.
 
-    Greenhall–Riley edf for adev/oadev/mdev/tdev/hdev/ohdev; `edf_totdev` for totdev; the total
-    deviations' and Theo1's from `tfgyro.allan_total`; gradev the overlapping Allan variance's over
-    its complete terms; MTIE and TIE rms none (NaN).
+    Greenhall–Riley edf for adev/oadev/mdev/tdev/hdev/ohdev; `edf_totdev` for totdev;
+    `edf_mtotdev`, `edf_htotdev`, `edf_theo1`; gradev the overlapping Allan variance's over its
+    complete terms (all N − 2m without ``terms``); MTIE and TIE rms none (NaN).
     """
-    from .allan_kinds import NO_INTERVALS
-
     d = 3 if kind in ("hdev", "ohdev", "htotdev") else 2
     values = np.asarray(data)
     if kind == "gradev":
@@ -355,8 +355,9 @@ def intervals(kind: str, factors, deviation, data, phase: bool, confidence: floa
     elif kind == "theo1":
         edf = np.array([edf_theo1(a, m, n_phase) for a, m in pairs])
     elif kind == "gradev":
+        complete = terms if terms is not None else [n_phase - 2 * m for _, m in pairs]
         edf = np.array([edf_greenhall(a, d, m, int(t) + 2 * m, True, False)
-                        for (a, m), t in zip(pairs, terms, strict=True)])
+                        for (a, m), t in zip(pairs, complete, strict=True)])
     else:
         edf = np.array([edf_greenhall(a, d, m, n_phase, overlapping, modified) for a, m in pairs])
     low, high = confidence_interval(deviation, edf, confidence)

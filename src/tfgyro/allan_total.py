@@ -14,8 +14,9 @@ Holds the kernels behind ``allan_deviation(kind=…)`` for
   THEO1 = Σ_{i<N−m} Σ_{δ<m/2} [(x_i − x_{i−δ+m/2}) + (x_{i+m} − x_{i+δ+m/2})]² / (m/2 − δ)
           / (0.75 (N − m) (m τ0)²).
 
-`bias` gives the divisors that remove their bias at a noise type (``bias_removal``). Each costs O(N·m) per τ: the subsequences are not shifts of one another (each has its own slope
-and mirror images), and Theo1 weighs every lag up to m/2. `WORK_LIMIT` bounds the work per τ.
+`bias` gives the divisors that remove their bias at a noise type (``bias_removal``). Each costs
+O(N·m) per τ: the subsequences are not shifts of one another (each has its own slope and mirror
+images), and Theo1 weighs every lag up to m/2. `WORK_LIMIT` bounds the work of one τ list.
 """
 
 from __future__ import annotations
@@ -23,13 +24,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["EXTENDED", "HTOT_BIAS", "MTOT_BIAS", "WORK_LIMIT", "bias", "extended_variance", "points_needed",
+__all__ = ["BIASED", "EXTENDED", "HTOT_BIAS", "MTOT_BIAS", "WORK_LIMIT", "bias", "extended_variance", "points_needed",
            "theo1_factors", "work"]
 
 EXTENDED = ("mtotdev", "ttotdev", "htotdev", "theo1")
+BIASED = ("mtotdev", "ttotdev", "htotdev")
+"""The statistics `bias` removes a bias from."""
 
 WORK_LIMIT = 2e10
-"""Most multiply-adds one τ of these estimators may take (about 10 s on two cores); a longer τ is
+"""Most multiply-adds the τ of one call may take together (about 10 s on two cores); a τ past it is
 left out with the reason, and the overlapping Allan or total deviation serves there."""
 
 HTOT_BIAS = {0: -0.005, -1: -0.149, -2: -0.229, -3: -0.283, -4: -0.321}
@@ -58,6 +61,7 @@ def bias(kind: str, factors, alphas) -> np.ndarray:
         else:
             out.append(1.0)
     return np.asarray(out)
+
 
 CHUNK = 256
 """Subsequences per task of the kernels; fixed, so the sums are the same bits on any thread count."""

@@ -284,19 +284,18 @@ def read_metadata(path: str | Path) -> dict:
     LogError
         Metadata that are present but not readable JSON.
     """
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     path = Path(path)
     try:
         if _suffix(path) in (".parquet", ".pq"):
+            import pyarrow.parquet as pq
+
             _check_readable(path)
             raw = pq.read_schema(path).metadata or {}
             doc = json.loads(raw.get(METADATA_KEY, b"{}"))
         else:
             sidecar = path.with_name(path.name + ".meta.json")
             doc = json.loads(sidecar.read_text(encoding="utf-8")) if sidecar.is_file() else {}
-    except (OSError, ValueError, pa.ArrowException) as exc:
+    except (OSError, ValueError, *_arrow_exception()) as exc:
         raise LogError(f"cannot read the log's metadata ({str(exc).splitlines()[0] if str(exc) else exc})",
                        file=path) from None
     if not isinstance(doc, dict):
@@ -406,6 +405,12 @@ def _csv_options(layout: TextLayout, columns=None, block_size: int | None = None
     return {"read_options": read, "parse_options": parse, "convert_options": convert}
 
 
+def _arrow_exception() -> tuple:
+    """Return pyarrow's exception base if a reader has loaded pyarrow (only then can it be raised), else ()."""
+    arrow = sys.modules.get("pyarrow")
+    return (arrow.ArrowException,) if arrow is not None else ()
+
+
 @contextmanager
 def _arrow_errors(path: Path, kind: str):
     """Turn what a reader raises on a damaged file into one `LogError` naming the file."""
@@ -419,11 +424,7 @@ def _arrow_errors(path: Path, kind: str):
         raise LogError("no such file", file=path) from None
     except IsADirectoryError:
         raise LogError("is a folder, not a log file; give a log file", file=path) from None
-    except Exception as exc:
-        arrow = sys.modules.get("pyarrow")  # loaded by the reader that can raise its errors
-        if not isinstance(exc, (OSError, ValueError, KeyError, EOFError)) and not (
-                arrow is not None and isinstance(exc, arrow.ArrowException)):
-            raise
+    except (OSError, ValueError, KeyError, EOFError, *_arrow_exception()) as exc:
         first = (str(exc).splitlines() or [type(exc).__name__])[0]
         where = _row_of(first)
         raise LogError(f"cannot read it as {kind} ({first}){where}", file=path) from None
