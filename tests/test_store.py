@@ -240,3 +240,29 @@ def test_a_copy_of_a_document_with_another_created_time_is_another_file(store_ur
     doc["created"] = "2027-01-01T00:00:00+00:00"
     with Store(store_url) as store:
         assert store.add(cal, "x").added and store.add(Calibration(doc), "x").added
+
+
+def test_threads_creating_stores_at_once_each_get_a_whole_store(tmp_path):
+    # alembic's migration context is one per process: without the store's lock, the second thread's
+    # CREATE TABLE ran on the first one's connection
+    import threading
+
+    urls = [f"sqlite:///{tmp_path / f'store{k}.db'}" for k in range(4)]
+    start, failures = threading.Barrier(len(urls)), []
+
+    def add(url):
+        start.wait()
+        try:
+            with Store(url) as store:
+                store.add(make_calibration(), "1", lot="L1")
+        except Exception as error:  # noqa: BLE001 - any failure of a thread is the finding
+            failures.append(f"{url}: {error!r}")
+
+    threads = [threading.Thread(target=add, args=(url,)) for url in urls]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert failures == []
+    assert [count_rows(url) for url in urls] == [count_rows(urls[0])] * len(urls)
+    assert count_rows(urls[0])[0] == 1

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import sqlite3
+import threading
 import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -41,6 +42,10 @@ SQLITE_TIMEOUT_S = 120.0
 """How long a SQLite writer waits for another to finish."""
 MIGRATION_LOCK = 743_100_15
 """The PostgreSQL advisory lock that serialises schema migrations."""
+
+_ALEMBIC_LOCK = threading.Lock()
+"""Alembic's `context` and `op` are one proxy per process: two threads upgrading stores at once would
+run one's migration on the other's connection (SQLite then answers "not an error")."""
 
 
 class StoreError(TfgyroError):
@@ -175,7 +180,7 @@ class Store:
         from alembic import command
         from alembic.runtime.migration import MigrationContext
 
-        with self._connect() as conn:
+        with _ALEMBIC_LOCK, self._connect() as conn:
             if not self.sqlite:
                 conn.execute(sa.text("SELECT pg_advisory_xact_lock(:key)"), {"key": MIGRATION_LOCK})
             before = MigrationContext.configure(conn).get_current_revision()
