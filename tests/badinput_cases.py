@@ -20,6 +20,7 @@ from __future__ import annotations
 import gzip
 import json
 import math
+import re
 import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -30,6 +31,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 DATA = Path(__file__).resolve().parent / "data"
+MESSAGES = DATA / "badinput_messages.json"
+"""Each refused case's message, word for word (`scripts/badinput.py --record` writes it)."""
 
 
 @dataclass
@@ -970,6 +973,22 @@ def judge(c: Case, code: int, stderr: str, folder: Path, before: set[Path]) -> t
     if c.check is not None and not c.check(folder, stderr):
         return "silent", "check failed"
     return "clear", "ok"
+
+
+QUOTED_REASON = re.compile(r"(cannot read it as Parquet|not a readable JSON file|cannot read the device file|"
+                           r"as a quantity) \(.*\)$")
+"""Where a message ends by quoting a library's own reason (pyarrow's, json's, pint's): its words are the
+library's and change with its version, so the recorded messages hold "(…)" there."""
+
+
+def normalised(line: str, inputs: Inputs, folder: Path) -> str:
+    """``line`` with this run's folders named by their role, a writer's pid as <pid>, a time stamp as
+    <time> and a quoted library reason as "(…)"."""
+    for path, role in ((folder, "<case>"), (inputs.cal.parent, "<inputs>"), (DATA, "<data>")):
+        line = line.replace(str(path), role)
+    line = re.sub(r"\(process \d+\)", "(process <pid>)", line)
+    line = re.sub(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d(\.\d+)?\+00:00", "<time>", line)
+    return QUOTED_REASON.sub(r"\1 (…)", line)
 
 
 def run_in_process(c: Case, inputs: Inputs, folder: Path) -> tuple[str, str]:

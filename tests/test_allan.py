@@ -184,7 +184,8 @@ def test_aligned_error_follows_the_condition_number(noise, order):
     aligned = aligned[order * aligned <= n]
     lags = np.unique(np.outer(aligned // BLOCK, np.arange(1, order + 1)))
     centre = float(y.mean())
-    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False)
+    # every argument given, as _difference_sums gives them: an omitted default is another numba signature
+    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, False)
     over, condition, _ = _aligned_sums(y, BLOCK, centre, aligned, coef, S, Q, U, H, lags, False)
     exact = np.array([exact_sums(y, int(m), order)[0] for m in aligned])
     assert np.all(np.abs(over / exact - 1) <= 1e-14 * condition + 1e-15)
@@ -240,7 +241,7 @@ def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):
     coef, aligned = np.array([1.0, -2.0, 1.0]), np.array([4096, 8192, 16384])
     lags = np.unique(np.outer(aligned // BLOCK, [1, 2]))
     centre = float(y.mean())
-    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False)
+    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, False)
     _, condition, _ = _aligned_sums(y, BLOCK, centre, aligned, coef, S, Q, U, H, lags, False)
     assert np.all(condition > CONDITION_LIMIT)
     over = _difference_sums(y, aligned, order, False)[0]

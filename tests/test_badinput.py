@@ -6,6 +6,7 @@ with nothing written; a good input with a trap in it ends in the right result. T
 Signals and two writers need real processes: they are tested here with subprocesses.
 """
 
+import json
 import signal
 import subprocess
 import sys
@@ -13,7 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
-from badinput_cases import CASES, make_inputs, run_in_process
+from badinput_cases import CASES, MESSAGES, make_inputs, normalised, run_in_process
 
 from tfgyro.cli import main
 
@@ -23,10 +24,24 @@ def inputs(tmp_path_factory):
     return make_inputs(tmp_path_factory.mktemp("badinput"))
 
 
+RECORDED = json.loads(MESSAGES.read_text(encoding="utf-8"))
+
+
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
 def test_case(case, inputs, tmp_path):
     verdict, why = run_in_process(case, inputs, tmp_path / "case")
     assert verdict == "clear", f"{case.klass}: {verdict}: {why}"
+    if case.expect == "refuse":
+        # word for word: a check's bound, unit, field or flag that changes shows here, not only in a
+        # message that still holds the case's key words
+        assert normalised(why, inputs, tmp_path / "case") == RECORDED.get(case.name), (
+            "the message differs from tests/data/badinput_messages.json; if the new wording is meant, "
+            "rerun scripts/badinput.py --record")
+
+
+def test_every_refusal_has_its_recorded_message():
+    refused = {c.name for c in CASES if c.expect == "refuse"}
+    assert refused == set(RECORDED)
 
 
 def test_the_cases_cover_every_class_of_the_issue():

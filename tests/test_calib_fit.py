@@ -170,3 +170,58 @@ def test_a_confounded_pair_keeps_the_earlier_term_and_names_the_combination():
     assert verdict.terms == ["bias_temp"] and verdict.reason == "confounded with bias"
     assert verdict.combination == pytest.approx({"bias": 1.0, "bias_temp": -1.0}, rel=1e-9)
     assert verdict.message() == "bias_temp: confounded with bias; needs soaks at two or more temperatures"
+
+
+def test_a_verdict_reads_as_one_sentence_with_its_combination_and_remedy():
+    from tfgyro.calib.fit import Unidentifiable
+
+    seen = "bias_temp, sf_error are seen only together (bias − 0.5·bias_temp + 0.25·sf_error is constant over the data)"
+    combination = {"bias": 1.0, "bias_temp": -0.5, "sf_error": 0.25}
+    pair = Unidentifiable(["bias_temp", "sf_error"], combination, "confounded with bias")
+    assert pair.message() == f"{seen}; needs bias_temp: soaks at two or more temperatures; sf_error: a rate-table run"
+    told = Unidentifiable(["bias_temp", "sf_error"], combination, "confounded with bias", "one cause", "one remedy")
+    assert told.message() == f"{seen}: one cause; separate them with one remedy"
+    # a weight that prints as 1 is left out, whatever its last bits
+    near = Unidentifiable(["sf_error", "bias_fz"], {"bias": 1.0, "sf_error": -0.9999999999999996, "bias_fz": 2.0},
+                          "confounded with bias")
+    assert near.message().startswith("sf_error, bias_fz are seen only together (bias − sf_error + 2·bias_fz is")
+
+
+def test_one_true_rate_over_the_data_is_named_as_the_cause_with_its_remedy():
+    from tfgyro.calib.fit import _one_rate
+
+    earth = np.radians(15.041 / 3600) * np.sin(np.radians(48.0))    # a tumble about the input axis at 48° N
+    fz = np.tile([1.0, -1.0], 20)
+    one = regressors(np.full(40, earth), 0.0, 0.0, fz)
+    moves = "sf_error moves with bias, sf_fz moves with bias_fz"
+    cause = (f"the true rate is {np.degrees(earth):.4g} deg/s in every window (Earth rate, as in a tumble about the "
+             f"input axis), so each scale-factor term moves with a bias term: {moves}")
+    assert np.degrees(earth) == pytest.approx(3.1047e-3, rel=1e-4)
+    remedy = ("a rate-table run with Z up and Z down (f_z = ±1 g) (rates that differ), or the scale-factor terms fixed "
+              "from an earlier calibration (leave them out of the terms fitted)")
+    assert _one_rate(one, ["bias", "bias_fz", "sf_error", "sf_fz"]) == (cause, remedy)
+    cause, remedy = _one_rate(one, ["bias", "sf_error"])
+    assert cause.endswith("a bias term: sf_error moves with bias") and remedy.startswith("a rate-table run (rates")
+    assert _one_rate(one, ["bias", "sf_fz"]) == ("", "")              # no pair of a scale factor and its bias
+    assert _one_rate({"bias": np.ones(3)}, ["bias"]) == ("", "")       # no rate column at all
+    # "one value": equal to 1e-6 of the rate, at any size of rate
+    for size in (1e-9, earth, 3.0):
+        steady, varied = (regressors(size * (1 + np.array([0.0, d, 0.0])), 0.0) for d in (1e-7, 1e-5))
+        assert _one_rate(steady, ["bias", "sf_error"])[0] and _one_rate(varied, ["bias", "sf_error"]) == ("", "")
+
+
+def test_the_fits_refusals_name_the_term_and_the_argument():
+    from tfgyro.calib import FitError
+    from tfgyro.errormodel import TERMS
+
+    with pytest.raises(FitError) as unknown:
+        fit_error_model({"bias": np.ones(3)}, np.zeros(3), terms=["bias", "bias_fy"])
+    assert str(unknown.value) == f"unknown term 'bias_fy'; terms are {', '.join(TERMS)}"
+    assert unknown.value.term == "bias_fy" and unknown.value.parameter == "terms"
+    with pytest.raises(FitError) as nothing:
+        fit_error_model({"bias": np.zeros(3)}, np.zeros(3), terms=["bias"])
+    assert str(nothing.value) == "the data identify no term of the error model"
+    (verdict,) = identifiability({"bias": np.ones(5), "bias_fxfz": np.zeros(5)}, ["bias", "bias_fxfz"])[1]
+    assert verdict.combination == {"bias_fxfz": 1.0} and verdict.message() == (
+        "bias_fxfz: its column is zero in every sample; needs positions with both f_x and f_z non-zero (45° tumble "
+        "positions) or a centrifuge")

@@ -386,3 +386,95 @@ def test_multi_position_rates_turn_gravity_from_pose_to_pose_on_the_recordings_o
         carried = steps[0].apply(before / np.linalg.norm(before))
         errors.append(np.degrees(np.arccos(np.clip(carried @ after / np.linalg.norm(after), -1.0, 1.0))))
     assert len(errors) >= 30 and max(errors) < 0.5
+
+
+# (argument, a value just outside its domain, one at or just inside its edge, the message word for word)
+FERRARIS_DOMAINS = [
+    ("fs", 0.0, 0.5, "the sample rate must be > 0 Hz, not 0 Hz"),
+    ("angle_deg", 0.0, -360.0, "the rotation angle must be non-zero, not 0 deg"),
+    ("gravity", 0.0, 0.5, "local gravity must be > 0 m/s², not 0 m/s²"),
+    ("latitude_deg", 90.5, 90.0, "the latitude must be >= -90 deg and <= 90 deg, not 90.5 deg"),
+    ("latitude_deg", -90.5, -90.0, "the latitude must be >= -90 deg and <= 90 deg, not -90.5 deg"),
+    ("bias_instability_dph", -1.0, 0.0, "the bias instability must be >= 0 deg/h, not -1 deg/h"),
+]
+MULTI_POSITION_DOMAINS = [
+    ("init_s", 0.0, 0.5, "the initial static period must be > 0 s, not 0 s"),
+    ("gravity", 0.0, 0.5, "local gravity must be > 0 m/s², not 0 m/s²"),
+    ("latitude_deg", 90.5, 90.0, "the latitude must be >= -90 deg and <= 90 deg, not 90.5 deg"),
+    ("latitude_deg", -90.5, -90.0, "the latitude must be >= -90 deg and <= 90 deg, not -90.5 deg"),
+    ("fs", 0.0, 0.5, "the sample rate must be > 0 Hz, not 0 Hz"),
+    ("threshold", 0.0, 0.5, "the static-detection threshold factor must be > 0, not 0"),
+    ("recipe", "imu-tk", "imu_tk", "unknown recipe 'imu-tk'; choose one of tfgyro, imu_tk"),
+]
+PARAMETER = {"angle_deg": "angle", "latitude_deg": "latitude", "bias_instability_dph": "bias_instability",
+             "init_s": "static_init"}
+
+
+@pytest.mark.parametrize("name, outside, edge, says", FERRARIS_DOMAINS)
+def test_each_ferraris_argument_has_its_domain_its_error_and_its_words(name, outside, edge, says):
+    from tfgyro.triad.ferraris import FerrarisError, ferraris
+
+    data = np.zeros((100, 3))
+    with pytest.raises(FerrarisError) as refused:
+        ferraris(data, data, **{"fs": 100.0, "sections": {}, name: outside})
+    assert str(refused.value) == says and refused.value.parameter == PARAMETER.get(name, name)
+    # the edge passes the argument checks: the call goes on to the sections, which are missing
+    with pytest.raises(FerrarisError, match="missing"):
+        ferraris(data, data, **{"fs": 100.0, "sections": {}, name: edge})
+
+
+@pytest.mark.parametrize("name, outside, edge, says", MULTI_POSITION_DOMAINS)
+def test_each_multi_position_argument_has_its_domain_its_error_and_its_words(name, outside, edge, says):
+    from tfgyro.errors import TfgyroError
+    from tfgyro.triad.multiposition import MultiPositionError, multi_position
+
+    data, backwards = np.zeros((100, 3)), np.arange(100.0)[::-1]
+    with pytest.raises(MultiPositionError) as refused:
+        multi_position(backwards, data, data, **{name: outside})
+    assert str(refused.value) == says and refused.value.parameter == PARAMETER.get(name, name)
+    # the edge passes the argument checks: the call goes on to the time stamps, which run backwards
+    with pytest.raises(TfgyroError, match="time goes back") as later:
+        multi_position(backwards, data, data, **{name: edge})
+    assert not isinstance(later.value, MultiPositionError) or later.value.parameter != PARAMETER.get(name, name)
+
+
+NOT_TXYZ = "not a whitespace-separated 't x y z' file"
+LONG_GARBAGE = "0.03 1 2 three " + "x" * 70
+
+
+@pytest.mark.parametrize("text, says, row", [
+    (b"0 1 2\n", "expected 4 columns 't x y z', found shape (1, 3)", None),
+    (b"", "expected 4 columns 't x y z', found shape (0, 1)", None),
+    (b"0 1 2 3\n0.01 1 2 3\n0.02 nan 2 3\n", "row 3 is not finite", 3),
+    # the first line that is not numbers is named (after a comment holding two #), cut at 60 characters
+    (f"0 1 2 3\n0.01 1 2 3 # one # two\n{LONG_GARBAGE}\n".encode(),
+     f"{NOT_TXYZ}: line 3 is {LONG_GARBAGE[:60]!r} (", None),
+    (b"0 1 2 3\n0 1 2\n", f"{NOT_TXYZ} (", None),          # numbers, but ragged: no line to name
+    (b"\xff\xfe\x00\x01garbage\n", f"{NOT_TXYZ} (", None),  # not UTF-8 text
+])
+def test_a_txyz_file_that_is_not_one_is_refused_naming_its_line_or_row(tmp_path, text, says, row):
+    from tfgyro.triad.imu_tk import read_txyz
+    from tfgyro.triad.model import TriadError
+
+    path = tmp_path / "acc.txt"
+    path.write_bytes(text)
+    with pytest.raises(TriadError) as refused:
+        read_txyz(path)
+    message = str(refused.value).removeprefix(f"{path}: ")
+    assert (message.startswith(says) if says.endswith("(") else message == says)
+    assert refused.value.file == str(path) and refused.value.row == row
+
+
+def test_a_txyz_file_with_comments_and_one_row_is_read(tmp_path):
+    from tfgyro.triad.imu_tk import read_imu_tk, read_txyz
+    from tfgyro.triad.model import TriadError
+
+    (tmp_path / "one.txt").write_text("# t ax ay az\n0.5 1 2 3  # the only sample\n")
+    assert read_txyz(tmp_path / "one.txt").tolist() == [[0.5, 1.0, 2.0, 3.0]]
+    (tmp_path / "acc.txt").write_text("0 1 2 3\n0.01 1 2 3\n")
+    (tmp_path / "gyro.txt").write_text("0 4 5 6\n0.02 4 5 6\n")   # as many rows, another clock
+    with pytest.raises(TriadError, match="must have the same timestamps, row by row"):
+        read_imu_tk(tmp_path / "acc.txt", tmp_path / "gyro.txt")
+    (tmp_path / "gyro.txt").write_text("0 4 5 6\n0.01 7 8 9\n")
+    t, acc, gyro = read_imu_tk(tmp_path / "acc.txt", tmp_path / "gyro.txt")
+    assert t.tolist() == [0.0, 0.01] and acc.tolist() == [[1, 2, 3]] * 2 and gyro.tolist() == [[4, 5, 6], [7, 8, 9]]

@@ -137,6 +137,6 @@ def check_number(value, what: str, parameter: str | None = None, *, low: float =
         if high < math.inf:
             parts.append(f"<= {high:g}{suffix}")
         if nonzero:
-            parts.append("not 0")
+            parts.append("non-zero")
         raise error(f"{what} must be {' and '.join(parts)}, not {number:g}{suffix}", file=file, parameter=parameter)
     return number

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import json
+import reprlib
 from datetime import UTC, datetime
 from importlib import resources
 from pathlib import Path
@@ -135,8 +136,14 @@ def check_document(doc, schema_name: str, path, error: type[TfgyroError], format
     exc = jsonschema.exceptions.best_match(_validator(schema_name).iter_errors(doc))
     if exc is not None:
         where = "/".join(str(p) for p in exc.absolute_path) or "(top level)"
-        raise error(f"does not follow the {schema_name.rsplit('-', 1)[0]} schema at {where}: {exc.message}",
+        # jsonschema quotes the whole offending value: a document wrapped in a list would fill a screen
+        message = exc.message.replace(repr(exc.instance), _SHORT.repr(exc.instance))
+        raise error(f"does not follow the {schema_name.rsplit('-', 1)[0]} schema at {where}: {message}",
                     file=path)
+
+
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxstring, _SHORT.maxother = 2, 3, 3, 40, 40
 
 
 @functools.cache

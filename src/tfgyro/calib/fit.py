@@ -69,7 +69,9 @@ class Unidentifiable:
         """Return the verdict as one sentence: what the data cannot separate, why, and the test that would."""
         if len(self.terms) == 1:
             return f"{self.terms[0]}: {self.reason}; needs {EXCITED_BY[self.terms[0]]}"
-        combo = " + ".join(f"{w:.3g}·{n}" for n, w in self.combination.items())
+        factors = {n: f"{abs(w):.3g}" for n, w in self.combination.items()}
+        combo = " ".join(f"{'−' if w < 0 else '+'} {'' if factors[n] == '1' else factors[n] + '·'}{n}"
+                         for n, w in self.combination.items()).removeprefix("+ ")
         seen = f"{', '.join(self.terms)} are seen only together ({combo} is constant over the data)"
         if self.cause:
             return f"{seen}: {self.cause}; separate them with {self.remedy}"

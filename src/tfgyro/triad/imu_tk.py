@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -30,10 +31,12 @@ def read_txyz(path: str | Path) -> np.ndarray:
         Unreadable, not four columns, or a non-finite row (named).
     """
     try:
-        data = np.loadtxt(path, comments="#", ndmin=2)
+        with warnings.catch_warnings():  # an empty file: the shape check below says so, naming the file
+            warnings.filterwarnings("ignore", "loadtxt: input contained no data", UserWarning)
+            data = np.loadtxt(path, comments="#", ndmin=2)
     except (OSError, ValueError, UnicodeDecodeError) as exc:
         raise TriadError(f"not a whitespace-separated 't x y z' file{_bad_line(path)} ({exc})", file=path) from None
-    if data.shape[1] != 4 or data.shape[0] == 0:
+    if data.shape[1] != 4:  # an empty file reads as (0, 1)
         raise TriadError(f"expected 4 columns 't x y z', found shape {data.shape}", file=path)
     bad = np.flatnonzero(~np.isfinite(data).all(axis=1))
     if bad.size:
