@@ -204,6 +204,7 @@ def test_one_true_rate_over_the_data_is_named_as_the_cause_with_its_remedy():
     assert cause.endswith("a bias term: sf_error moves with bias") and remedy.startswith("a rate-table run (rates")
     assert _one_rate(one, ["bias", "sf_fz"]) == ("", "")              # no pair of a scale factor and its bias
     assert _one_rate({"bias": np.ones(3)}, ["bias"]) == ("", "")       # no rate column at all
+    assert _one_rate({"bias_temp": np.ones(3), "sf_temp": np.ones(3)}, ["bias_temp", "sf_temp"]) == ("", "")
     # "one value": equal to 1e-6 of the rate, at any size of rate
     for size in (1e-9, earth, 3.0):
         steady, varied = (regressors(size * (1 + np.array([0.0, d, 0.0])), 0.0) for d in (1e-7, 1e-5))
@@ -225,3 +226,54 @@ def test_the_fits_refusals_name_the_term_and_the_argument():
     assert verdict.combination == {"bias_fxfz": 1.0} and verdict.message() == (
         "bias_fxfz: its column is zero in every sample; needs positions with both f_x and f_z non-zero (45° tumble "
         "positions) or a centrifuge")
+
+
+# every term non-zero, at sizes where each one shows in the output (SI)
+EVERY_TERM = {"bias": 1e-3, "bias_temp": 2e-5, "bias_temp2": 3e-7, "bias_temp_rate": 4e-4, "bias_fx": 5e-5,
+              "bias_fz": 6e-5, "bias_fxfz": 7e-7, "sf_error": 1e-3, "sf_temp": 2e-5, "sf_temp2": 3e-7, "sf_fz": 4e-5,
+              "sf_rate2": 5e-3, "sf_asym": 6e-3}
+
+
+def test_the_forward_model_is_the_sum_of_its_terms_written_out():
+    rate, dT, fx, fz, dTdt = 2.5, -30.0, 4.0, -9.0, 0.05
+    c = EVERY_TERM
+    scale = (1 + c["sf_error"] + c["sf_temp"] * dT + c["sf_temp2"] * dT * dT + c["sf_fz"] * fz
+             + c["sf_rate2"] * rate * rate + c["sf_asym"] / 2)
+    bias = (c["bias"] + c["bias_temp"] * dT + c["bias_temp2"] * dT * dT + c["bias_temp_rate"] * dTdt
+            + c["bias_fx"] * fx + c["bias_fz"] * fz + c["bias_fxfz"] * fx * fz)
+    assert evaluate(c, rate, dT, fx, fz, dTdt) == pytest.approx(rate * scale + bias, rel=1e-15, abs=0)
+    assert evaluate(c, -rate, dT, fx, fz, dTdt) == pytest.approx(-rate * (scale - c["sf_asym"]) + bias, rel=1e-15,
+                                                                 abs=0)
+    # the conditions default to the reference ones: T_ref, no specific force, a steady temperature
+    assert evaluate(c, rate) == pytest.approx(rate * (1 + c["sf_error"] + c["sf_rate2"] * rate * rate
+                                                      + c["sf_asym"] / 2) + c["bias"], rel=1e-15, abs=0)
+    assert np.array_equal(invert(c, evaluate(c, rate)), invert(c, evaluate(c, rate), 0.0, 0.0, 0.0, 0.0))
+    assert invert(c, evaluate(c, rate)) == pytest.approx(rate, rel=1e-15, abs=0)
+    # whole-number inputs are computed in floats: 4e9² overflows int64
+    big = np.array([4_000_000_000])
+    assert evaluate(c, big, big, big, big, big) == pytest.approx(evaluate(c, 4e9, 4e9, 4e9, 4e9, 4e9), rel=1e-15)
+    assert invert(c, big, big, big, big, big) == pytest.approx(invert(c, 4e9, 4e9, 4e9, 4e9, 4e9), rel=1e-15)
+
+
+def test_the_inverse_starts_from_the_linear_model_and_converges_as_newton_does():
+    linear = {k: v for k, v in EVERY_TERM.items() if k not in ("sf_rate2", "sf_asym")}
+    rate, dT, fx, fz, dTdt = np.radians(np.linspace(-400, 400, 9)), 40.0, 3.0, -9.0, 0.02
+    out = evaluate(linear, rate, dT, fx, fz, dTdt)
+    # no iteration: the linear inverse (Ω_out − B)/K, exact for a model linear in Ω
+    bias, scale = evaluate(linear, 0.0, dT, fx, fz, dTdt), evaluate(linear, 1.0, dT, fx, fz, dTdt) - evaluate(
+        linear, 0.0, dT, fx, fz, dTdt)
+    assert invert(linear, out, dT, fx, fz, dTdt, iterations=0) == pytest.approx((out - bias) / scale, rel=1e-15, abs=0)
+    assert invert(linear, out, dT, fx, fz, dTdt, iterations=0) == pytest.approx(rate, rel=1e-14, abs=0)
+    # a strong cubic term (the linear guess is 1 % off at 2 rad/s): Newton's quadratic convergence
+    # reaches rounding in three steps; a wrong derivative would still be 1e-8 off
+    strong = {**linear, "sf_rate2": 5e-3}
+    rate = np.linspace(0.5, 2.0, 7)
+    out = evaluate(strong, rate, dT, fx, fz, dTdt)
+    first = invert(strong, out, dT, fx, fz, dTdt, iterations=0)
+    assert np.max(np.abs(first / rate - 1)) > 5e-3
+    assert invert(strong, out, dT, fx, fz, dTdt, iterations=3) == pytest.approx(rate, rel=1e-14, abs=0)
+    assert invert(strong, out, dT, fx, fz, dTdt) == pytest.approx(rate, rel=4e-16, abs=0)
+    # the asymmetry enters with the sign of the rate: both signs invert
+    both = {**strong, "sf_asym": 6e-3}
+    rate = np.array([-2.0, -0.5, 0.5, 2.0])
+    assert invert(both, evaluate(both, rate, dT), dT) == pytest.approx(rate, rel=4e-16, abs=0)

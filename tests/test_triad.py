@@ -478,3 +478,55 @@ def test_a_txyz_file_with_comments_and_one_row_is_read(tmp_path):
     (tmp_path / "gyro.txt").write_text("0 4 5 6\n0.01 7 8 9\n")
     t, acc, gyro = read_imu_tk(tmp_path / "acc.txt", tmp_path / "gyro.txt")
     assert t.tolist() == [0.0, 0.01] and acc.tolist() == [[1, 2, 3]] * 2 and gyro.tolist() == [[4, 5, 6], [7, 8, 9]]
+
+
+def test_the_mean_of_a_face_has_the_standard_error_of_its_one_second_means():
+    """σ of a face's mean by batch means (blocks of round(fs) samples) when there are 5 or more
+    blocks, else the samples' own standard error; numbers worked by hand."""
+    from tfgyro.triad.ferraris import _mean_sigma
+
+    x = np.array([1.0, 3.0, 2.0, 6.0, 4.0, 4.0, 9.0, 5.0, 7.0, 7.0])[:, None] * np.array([1.0, 2.0, -1.0])
+    # fs = 2 Hz: five 1-s means 2, 4, 4, 7, 7 (mean 4.8, squared deviations sum 18.8)
+    assert _mean_sigma(x, 2.0) == pytest.approx(np.sqrt(18.8 / 4 / 5) * np.array([1.0, 2.0, 1.0]), rel=1e-15)
+    # four blocks are too few: the eight samples' standard error (mean 4.25, squared deviations sum 43.5)
+    assert _mean_sigma(x[:8], 2.0) == pytest.approx(np.sqrt(43.5 / 7 / 8) * np.array([1.0, 2.0, 1.0]), rel=1e-15)
+    # below 1 Hz a block is one sample: ten blocks (mean 4.8, squared deviations sum 55.6)
+    assert _mean_sigma(x, 0.4) == pytest.approx(np.sqrt(55.6 / 9 / 10) * np.array([1.0, 2.0, 1.0]), rel=1e-15)
+
+
+def test_an_accelerometer_bias_sigma_holds_its_pair_noise_and_the_faces_placement():
+    """σ_b,a = hypot(hypot(sem_up, sem_down)/2, mean(d²)/(2·S_aa·g)), d the other pairs' offsets of
+    axis a's reading from its bias (the docstring's tilt argument); numbers worked by hand."""
+    from tfgyro.triad.ferraris import _acc_bias_sigma
+
+    bias = np.array([0.1, -0.2, 0.3])
+    pair_means = {"x": np.array([0.1, 0.0, 0.5]), "y": np.array([0.4, -0.2, 0.3]), "z": np.array([-0.2, 0.2, 0.3])}
+    sem = {f"{a}_{s}": np.full(3, {"p": 0.006, "a": 0.008}[s]) for a in "xyz" for s in "pa"}
+    scale = np.diag([2.0, 4.0, -5.0])
+    white = 0.005                                       # hypot(0.006, 0.008) / 2
+    # x: offsets y 0.3, z −0.3 → 0.09/(2·2·9.8); y: x 0.2, z 0.4 → 0.1/(2·4·9.8); z: x 0.2, y 0 → 0.02/(2·5·9.8)
+    placement = np.array([0.09 / 39.2, 0.1 / 78.4, 0.02 / 98.0])
+    assert _acc_bias_sigma(pair_means, bias, scale, sem, 9.8) == pytest.approx(np.hypot(white, placement), rel=1e-14)
+
+
+@pytest.mark.parametrize("where, rate", [("starts", np.r_[np.full(10, 3.0), np.full(80, 10.0), np.zeros(10)]),
+                                         ("ends", np.r_[np.zeros(10), np.full(80, 10.0), np.full(10, 3.0)])])
+def test_a_rotation_still_turning_at_its_start_or_end_is_named(where, rate):
+    from tfgyro.triad.ferraris import FerrarisError, _check_complete
+
+    rates = np.column_stack([rate, np.zeros_like(rate), np.zeros_like(rate)])
+    force = np.tile([0.0, 0.0, 9.8], (rate.size, 1))
+    with pytest.raises(FerrarisError) as refused:
+        _check_complete("y_rot", rates, force, 0.5, 100.0)   # an edge of 10 samples at 100 Hz
+    assert str(refused.value) == (f"section 'y_rot' {where} while the IMU is still turning (mean rate 3 raw, 30 % of "
+                                  "the peak): the rotation is not complete inside the section; widen it to include "
+                                  "the rest before and after")
+    # the edge is a tenth of a second: at 100 Hz ten samples, of which the last seven still turn
+    rates[:, 0] = np.r_[np.zeros(3), np.full(7, 5.0), np.full(80, 10.0), np.zeros(10)][::1 if where == "starts" else -1]
+    with pytest.raises(FerrarisError, match=f"{where} while the IMU is still turning"):
+        _check_complete("y_rot", rates, force, 0.5, 100.0)
+    # and never under 3 samples: at 30 Hz the fourth sample, where gravity has already moved, is outside it
+    rates = np.zeros((60, 3))
+    rates[10:50, 0] = 10.0
+    force[3] = [9.8, 0.0, 0.0]
+    _check_complete("y_rot", rates, force[:60], 0.5, 30.0)
