@@ -530,3 +530,47 @@ def test_a_rotation_still_turning_at_its_start_or_end_is_named(where, rate):
     rates[10:50, 0] = 10.0
     force[3] = [9.8, 0.0, 0.0]
     _check_complete("y_rot", rates, force[:60], 0.5, 30.0)
+
+
+def test_a_rotation_that_does_not_bring_gravity_back_is_named_with_its_angle():
+    from tfgyro.triad.ferraris import FerrarisError, _check_complete
+
+    rates = np.zeros((100, 3))
+    rates[10:90, 0] = 10.0
+    start, turned_by = np.array([0.0, 0.0, 9.8]), math.radians(5.5)
+    end = 9.8 * np.array([0.0, math.sin(turned_by), math.cos(turned_by)])
+    force = np.vstack([np.tile(start, (50, 1)), np.tile(end, (50, 1))])
+    with pytest.raises(FerrarisError) as refused:
+        _check_complete("x_rot", rates, force, 0.5, 100.0)
+    assert str(refused.value) == ("section 'x_rot': gravity ends 5.5° from where it started, so the rotation is not a "
+                                  "complete turn; record a full turn or give its angle")
+    assert refused.value.parameter == "angle"
+    # a full turn: gravity goes round in the middle and comes back to where it started
+    angle = np.r_[np.zeros(10), np.linspace(0.0, 2 * np.pi, 80), np.zeros(10)]
+    force = 9.8 * np.column_stack([np.zeros(100), np.sin(angle), np.cos(angle)])
+    _check_complete("x_rot", rates, force, 0.5, 100.0)
+    # at exactly a quarter of the peak the edge counts as at rest
+    rates[:10, 0] = [5.0] * 5 + [0.0] * 5
+    _check_complete("x_rot", rates, force, 0.5, 100.0)
+    # the same gravity at both ends whose cosine rounds to just above 1, and opposite ones to just below −1
+    same = np.tile([0.391, 0.284, -6.897], (100, 1))
+    first = same[:10].mean(axis=0)
+    assert first @ first / np.linalg.norm(first) ** 2 > 1
+    _check_complete("x_rot", rates, same, 0.5, 100.0)
+    opposite = np.vstack([np.tile([0.123, 0.313, -1.26], (50, 1)), np.tile([-0.123, -0.313, 1.26], (50, 1))])
+    with pytest.raises(FerrarisError, match="gravity ends 180.0° from where it started"):
+        _check_complete("x_rot", rates, opposite, 0.5, 100.0)
+
+
+@pytest.mark.parametrize("sections, says", [
+    ({"x_p": np.arange(0, 100), "x_a": np.arange(50, 150)},
+     "sections 'x_p' and 'x_a' overlap (50 samples are in two sections, the first is sample 50)"),
+    ({"x_p": np.array([10]), "x_a": np.array([10]), "y_p": np.array([20]), "y_a": np.array([20])},
+     "sections 'x_p' and 'x_a' overlap (2 samples are in two sections, the first is sample 10)"),
+])
+def test_overlapping_sections_are_named_in_the_order_given(sections, says):
+    from tfgyro.triad.ferraris import FerrarisError, _check_disjoint
+
+    with pytest.raises(FerrarisError) as refused:
+        _check_disjoint(sections, "x_p, x_a, y_p, y_a")
+    assert str(refused.value) == f"{says}; each sample belongs to one of x_p, x_a, y_p, y_a"
