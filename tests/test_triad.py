@@ -574,3 +574,14 @@ def test_overlapping_sections_are_named_in_the_order_given(sections, says):
     with pytest.raises(FerrarisError) as refused:
         _check_disjoint(sections, "x_p, x_a, y_p, y_a")
     assert str(refused.value) == f"{says}; each sample belongs to one of x_p, x_a, y_p, y_a"
+
+
+def test_the_accelerometer_frame_is_imu_tks_upper_triangular_one():
+    """imu_tk's convention fixes the body frame by the accelerometer: x along its x axis, y in its xy
+    plane, so its misalignment matrix, and the scale matrix inverting it, are upper triangular. The
+    fit sees gravity's magnitude only, which any rotation of the frame keeps: only this convention
+    fixes the frame the gyro matrix is expressed in."""
+    cal, _ = _xsens()
+    lower = np.tril(cal.acc_scale, -1)
+    assert np.all(np.abs(lower) <= 1e-15 * np.abs(np.diag(cal.acc_scale)).min())
+    assert np.all(np.abs(cal.acc_scale[np.triu_indices(3, 1)]) > 0)   # the three misalignments are fitted
