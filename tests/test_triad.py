@@ -585,3 +585,56 @@ def test_the_accelerometer_frame_is_imu_tks_upper_triangular_one():
     lower = np.tril(cal.acc_scale, -1)
     assert np.all(np.abs(lower) <= 1e-15 * np.abs(np.diag(cal.acc_scale)).min())
     assert np.all(np.abs(cal.acc_scale[np.triu_indices(3, 1)]) > 0)   # the three misalignments are fitted
+
+
+def _labelled(lengths: dict) -> dict:
+    """Disjoint sections of the given lengths, one after another, in the Ferraris order."""
+    from tfgyro.triad.ferraris import FACES, ROTATIONS
+
+    sections, start = {}, 0
+    for name in FACES + ROTATIONS:
+        n = lengths.get(name, 20)
+        sections[name], start = np.arange(start, start + n), start + n
+    return sections
+
+
+def test_each_ferraris_section_must_be_there_and_ten_samples_long():
+    from tfgyro.triad.ferraris import FerrarisError, ferraris
+
+    data = np.zeros((400, 3))
+    faces, rotations = "x_p, x_a, y_p, y_a, z_p, z_a", "x_rot, y_rot, z_rot"
+    sections = _labelled({})
+    del sections["y_a"]
+    with pytest.raises(FerrarisError) as missing:
+        ferraris(data, data, 100.0, sections)
+    assert str(missing.value) == (f"section 'y_a' is missing; the Ferraris procedure needs the six faces {faces} and "
+                                  f"the rotations {rotations}")
+    with pytest.raises(FerrarisError) as missing:
+        ferraris(data, data, 100.0, {**sections, "wobble": np.arange(390, 395), "spin": np.arange(395, 400)})
+    assert str(missing.value).endswith(f"the rotations {rotations}; the sections given also hold spin, wobble")
+    with pytest.raises(FerrarisError) as short:
+        ferraris(data, data, 100.0, _labelled({"z_p": 9}))
+    assert str(short.value) == "section 'z_p' has 9 samples; at least 10 are needed"
+    # ten are enough: the all-zero rotations are refused next, as not turning
+    with pytest.raises(FerrarisError, match="section 'x_rot' does not turn"):
+        ferraris(data, data, 100.0, _labelled({"z_p": 10}))
+
+
+def test_a_face_that_moves_is_refused_against_the_faces_spread_or_a_given_limit():
+    from tfgyro.triad.ferraris import FerrarisError, ferraris
+
+    rng = np.random.default_rng(5)
+    gyro = 1e-4 * rng.standard_normal((400, 3))        # rad/s-sized raw units: noise far below 1
+    sections = _labelled({})
+    gyro[sections["y_p"], 1] += np.linspace(-0.05, 0.05, 20)   # 0.03 rms of drift on one face
+    acc = np.zeros((400, 3))
+    with pytest.raises(FerrarisError) as moving:
+        ferraris(acc, gyro, 100.0, sections)
+    # the ramp's spread 0.1/√12 = 0.029 with the noise; the limit 20 × the faces' median spread (≈ 1e-4)
+    assert str(moving.value).startswith("section 'y_p' is not static: the gyro spread 0.0304 is above 0.0019 ")
+    assert str(moving.value).endswith("(raw units); trim the section to the time the IMU rested")
+    # a limit given is the one used
+    with pytest.raises(FerrarisError, match="section .x_p. is not static: the gyro spread 9.93e-05 is above 1e-05 "):
+        ferraris(acc, gyro, 100.0, sections, static_limit=1e-5)
+    with pytest.raises(FerrarisError, match="section 'x_rot' does not turn"):
+        ferraris(acc, gyro, 100.0, sections, static_limit=0.1)
