@@ -13,7 +13,7 @@ Examples
 True
 """
 
-__version__ = "0.7.0"
+__version__ = "0.7.1"
 
 import importlib
 from typing import TYPE_CHECKING
