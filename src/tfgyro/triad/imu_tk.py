@@ -36,7 +36,7 @@ def read_txyz(path: str | Path) -> np.ndarray:
             data = np.loadtxt(path, comments="#", ndmin=2)
     except (OSError, ValueError, UnicodeDecodeError) as exc:
         raise TriadError(f"not a whitespace-separated 't x y z' file{_bad_line(path)} ({exc})", file=path) from None
-    if data.shape[1] != 4:  # an empty file reads as (0, 1)
+    if data.shape[1] != 4 or data.shape[0] == 0:
         raise TriadError(f"expected 4 columns 't x y z', found shape {data.shape}", file=path)
     bad = np.flatnonzero(~np.isfinite(data).all(axis=1))
     if bad.size:
