@@ -84,8 +84,11 @@ MUTANTS ?=
 mutation: $(STAMP)
 	$(BIN)/python -m pip install -q -e '.[mutation]'
 	$(if $(MUTANTS),,rm -rf mutants)
-	$(BIN)/mutmut run $(MUTANTS)
+	@# the bad-input cases read files simulated once by the unmutated tree, not once per mutant
+	rm -rf .mutation-inputs && $(BIN)/python -c "import sys; sys.path.insert(0, 'tests'); \
+	    from pathlib import Path; from badinput_cases import make_inputs; make_inputs(Path('.mutation-inputs'))" > /dev/null
+	TFGYRO_BADINPUT_INPUTS=$(CURDIR)/.mutation-inputs $(BIN)/mutmut run $(MUTANTS)
 	$(BIN)/mutmut results
 
 clean:
-	rm -rf $(VENV) build src/*.egg-info mutants
+	rm -rf $(VENV) build src/*.egg-info mutants .mutation-inputs

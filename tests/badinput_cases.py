@@ -59,7 +59,13 @@ def make_inputs(folder: Path) -> Inputs:
     calibrate([camp]).to_file(cal)
     ferraris = folder / "ferraris.parquet"
     assert main(["triad", "simulate", "--out", str(ferraris), "--face-seconds", "5", "--fs", "50"]) == 0
-    return Inputs(camp, cal, ferraris, DATA / "imu_tk" / "xsens_acc.txt", DATA / "imu_tk" / "xsens_gyro.txt")
+    return inputs_in(folder)
+
+
+def inputs_in(folder: Path) -> Inputs:
+    """The shared inputs that `make_inputs` wrote into ``folder``."""
+    return Inputs(folder / "campaign", folder / "cal.json", folder / "ferraris.parquet",
+                  DATA / "imu_tk" / "xsens_acc.txt", DATA / "imu_tk" / "xsens_gyro.txt")
 
 
 @dataclass

@@ -7,6 +7,7 @@ total deviations and Theo1 against the simulation of scripts/make_edf_monte_carl
 """
 
 import csv
+import math
 import re
 
 import numpy as np
@@ -240,6 +241,66 @@ def test_the_total_deviations_edf_are_the_published_forms(points):
             assert edf_htotdev(alpha, m, points) == pytest.approx(max(ratio / (b0 + b1 / ratio), 1.0), rel=1e-12)
     # random-walk-of-FM at m = 8 on 25 points: (T/τ)/(b0 + b1 τ/T) = 1.29, above the floor of one
     assert edf_htotdev(-4, 8, 25) == pytest.approx(3 / (1.276 + 3.149 / 3), rel=1e-12)
+
+
+def test_below_m_8_the_total_deviations_take_the_smaller_edf_of_the_form_and_the_overlapping_variances():
+    """Below `EDF_FORMULA_FROM` the forms overstate: mtotdev takes the overlapping modified Allan
+    variance's Greenhall–Riley edf where it is smaller, htotdev the overlapping Hadamard's."""
+    assert EDF_FORMULA_FROM == 8
+    n = 1001
+    for alpha in (2, 1, 0, -1, -2):
+        b, c = SP1065_MTOTVAR[alpha]
+        b0, b1 = HOWE_TASSET_HTOTVAR.get(alpha, (None, None))
+        for m in (1, 2, 4, 7):
+            mod = edf_greenhall(alpha, 2, m, n, overlapping=True, modified=True)
+            assert edf_mtotdev(alpha, m, n) == pytest.approx(min(b * (n - 1) / m - c, mod), rel=1e-12)
+            had = edf_greenhall(alpha, 3, m, n, overlapping=True, modified=False)
+            form = had if b0 is None else (n - 1) / m / (b0 + b1 * m / (n - 1))
+            assert edf_htotdev(alpha, m, n) == pytest.approx(min(form, had), rel=1e-12)
+    # at m = 4 the white-PM form, 1.9 · 250 − 2.1 = 472.9, is above the overlapping modified Allan
+    # variance's 292, which is neither the non-overlapping one's (128) nor a Hadamard's (255)
+    assert edf_mtotdev(2, 4, n) == pytest.approx(291.7, abs=0.1)
+    assert edf_greenhall(2, 2, 4, n, overlapping=False, modified=True) == pytest.approx(127.8, abs=0.1)
+    assert edf_greenhall(2, 3, 4, n, overlapping=True, modified=True) == pytest.approx(255.1, abs=0.1)
+    # and a form just above the floor of one is kept: 1.1 · 24/10 − 1.2 = 1.44
+    assert edf_mtotdev(0, 10, 25) == pytest.approx(1.1 * 2.4 - 1.2, rel=1e-12)
+
+
+def sp1065_theo1_edf(alpha, m, n):
+    """Theo1's edf as SP 1065 Table 11 prints it (Howe and Peppler), τ = 0.75·m·τ0, r = τ/τ0."""
+    r = 0.75 * m
+    if alpha == 2:
+        return 0.86 * (n + 1) * (n - 4 * r / 3) / (n - r) * (r / (r + 1.14))
+    if alpha == 1:
+        return (4.798 * n * n - 6.374 * n * r + 12.387 * r) / (math.sqrt(r + 36.6) * (n - r)) * (r / (r + 0.3))
+    if alpha == 0:
+        return ((4.1 * n + 0.8) / r - (3.1 * n + 6.5) / n) * (r ** 1.5 / (r ** 1.5 + 5.2))
+    if alpha == -1:
+        return (2 * n * n - 1.3 * n * r - 3.5 * r) / (n * r) * (r ** 3 / (r ** 3 + 2.3))
+    return ((4.4 * n - 2) / (2.9 * r)
+            * ((4.4 * n - 1) ** 2 - 8.6 * r * (4.4 * n - 1) + 11.4 * r * r) / (4.4 * n - 3) ** 2)
+
+
+@pytest.mark.parametrize("points, m", [(21, 2), (41, 4), (101, 2), (101, 12), (1001, 10), (1001, 132)])
+def test_theo1s_edf_is_sp1065s_table_11(points, m):
+    """On short records, where every constant of the forms counts, and up to τ = T/10; outside
+    white PM … random-walk FM the nearest law's value; never below one degree of freedom."""
+    for alpha in (2, 1, 0, -1, -2):
+        assert edf_theo1(alpha, m, points) == pytest.approx(sp1065_theo1_edf(alpha, m, points), rel=1e-12)
+    assert edf_theo1(3, m, points) == edf_theo1(2, m, points)
+    assert edf_theo1(-3, m, points) == edf_theo1(-2, m, points)
+    assert edf_mtotdev(3, 8, points) == edf_mtotdev(2, 8, points)
+    assert edf_mtotdev(-3, 8, points) == edf_mtotdev(-2, 8, points)
+
+
+def test_theo1s_edf_has_a_floor_of_one_degree_of_freedom():
+    # at τ = 3T/4 Table 11's forms fall below one: random-walk FM to −0.55, white FM to 0.98
+    assert sp1065_theo1_edf(-2, 132, 100) == pytest.approx(-0.554, abs=1e-3)
+    assert edf_theo1(-2, 132, 100) == 1.0
+    assert edf_theo1(0, 132, 100) == 1.0
+    # and a value just above the floor is kept as it is: flicker FM, 1.33 at τ = 0.75 T
+    assert edf_theo1(-1, 100, 100) == pytest.approx(sp1065_theo1_edf(-1, 100, 100), rel=1e-12)
+    assert 1.0 < edf_theo1(-1, 100, 100) < 2.0
 
 
 def test_the_total_deviation_of_pm_noise_takes_the_overlapping_allan_edf():

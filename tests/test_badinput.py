@@ -7,6 +7,8 @@ Signals and two writers need real processes: they are tested here with subproces
 """
 
 import json
+import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -14,14 +16,21 @@ import time
 from pathlib import Path
 
 import pytest
-from badinput_cases import CASES, MESSAGES, make_inputs, normalised, run_in_process
+from badinput_cases import CASES, MESSAGES, inputs_in, make_inputs, normalised, run_in_process
 
 from tfgyro.cli import main
 
 
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory):
-    return make_inputs(tmp_path_factory.mktemp("badinput"))
+    # a mutation run builds the inputs once, from the unmutated tree (make mutation); the cases
+    # test refusals of these files, not the simulation that made them
+    built = os.environ.get("TFGYRO_BADINPUT_INPUTS")
+    folder = tmp_path_factory.mktemp("badinput")
+    if built:
+        shutil.copytree(built, folder, dirs_exist_ok=True)
+        return inputs_in(folder)
+    return make_inputs(folder)
 
 
 RECORDED = json.loads(MESSAGES.read_text(encoding="utf-8"))

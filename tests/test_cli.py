@@ -1,6 +1,7 @@
 """The command line: JSON shapes, the issue's named values, and one-line errors for bad input."""
 
 import json
+import math
 import shutil
 import subprocess
 import sys
@@ -32,6 +33,10 @@ def test_device_show_json(capsys):
     assert data["parameters"]["drive_frequency"] == {
         "value": 15000.0, "unit": "Hz", "description": data["parameters"]["drive_frequency"]["description"]}
     assert data["parameters"]["reference_temperature"]["unit"] == "K"
+    # pint's powers are written with ^, and the device's own description is kept
+    assert data["parameters"]["sense_inertia"]["unit"] == "kg*m^2"
+    assert data["parameters"]["rate_random_walk"]["unit"] == "rad/s^1.5"
+    assert data["description"] == load_device("default").description and data["description"]
 
 
 def test_predict_json_matched_pll(capsys):
@@ -52,6 +57,35 @@ def test_predict_json_matched_pll(capsys):
     assert data["paper"]["sf_temp"]["value"] == pytest.approx((beta - alpha) / 2 * 1e6, rel=1e-6)
     assert c["sf_fz"]["value"] == pytest.approx(d.lambda_fz * 9.80665 * 1e6, rel=1e-9)
     assert data["drive_frequency_hz"] == pytest.approx(15000.0)
+
+
+def test_predict_json_holds_every_documented_key_in_its_unit(capsys):
+    from tfgyro import predict
+    from tfgyro.errormodel import TERMS
+
+    _, out, _ = run(capsys, "predict", "--json")
+    data = json.loads(out)
+    assert set(data) == {"device", "drive", "conditions", "drive_frequency_hz", "sense_frequency_hz", "mode_split_hz",
+                         "drive_amplitude_m", "mechanical_sensitivity", "mechanical_sensitivity_unit", "scale_factor",
+                         "coefficients", "paper", "noise"}
+    assert (data["device"], data["drive"]) == ("default", "pll")
+    assert data["mode_split_hz"] == pytest.approx(data["sense_frequency_hz"] - data["drive_frequency_hz"], rel=1e-12)
+    assert data["mode_split_hz"] > 0  # the default device's sense mode sits above its drive
+    assert data["mechanical_sensitivity_unit"] == "rad/(rad/s)"
+    p = predict(load_device("default"), "pll")
+    # 1 V/(rad/s) = 1000 mV per 180/π deg/s; 1 rad/√s = 180/π · 60 deg/√h
+    assert data["scale_factor"] == {"value": pytest.approx(p.sensitivity_v_per_rad_s * 1000 * math.pi / 180,
+                                                           rel=1e-12), "unit": "mV/(deg/s)"}
+    assert data["noise"] == {"angle_random_walk_brownian": {
+        "value": pytest.approx(p.arw_brownian * 180 / math.pi * 60, rel=1e-12), "unit": "deg/sqrt(h)"}}
+    # the physics predicts no temperature-rate (hysteresis) term and no rate asymmetry
+    assert set(data["coefficients"]) == set(TERMS) - {"bias_temp_rate", "sf_asym"}
+    for name, entry in data["coefficients"].items():
+        assert set(entry) == {"value", "unit", "ieee1431"}
+        assert entry["unit"] == TERMS[name].unit and entry["ieee1431"] == TERMS[name].ieee1431
+    assert data["coefficients"]["bias_fz"]["ieee1431"] == "acceleration-sensitive drift rate (D_g), normal axis Z"
+    for entry in data["paper"].values():
+        assert set(entry) == {"value", "unit"}
 
 
 def test_predict_conditions_move_the_operating_point(capsys):

@@ -1,11 +1,12 @@
 """Device description: the shipped values, validation, and the dependences of PHYSICS §5."""
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from tfgyro.device import PARAMETERS, DeviceError, device_from_toml, load_device, shipped_devices
+from tfgyro.device import PARAMETERS, DeviceError, device_from_toml, load_device, shipped_devices, validate
 
 # PHYSICS.md §8, in SI.
 REFERENCE = {
@@ -65,6 +66,9 @@ def _toml(**overrides):
     ({"sense_bandwidth": '"600 Hz"'}, "below half the output rate"),
     ({"reference_temperature": '"90 degC"'}, "operating range"),
     ({"mass_mismatch": "1.5"}, "'mass_mismatch' = 1.5 1: must be > -1 and <= 1"),
+    ({"mass_mismatch": "nan"}, "'mass_mismatch' = nan 1: must be a finite number (relative mass mismatch"),
+    ({"drive_q": "inf"}, "'drive_q' = inf 1: must be a finite number (drive-mode quality factor"),
+    ({"proof_mass": "nan"}, "parameter 'proof_mass': nan is not a finite quantity"),
 ])
 def test_validation_names_parameter_value_and_range(override, message):
     with pytest.raises(DeviceError, match=None) as info:
@@ -126,3 +130,29 @@ def test_centrifugal_inertia_eq_22_from_point_masses(default_device):
     # first order in Ω² agrees; the (Δx)² term is the only difference
     assert np.allclose(d.sense_inertia_at(0.0, rate) - d.sense_inertia, exact - d.sense_inertia,
                        rtol=1e-6)
+
+
+def test_a_drawn_lot_that_breaks_a_relation_names_its_first_failing_unit_and_how_many(default_device):
+    d = default_device
+    masses = d.proof_mass * np.array([1.0, 1.01, 0.99, 1.02, 0.98])
+    # units 1 and 3 get a sense inertia of 90 % of what their two masses alone give, 2 m l0²
+    inertia = 2 * masses * d.lever_arm**2 * np.array([1.5, 0.9, 1.5, 0.9, 1.5])
+    lot = dataclasses.replace(d, proof_mass=masses, sense_inertia=inertia)
+    with pytest.raises(DeviceError) as err:
+        validate(lot, where="lot")
+    assert str(err.value) == (
+        f"lot: parameter 'sense_inertia' = {inertia[1]:g} kg*m^2 is less than the two proof masses alone give "
+        f"(2 m l0^2 = {2 * masses[1] * d.lever_arm**2:g} kg*m^2); raise it or check proof_mass and lever_arm "
+        "(in 2 of 5 drawn units)")
+    # a relation between a scalar and an array names the unit's value of each
+    bandwidth = np.array([10.0, 20.0, d.output_rate, 30.0])
+    with pytest.raises(DeviceError) as err:
+        validate(dataclasses.replace(d, sense_bandwidth=bandwidth), where="lot")
+    assert str(err.value) == (f"lot: 'sense_bandwidth' = {d.output_rate:g} Hz must be below half the output rate "
+                              f"({d.output_rate / 2:g} Hz) (in 1 of 4 drawn units)")
+
+
+def test_a_parameter_in_its_range_passes_its_check():
+    assert PARAMETERS["drive_q"].check(100.0) is None
+    assert PARAMETERS["angle_random_walk"].check(0.0) is None  # a closed lower bound
+    assert PARAMETERS["drive_q"].check(0.5) == "must be > 0.5 and <= 1e+15"

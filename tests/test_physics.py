@@ -475,3 +475,35 @@ def test_the_paper_column_is_the_derivatives_of_eqs_12_and_23_as_printed(default
     assert paper["sf_temp"] == pytest.approx((beta - alpha) / 2, rel=1e-3, abs=0)   # S ∝ √((1+βΔT)/(1+αΔT))
     lam = physics.lambda_rate_paper(d)
     assert paper["sf_rate2"] == pytest.approx(lam / (2 * d.sense_inertia), rel=1e-3, abs=0)   # S ∝ √(J + λΩ²)
+
+
+def test_a_device_whose_physics_overflows_is_named_with_the_parameters_furthest_from_the_default(default_device):
+    # each value is in its range alone; a proof mass of 1e-300 kg divides by zero in the drive's amplitude
+    odd = dataclasses.replace(default_device, proof_mass=1e-300, sense_q=default_device.sense_q * 10,
+                              drive_q=default_device.drive_q / 100)
+    with pytest.raises(physics.PhysicsError) as err:
+        physics.predict(odd)
+    message = str(err.value)
+    assert "the physics of device 'default' overflows (" in message
+    # 300 decades, then 2 (drive Q), not 1 (sense Q) nor any parameter equal to the default's; Q has no unit
+    assert message.endswith(f"); the parameters furthest from the default device's: proof_mass = 1e-300 kg, "
+                            f"drive_q = {default_device.drive_q / 100:g}")
+
+
+def test_predict_refuses_a_device_whose_model_breaks_within_its_difference_steps(default_device):
+    g = 9.80665
+    # eq. (21)'s pick-off gain 1 − 3 m_res f_z/(z0 k_z) reaches zero at a third of the gap: put that at 0.5 g,
+    # inside the ±1 g steps of the g-sensitivities
+    gap = 3 * 0.5 * g * default_device.resonator_mass / default_device.suspension_stiffness_z
+    with pytest.raises(physics.PhysicsError) as err:
+        physics.predict(dataclasses.replace(default_device, sense_gap=gap))
+    assert err.value.parameter == "fz"
+    assert str(err.value) == ("a specific force f_z of 1 g deflects the resonator by a third of the sense gap or more "
+                              "(at 0.5 g eq. (21)'s pick-off gain 1 + λ_fz·f_z falls to zero; the masses touch the "
+                              "electrodes at 1.5 g); the coefficients are differences over ±1 g and +10 deg/s about "
+                              "the operating point, so the model must hold that far beyond it")
+    # with the zero at 1.5 g the steps stay clear of it, and every coefficient is a number
+    p = physics.predict(dataclasses.replace(default_device, sense_gap=3 * gap))
+    assert all(math.isfinite(v) for v in p.coefficients.values())
+    with pytest.raises(physics.PhysicsError, match=r"f_z of 1\.6 g .*\(at 1\.5 g eq"):
+        physics.predict(dataclasses.replace(default_device, sense_gap=3 * gap), fz=0.6 * g)

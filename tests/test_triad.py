@@ -3,6 +3,7 @@
 import functools
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -131,23 +132,27 @@ def test_multi_position_without_enough_poses(tmp_path, capsys):
     assert code == 2 and "static poses found" in err and "needs at least 9" in err
 
 
-def _clip_rotation(tmp_path, limit):
+def _clip_rotation(tmp_path, limit, x_offset=0):
     lines = (IMUCAL / "annotated_session.csv").read_text().splitlines()
     header = lines[0].split(",")
-    col = header.index("gyr_y")
+    col, x_col = header.index("gyr_y"), header.index("gyr_x")
     rows = []
     for line in lines[1:]:
         cells = line.split(",")
         if cells[0].strip('"') == "y_rot":
             cells[col] = str(min(int(float(cells[col])), limit))
+        cells[x_col] = str(int(float(cells[x_col])) + x_offset)
         rows.append(",".join(cells))
     path = tmp_path / "clipped.csv"
     path.write_text("\n".join([lines[0]] + rows) + "\n")
     return path
 
 
-def test_a_clipped_rotation_is_refused(tmp_path, capsys):
-    path = _clip_rotation(tmp_path, 4000)   # the y rotation peaks at 8871 counts
+@pytest.mark.parametrize("x_offset", [0, 20000])
+def test_a_clipped_rotation_is_refused(tmp_path, capsys, x_offset):
+    # the y rotation peaks at 8871 counts; each axis's rest is its own: an x gyro offset by 20000
+    # counts does not widen the y axis's rest band (10 σ of all axes at once would be 94000 counts)
+    path = _clip_rotation(tmp_path, 4000, x_offset)
     code = main(["triad", "ferraris", str(path), "--fs", "204.8", "--sections", "part"])
     err = capsys.readouterr().err
     assert code == 2 and "section 'y_rot'" in err and "gyro axis y sits at 4000" in err and "clipped" in err
@@ -222,14 +227,40 @@ def test_a_gyro_axis_wired_reversed_is_reported_and_compensated(capsys):
     acc = np.column_stack([cols[f"acc_{a}"] for a in "xyz"])
     gyro = np.column_stack([cols[f"gyr_{a}"] for a in "xyz"])
     gyro[:, 1] = -gyro[:, 1]   # the y gyro wired the other way round
-    with pytest.warns(UserWarning, match="gyro axis y reads its turn opposite"):
+    with pytest.warns(UserWarning) as warned:
         cal = ferraris(acc, gyro, 100.0, parts)
+    assert [str(w.message) for w in warned] == [
+        "gyro axis y reads its turn opposite to the angle given (360°): its scale is negative, kept as such: the axis "
+        "is wired with reversed polarity, or the turns went the other way (then give the angle as -360)"]
+    assert warned[0].filename == __file__    # the caller's line, not ferraris' own
     diagonal = np.diag(cal.gyro_scale)
     assert diagonal[1] < 0 < diagonal[0] and diagonal[2] > 0
     assert abs(diagonal[1] / truth.gyro_scale[1, 1] + 1) < 1e-3
     turn = parts["y_rot"]
     turned = np.degrees(np.sum(cal.rate(gyro[turn], acc[turn]), axis=0) / 100.0)
     assert turned[1] == pytest.approx(360.0, rel=1e-3)   # the true direction, as the unwired axis would give
+
+
+def test_a_turn_about_another_axis_is_named_with_its_integrated_raw_rates_to_a_tenth():
+    from tfgyro.device import load_device
+    from tfgyro.triad.ferraris import FACES, FerrarisError, ferraris
+    from tfgyro.triad.simulate import ferraris_session
+
+    cols, _ = ferraris_session(load_device("default"), seed=3)
+    parts = {n: np.flatnonzero(cols["part"] == n) for n in np.unique(cols["part"]) if n != "settle"}
+    acc = np.column_stack([cols[f"acc_{a}"] for a in "xyz"])
+    gyro = np.column_stack([cols[f"gyr_{a}"] for a in "xyz"])
+    parts["x_rot"], parts["y_rot"] = parts["y_rot"], parts["x_rot"]      # the two turns' labels swapped
+    with pytest.raises(FerrarisError) as refused:
+        ferraris(acc, gyro, 100.0, parts)
+    found = re.fullmatch(r"section 'x_rot' turns mostly about another axis \(integrated raw "
+                         r"\[(-?\d+\.\d), (-?\d+\.\d), (-?\d+\.\d)\]\); check the labels", str(refused.value))
+    assert found, str(refused.value)
+    # the raw integral of the y turn, less the faces' mean rate (the g-sensitivity moves it by < 0.05)
+    bias = np.mean([gyro[parts[n]].mean(axis=0) for n in FACES], axis=0)
+    integral = np.sum(gyro[parts["x_rot"]] - bias, axis=0) / 100.0
+    assert [float(v) for v in found.groups()] == pytest.approx(integral, abs=0.06)
+    assert abs(integral[1]) > 2 * abs(integral[0])
 
 
 def test_simulated_triad_uncertainties_are_honest():
@@ -507,6 +538,35 @@ def test_an_accelerometer_bias_sigma_holds_its_pair_noise_and_the_faces_placemen
     # x: offsets y 0.3, z −0.3 → 0.09/(2·2·9.8); y: x 0.2, z 0.4 → 0.1/(2·4·9.8); z: x 0.2, y 0 → 0.02/(2·5·9.8)
     placement = np.array([0.09 / 39.2, 0.1 / 78.4, 0.02 / 98.0])
     assert _acc_bias_sigma(pair_means, bias, scale, sem, 9.8) == pytest.approx(np.hypot(white, placement), rel=1e-14)
+
+
+def test_the_gyro_sigmas_hold_the_pair_scatter_the_white_noise_and_the_session_drift():
+    """The uncertainty model of `_gyro_sigmas`' docstring, numbers worked by hand: σ_face² the larger
+    of the faces' mean white variance and twice the pairs' sample variance; σ_b² = σ_face²/6 plus
+    the session's instability; a turn's integral over d seconds (σ_b² + σ_face² − σ_w²)·d² + σ_w²·T_face·d."""
+    from tfgyro.triad.ferraris import FACES, _gyro_sigmas
+
+    one = np.ones(3)
+    # pair means 1, 2, 3 on every axis: sample variance 1, so 2·var = 2
+    gmean = {"x_p": 0.5 * one, "x_a": 1.5 * one, "y_p": 2.0 * one, "y_a": 2.0 * one, "z_p": 2.5 * one, "z_a": 3.5 * one}
+    # white σ of the face means: 0.1 and 1 on the first two axes; on the third 1, 1, 1, 1, 5, 5 (mean of squares 9)
+    gsem = {n: np.array([0.1, 1.0, 5.0 if n.startswith("z") else 1.0]) for n in FACES}
+    face2 = np.array([2.0, 2.0, 9.0])
+    white2 = np.array([0.01, 1.0, 9.0])
+    seconds = {"x_p": 10, "x_a": 10, "y_p": 10, "y_a": 10, "z_p": 20, "z_a": 20, "x_rot": 4, "y_rot": 5, "z_rot": 8}
+    face_s = 80 / 6
+    scale = np.array([[3.0, 4.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, -1.0]])   # rows of norm 5, 2, 1
+    instability = 3600 * math.degrees(1e-3)                                     # 1e-3 rad/s, in deg/h
+    angle = math.pi / 2
+    got = _gyro_sigmas(gmean, gsem, seconds, scale, instability, 9.8, angle)
+    bias2 = face2 / 6 + (np.array([5.0, 2.0, 1.0]) * 1e-3) ** 2
+    assert got["gyro_bias"] == pytest.approx(np.sqrt(bias2), rel=1e-14)
+    assert got["g_sensitivity"] == pytest.approx(np.column_stack([np.sqrt(2 * face2) / 19.6] * 3), rel=1e-14)
+    turns = [np.sqrt((bias2 + face2 - white2) * d**2 + white2 * face_s * d) / angle for d in (4, 5, 8)]
+    assert got["gyro_scale"] == pytest.approx(np.column_stack(turns), rel=1e-14)
+    # without a stated instability the bias σ is the faces' alone
+    alone = _gyro_sigmas(gmean, gsem, seconds, scale, None, 9.8, angle)
+    assert alone["gyro_bias"] == pytest.approx(np.sqrt(face2 / 6), rel=1e-14)
 
 
 @pytest.mark.parametrize("where, rate", [("starts", np.r_[np.full(10, 3.0), np.full(80, 10.0), np.zeros(10)]),

@@ -463,6 +463,11 @@ def predict(device: Device, drive: str = "pll", temperature_k: float | None = No
     """
     _check_drive(drive)
     check_conditions(device, fx, fz, rate)
+    try:
+        check_conditions(device, abs(fx) + _STEP_F, abs(fz) + _STEP_F, max(abs(rate), _STEP_RATE) + _STEP_RATE)
+    except PhysicsError as e:
+        raise PhysicsError(f"{e}; the coefficients are differences over ±1 g and +10 deg/s about the operating "
+                           "point, so the model must hold that far beyond it", parameter=e.parameter) from None
     with overflow_as_error(device):
         return _predict(device, drive, temperature_k, fx, fz, rate, lever_arm_expands)
 
@@ -477,8 +482,9 @@ def check_conditions(device: Device, fx: float | np.ndarray, fz: float | np.ndar
 
     - |Ω| must stay below the sense mode's natural frequency: at Ω = ω_y centrifugal softening
       cancels the sense stiffness.
-    - The static deflection of the resonator along Z, m_res·|f_z|/k_z, must be smaller than the sense
-      gap z0: beyond it the masses touch the electrodes.
+    - The static deflection of the resonator along Z, m_res·|f_z|/k_z, must be smaller than a third
+      of the sense gap z0: there eq. (21)'s linear pick-off gain 1 + λ_fz·f_z, λ_fz = 3 m_res/(z0 k_z),
+      falls to zero (the masses touch the electrodes at the whole gap).
     - The static deflection of the masses along X, |f_x|/ω_x², must be smaller than the drive
       amplitude X: the comb drive's force is linearised about the rest position over ±X.
 
@@ -505,10 +511,11 @@ def check_conditions(device: Device, fx: float | np.ndarray, fz: float | np.ndar
                            f"frequency ({math.degrees(device.sense_omega0):.4g} deg/s), where the sense stiffness "
                            "vanishes: no gyro of this design measures it", parameter="rate")
     fz_max = float(np.max(np.abs(fz)))
-    if device.resonator_mass * fz_max / device.suspension_stiffness_z >= device.sense_gap:
-        limit = device.suspension_stiffness_z * device.sense_gap / device.resonator_mass / G
-        raise PhysicsError(f"a specific force f_z of {fz_max / G:.4g} g deflects the resonator by more than the sense "
-                           f"gap (at {limit:.4g} g the masses touch the electrodes)", parameter="fz")
+    if fz_max * device.lambda_fz >= 1.0:
+        limit = 1.0 / device.lambda_fz / G
+        raise PhysicsError(f"a specific force f_z of {fz_max / G:.4g} g deflects the resonator by a third of the sense "
+                           f"gap or more (at {limit:.4g} g eq. (21)'s pick-off gain 1 + λ_fz·f_z falls to zero; the "
+                           f"masses touch the electrodes at {3 * limit:.4g} g)", parameter="fz")
     fx_max = float(np.max(np.abs(fx)))
     if fx_max / device.drive_omega0 ** 2 >= device.drive_amplitude:
         limit = device.drive_amplitude * device.drive_omega0 ** 2 / G
@@ -526,7 +533,7 @@ class overflow_as_error:  # noqa: N801 - used as a context manager, like numpy's
 
     def __init__(self, device: Device):
         self.device = device
-        self.state = np.errstate(over="raise", divide="raise")
+        self.state = np.errstate(over="raise", divide="raise", invalid="raise")
 
     def __enter__(self):
         """Raise floating-point overflow and division by zero from here on."""
@@ -549,10 +556,10 @@ def _outliers(device: Device) -> str:
     spread = []
     for key, spec in PARAMETERS.items():
         mine, theirs = abs(getattr(device, key)), abs(getattr(default, key))
-        if mine > 0 and theirs > 0:
+        if mine > 0 and theirs > 0 and mine != theirs:
             spread.append((abs(math.log10(mine / theirs)), key, getattr(device, key), spec.unit))
     spread.sort(reverse=True)
-    return ", ".join(f"{key} = {value:g} {unit}" for _, key, value, unit in spread[:2])
+    return ", ".join(f"{key} = {value:g}{'' if unit == '1' else ' ' + unit}" for _, key, value, unit in spread[:2])
 
 
 def coefficients(device: Device, drive: str = "pll", dT=0.0, fx=0.0, fz=0.0, rate=0.0,

@@ -229,6 +229,8 @@ def parse_quantity(value, si_unit: str) -> float:
     if isinstance(value, (int, float)):
         if dimensionless:
             return float(value)
+        if not math.isfinite(value):
+            raise UnitError(f"{value!r} is not a finite quantity")
         raise UnitError(f"the number {value!r} has no unit; write it with one, e.g. \"{value} {si_unit}\"")
     if not isinstance(value, str):
         raise UnitError(f"expected a text such as \"1.0 {si_unit}\", got {type(value).__name__}")

@@ -147,26 +147,11 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
             f"way (then give the angle as {-angle_deg:g})"), stacklevel=2)
     g_sens = g_sens - earth_rate_in_g(gyro_scale, latitude_deg, gravity)
     cal = TriadCalibration(acc_scale, acc_bias, gyro_scale, gyro_bias, g_sens, procedure="ferraris")
-    # Uncertainties. A face mean errs by its noise (white: gsem) and by the bias drift between faces
-    # (bias instability). The drift shows in the three up/down pair means, which all estimate b_g:
-    # their scatter, var(p) = σ_face²/2, gives the face error σ_face (never below the white part).
-    pairs = np.array([(gmean[f"{a}_p"] + gmean[f"{a}_a"]) / 2 for a in "xyz"])
-    white2 = np.mean([gsem[n] ** 2 for n in FACES], axis=0)
-    face2 = np.maximum(white2, 2 * pairs.var(axis=0, ddof=1))
-    face_s = np.mean([len(sections[n]) for n in FACES]) / fs
-    session2 = (np.linalg.norm(gyro_scale, axis=1) * math.radians((bias_instability_dph or 0.0) / 3600)) ** 2
-    bias_sigma = np.sqrt(face2 / 6 + session2)
-
-    def integral_sigma(n):
-        """Return a rotation's ∫ over n samples: b_g's error and the drift times the duration, plus the white noise's walk."""
-        duration = n / fs
-        return np.sqrt((bias_sigma ** 2 + face2 - white2) * duration ** 2 + white2 * face_s * duration)
     cal.sigmas = {
         "acc_scale": np.column_stack([np.hypot(sem[f"{a}_p"], sem[f"{a}_a"]) / (2 * gravity) for a in "xyz"]),
         "acc_bias": _acc_bias_sigma(pair_means, acc_bias, acc_scale, sem, gravity),
-        "gyro_bias": bias_sigma,
-        "g_sensitivity": np.column_stack([np.sqrt(2 * face2) / (2 * gravity)] * 3),
-        "gyro_scale": np.column_stack([integral_sigma(len(sections[n])) / angle for n in ROTATIONS]),
+        **_gyro_sigmas(gmean, gsem, {n: len(sections[n]) / fs for n in FACES + ROTATIONS}, gyro_scale,
+                       bias_instability_dph, gravity, angle),
     }
     for name in FACES:
         norm = np.linalg.norm(cal.specific_force(face_acc[name]), axis=1)
@@ -187,6 +172,31 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
                                     "bias instability the whole session shares; give the bias instability (deg/h, "
                                     "from an Allan analysis of a long static run) to include it")
     return cal
+
+
+def _gyro_sigmas(gmean: dict, gsem: dict, seconds: dict, gyro_scale: np.ndarray, bias_instability_dph: float | None,
+                 gravity: float, angle: float) -> dict:
+    """One-sigma of the gyro bias (3,), g-sensitivity (3, 3) and scale (3, 3), raw units.
+
+    A face mean errs by its noise (white: ``gsem``) and by the bias drift between faces (bias
+    instability). The drift shows in the three up/down pair means, which all estimate b_g: their
+    scatter, var(p) = σ_face²/2, gives the face error σ_face (never below the white part). The
+    bias is the mean of six faces, plus the instability the whole session shares; a rotation's
+    integral errs by b_g's error and the drift times its duration, plus the white noise's walk.
+    ``seconds`` holds each section's length in s.
+    """
+    pairs = np.array([(gmean[f"{a}_p"] + gmean[f"{a}_a"]) / 2 for a in "xyz"])
+    white2 = np.mean([gsem[n] ** 2 for n in FACES], axis=0)
+    face2 = np.maximum(white2, 2 * pairs.var(axis=0, ddof=1))
+    face_s = np.mean([seconds[n] for n in FACES])
+    session2 = (np.linalg.norm(gyro_scale, axis=1) * math.radians((bias_instability_dph or 0.0) / 3600)) ** 2
+    bias_sigma = np.sqrt(face2 / 6 + session2)
+
+    def integral_sigma(duration):
+        return np.sqrt((bias_sigma ** 2 + face2 - white2) * duration ** 2 + white2 * face_s * duration)
+    return {"gyro_bias": bias_sigma,
+            "g_sensitivity": np.column_stack([np.sqrt(2 * face2) / (2 * gravity)] * 3),
+            "gyro_scale": np.column_stack([integral_sigma(seconds[n]) / angle for n in ROTATIONS])}
 
 
 def _mean_sigma(x: np.ndarray, fs: float) -> np.ndarray:
