@@ -69,3 +69,22 @@ def store_url(request, tmp_path):
 
     return new_database(*request.getfixturevalue("postgres_server"))
 
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """Under a mutant (make mutation) run the fastest test files first, and in each file the fastest
+    tests first, as mutmut's own fork runner does (its fork server keeps mutmut's set order): with
+    ``-x`` a killed mutant stops at the first test that fails. Files stay together, so their
+    module fixtures are built once."""
+    if "__mutmut_" not in os.environ.get("MUTANT_UNDER_TEST", ""):
+        return
+    import json
+
+    stats = Path("mutmut-stats.json")
+    if not stats.is_file():
+        return
+    duration = json.loads(stats.read_text(encoding="utf-8")).get("duration_by_test", {})
+    per_file: dict = {}
+    for item in items:
+        per_file[item.path] = per_file.get(item.path, 0.0) + duration.get(item.nodeid, 1.0)
+    items.sort(key=lambda item: (per_file[item.path], str(item.path), duration.get(item.nodeid, 1.0)))

@@ -371,3 +371,11 @@ def test_the_command_prints_each_statistic_in_its_unit_and_says_what_it_did(caps
     assert "mtie (deg)" in capsys.readouterr().out
     assert main(["allan", str(path), "--fs", "100", "--confidence", "1.2"]) == 2
     assert "1.2" in capsys.readouterr().err
+
+
+def test_noise_types_pass_the_difference_order_on():
+    """Rate data twice integrated (random walk of random-walk FM, α = −4) read as the Hadamard
+    family's α = −4 with three differences; two differences (the Allan family's) clamp it at −2."""
+    rate = np.cumsum(np.cumsum(np.random.default_rng(1).standard_normal(4000)))
+    assert noise_types(rate, [1, 4, 16], False, d_max=3).tolist() == [-4, -4, -4]
+    assert noise_types(rate, [1, 4, 16], False).tolist() == [-2, -2, -2]

@@ -277,3 +277,52 @@ def test_the_inverse_starts_from_the_linear_model_and_converges_as_newton_does()
     both = {**strong, "sf_asym": 6e-3}
     rate = np.array([-2.0, -0.5, 0.5, 2.0])
     assert invert(both, evaluate(both, rate, dT), dT) == pytest.approx(rate, rel=4e-16, abs=0)
+
+
+def test_the_default_terms_are_all_the_data_identify():
+    rate, fx, fz, dT = full_campaign()
+    cols, y = regressors(rate, dT, fx, fz), observe(rate, fx, fz, dT, 1e-6) - rate
+    assert fit_error_model(cols, y).values == fit_error_model(cols, y, terms="all").values
+
+
+def test_backward_elimination_drops_every_term_the_data_do_not_need():
+    """Bias alone and white noise: BIC drops every other term it may, one at a time, and never the
+    bias (each spurious term passes BIC's log(2000) = 7.6 with a chance of 0.6 %)."""
+    rng = np.random.default_rng(4)
+    rate = np.repeat([-100.0, -10.0, 10.0, 100.0], 500) * np.pi / 180
+    dT = np.tile(np.linspace(-30.0, 30.0, 500), 4)
+    cols = regressors(rate, dT)
+    y = 1e-4 + 1e-6 * rng.standard_normal(rate.size)
+    fit = fit_error_model(cols, y, terms="auto")
+    assert fit.names == ["bias"]
+    assert sorted(fit.dropped) == ["bias_temp", "bias_temp2", "sf_asym", "sf_error", "sf_rate2", "sf_temp", "sf_temp2"]
+    assert fit.values["bias"] == pytest.approx(1e-4, abs=5e-7)
+    assert fit.selection == "BIC, backward elimination"
+
+
+def test_a_weak_verdict_reads_the_column_scaled_design():
+    """Columns of very different sizes are not weak when orthogonal: the condition number is taken
+    after each column is scaled to unit norm (here exactly 1), not of the raw design (1e7)."""
+    rate = np.array([-1.0, 1.0, -1.0, 1.0]) * 1e-7
+    cols = {"bias": np.ones(4), "sf_error": rate}
+    y = 2e-5 + 3e-3 * rate + np.array([1e-9, -1e-9, -1e-9, 1e-9])
+    assert np.linalg.cond(np.column_stack([cols["bias"], rate])) == pytest.approx(1e7)
+    fit = fit_error_model(cols, y, terms=["bias", "sf_error"])
+    assert fit.weak == []
+    assert fit.values["sf_error"] == pytest.approx(3e-3, rel=1e-9)
+
+
+@pytest.mark.parametrize("where, says", [
+    ("y", "y is not finite at sample 2 (1 of 6)"),
+    ("weights", "weights is not finite at sample 2 (1 of 6)"),
+    ("sf_error", "column 'sf_error' is not finite at sample 2 (1 of 6)"),
+])
+def test_a_sample_that_is_not_finite_is_named_not_fitted(where, says):
+    from tfgyro.calib.fit import FitError
+
+    cols = {"bias": np.ones(6), "sf_error": np.linspace(-1.0, 1.0, 6)}
+    y, w = 0.1 + 0.2 * cols["sf_error"], np.ones(6)
+    {"y": y, "weights": w, "sf_error": cols["sf_error"]}[where][2] = np.nan
+    with pytest.raises(FitError) as refused:
+        fit_error_model(cols, y, weights=w, terms=["bias", "sf_error"])
+    assert str(refused.value) == f"{says}; remove or fill those samples before fitting"

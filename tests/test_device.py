@@ -156,3 +156,11 @@ def test_a_parameter_in_its_range_passes_its_check():
     assert PARAMETERS["drive_q"].check(100.0) is None
     assert PARAMETERS["angle_random_walk"].check(0.0) is None  # a closed lower bound
     assert PARAMETERS["drive_q"].check(0.5) == "must be > 0.5 and <= 1e+15"
+
+
+def test_a_replaced_parameter_is_validated_and_named_with_its_device(default_device):
+    with pytest.raises(DeviceError) as refused:
+        default_device.replace(drive_q=0.4)
+    assert str(refused.value) == ("device 'default': parameter 'drive_q' = 0.4 1: must be > 0.5 and <= 1e+15 "
+                                  f"({PARAMETERS['drive_q'].description})")
+    assert default_device.replace(drive_q=500.0).drive_q == 500.0

@@ -479,8 +479,9 @@ def test_the_paper_column_is_the_derivatives_of_eqs_12_and_23_as_printed(default
 
 def test_a_device_whose_physics_overflows_is_named_with_the_parameters_furthest_from_the_default(default_device):
     # each value is in its range alone; a proof mass of 1e-300 kg divides by zero in the drive's amplitude
+    # and a parameter zero in one device and not the other has no ratio to rank by: left out
     odd = dataclasses.replace(default_device, proof_mass=1e-300, sense_q=default_device.sense_q * 10,
-                              drive_q=default_device.drive_q / 100)
+                              drive_q=default_device.drive_q / 100, quantization=1e-6, mass_mismatch=0.0)
     with pytest.raises(physics.PhysicsError) as err:
         physics.predict(odd)
     message = str(err.value)

@@ -232,7 +232,8 @@ def test_a_gyro_axis_wired_reversed_is_reported_and_compensated(capsys):
     assert [str(w.message) for w in warned] == [
         "gyro axis y reads its turn opposite to the angle given (360°): its scale is negative, kept as such: the axis "
         "is wired with reversed polarity, or the turns went the other way (then give the angle as -360)"]
-    assert warned[0].filename == __file__    # the caller's line, not ferraris' own
+    # the caller's line, not ferraris' own (under mutmut a trampoline frame sits between the two)
+    assert not warned[0].filename.endswith("ferraris.py")
     diagonal = np.diag(cal.gyro_scale)
     assert diagonal[1] < 0 < diagonal[0] and diagonal[2] > 0
     assert abs(diagonal[1] / truth.gyro_scale[1, 1] + 1) < 1e-3

@@ -191,6 +191,11 @@ def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all", w
     if unknown:
         raise FitError(f"unknown term '{unknown[0]}'; terms are {', '.join(TERMS)}", term=unknown[0],
                        parameter="terms")
+    for label, values in (("y", y), ("weights", w), *((f"column '{n}'", columns[n]) for n in requested if n in columns)):
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise FitError(f"{label} is not finite at sample {bad[0]} ({bad.size} of {np.size(values)}); remove or "
+                           "fill those samples before fitting", parameter="y" if label == "y" else "columns")
     names, refused = identifiability(columns, requested)
     if not names:
         raise FitError("the data identify no term of the error model")
