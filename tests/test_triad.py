@@ -548,11 +548,11 @@ def test_the_gyro_sigmas_hold_the_pair_scatter_the_white_noise_and_the_session_d
     from tfgyro.triad.ferraris import FACES, _gyro_sigmas
 
     one = np.ones(3)
-    # pair means 1, 2, 3 on every axis: sample variance 1, so 2·var = 2
-    gmean = {"x_p": 0.5 * one, "x_a": 1.5 * one, "y_p": 2.0 * one, "y_a": 2.0 * one, "z_p": 2.5 * one, "z_a": 3.5 * one}
+    # pair means 1, 2, 4 on every axis: mean 7/3, sample variance (16 + 1 + 25)/9/2 = 7/3, so 2·var = 14/3
+    gmean = {"x_p": 0.5 * one, "x_a": 1.5 * one, "y_p": 2.0 * one, "y_a": 2.0 * one, "z_p": 3.5 * one, "z_a": 4.5 * one}
     # white σ of the face means: 0.1 and 1 on the first two axes; on the third 1, 1, 1, 1, 5, 5 (mean of squares 9)
     gsem = {n: np.array([0.1, 1.0, 5.0 if n.startswith("z") else 1.0]) for n in FACES}
-    face2 = np.array([2.0, 2.0, 9.0])
+    face2 = np.array([14 / 3, 14 / 3, 9.0])
     white2 = np.array([0.01, 1.0, 9.0])
     seconds = {"x_p": 10, "x_a": 10, "y_p": 10, "y_a": 10, "z_p": 20, "z_a": 20, "x_rot": 4, "y_rot": 5, "z_rot": 8}
     face_s = 80 / 6

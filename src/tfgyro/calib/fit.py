@@ -104,6 +104,14 @@ def _one_rate(columns: dict, terms: list) -> tuple[str, str]:
     return cause, remedy
 
 
+def _check_finite(label: str, values) -> None:
+    """Refuse NaN or infinite samples (numpy's least squares and SVD would return NaN or fail)."""
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        raise FitError(f"{label} is not finite at sample {bad[0]} ({bad.size} of {np.size(values)}); remove or "
+                       "fill those samples before fitting", parameter="columns" if label.startswith("column") else label)
+
+
 def identifiability(columns: dict, names: list[str]):
     """Split ``names`` into (identifiable, [Unidentifiable …]) for the design ``columns``.
 
@@ -111,6 +119,8 @@ def identifiability(columns: dict, names: list[str]):
     near-null singular vectors name the combinations the data cannot separate; of each, the lowest
     term in `TERMS` order is kept (its estimate then absorbs the others) and the rest are refused.
     """
+    for name in names:
+        _check_finite(f"column '{name}'", columns[name])
     refused, active = [], []
     for name in names:
         if np.max(np.abs(columns[name])) < EXCITATION * SCALES[name]:
@@ -120,11 +130,7 @@ def identifiability(columns: dict, names: list[str]):
     while active:
         x = np.column_stack([columns[n] for n in active])
         x = x / np.linalg.norm(x, axis=0)
-        try:
-            _, sv, vt = np.linalg.svd(x, full_matrices=False)
-        except np.linalg.LinAlgError:
-            raise FitError("the windows' inputs do not determine the terms (their regressors are degenerate); "
-                           "add tests that vary rate, temperature and specific force", parameter="terms") from None
+        _, sv, vt = np.linalg.svd(x, full_matrices=False)
         small = np.flatnonzero(sv < RANK_TOLERANCE * sv[0])
         if small.size == 0:
             break
@@ -160,10 +166,7 @@ def _solve(columns, names, y, w, known_covariance=False):
     x = np.column_stack([columns[n] for n in names]) * w[:, None]
     scale = np.linalg.norm(x, axis=0)
     xs = x / scale
-    try:
-        coef, *_ = np.linalg.lstsq(xs, y * w, rcond=None)
-    except np.linalg.LinAlgError:
-        raise FitError("the least-squares problem has no solution (degenerate data)", parameter="terms") from None
+    coef, *_ = np.linalg.lstsq(xs, y * w, rcond=None)
     resid = y * w - xs @ coef
     dof = max(len(y) - len(names), 1)
     s2 = 1.0 if known_covariance else float(resid @ resid) / dof
@@ -191,11 +194,8 @@ def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all", w
     if unknown:
         raise FitError(f"unknown term '{unknown[0]}'; terms are {', '.join(TERMS)}", term=unknown[0],
                        parameter="terms")
-    for label, values in (("y", y), ("weights", w), *((f"column '{n}'", columns[n]) for n in requested if n in columns)):
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
-            raise FitError(f"{label} is not finite at sample {bad[0]} ({bad.size} of {np.size(values)}); remove or "
-                           "fill those samples before fitting", parameter="y" if label == "y" else "columns")
+    _check_finite("y", y)
+    _check_finite("weights", w)
     names, refused = identifiability(columns, requested)
     if not names:
         raise FitError("the data identify no term of the error model")
