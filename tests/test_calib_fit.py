@@ -326,3 +326,16 @@ def test_a_sample_that_is_not_finite_is_named_not_fitted(where, says):
     with pytest.raises(FitError) as refused:
         fit_error_model(cols, y, weights=w, terms=["bias", "sf_error"])
     assert str(refused.value) == f"{says}; remove or fill those samples before fitting"
+    assert refused.value.parameter == {"y": "y", "weights": "weights", "sf_error": "columns"}[where]
+
+
+@pytest.mark.parametrize("spread, confounded", [(1.7e-9, True), (2.2e-9, False)])
+def test_two_columns_are_confounded_below_a_singular_value_ratio_of_1e_9(spread, confounded):
+    """Unit-norm columns 1 and 1 + δ·(±1): singular values √2 and about δ/√2, a ratio of δ/2, worked
+    out by hand (0.85e-9 and 1.1e-9 here) against RANK_TOLERANCE = 1e-9."""
+    cols = {"bias": np.ones(4), "bias_temp": 1.0 + spread * np.array([1.0, -1.0, 1.0, -1.0])}
+    active, refused = identifiability(cols, ["bias", "bias_temp"])
+    if confounded:
+        assert active == ["bias"] and [(u.terms, u.reason) for u in refused] == [(["bias_temp"], "confounded with bias")]
+    else:
+        assert active == ["bias", "bias_temp"] and refused == []

@@ -13,7 +13,7 @@ Examples
 True
 """
 
-__version__ = "0.7.1"
+__version__ = "0.7.2"
 
 import importlib
 from typing import TYPE_CHECKING
