@@ -339,3 +339,48 @@ def test_two_columns_are_confounded_below_a_singular_value_ratio_of_1e_9(spread,
         assert active == ["bias"] and [(u.terms, u.reason) for u in refused] == [(["bias_temp"], "confounded with bias")]
     else:
         assert active == ["bias", "bias_temp"] and refused == []
+
+
+def test_the_fits_t_p_correlation_and_residual_are_ordinary_least_squares_written_out():
+    """t = β/σ, p = 2·P(T_{n−p} > |t|) by scipy.stats' Student t, the correlation cov/(σ σᵀ), the
+    unweighted residual rms, the sample count and the selection "none" (terms given), on 8 samples
+    for 3 terms: 5 degrees of freedom, where the tail's dependence on them shows."""
+    from scipy import stats
+
+    rng = np.random.default_rng(11)
+    rate, dT = rng.uniform(-2.0, 2.0, 8), rng.uniform(-20.0, 20.0, 8)
+    columns = regressors(rate, dT)
+    names = ["bias", "bias_temp", "sf_error"]
+    y = 3e-5 + 1e-6 * dT + 2e-5 * rate + rng.normal(0.0, 2e-5, 8)
+    fit = fit_error_model(columns, y, terms=names)
+    x = np.column_stack([columns[n] for n in names])
+    beta, *_ = np.linalg.lstsq(x, y, rcond=None)
+    r = y - x @ beta
+    cov = float(r @ r) / 5 * np.linalg.inv(x.T @ x)
+    sigma = np.sqrt(np.diag(cov))
+    t = beta / sigma
+    assert fit.samples == 8 and fit.selection == "none" and fit.names == names
+    assert fit.residual_rms == pytest.approx(np.sqrt(np.mean(r**2)), rel=1e-9)
+    assert fit.correlation == pytest.approx(cov / np.outer(sigma, sigma), rel=1e-7, abs=1e-12)
+    for j, name in enumerate(names):
+        assert fit.t_values[name] == pytest.approx(t[j], rel=1e-9)
+        assert fit.p_values[name] == pytest.approx(2 * stats.t.sf(abs(t[j]), 5), rel=1e-9)
+    assert 0.01 < min(fit.p_values.values()) and max(fit.p_values.values()) < 0.99   # tails that differ
+
+
+@pytest.mark.parametrize("spread, weak", [(1.33e-5, True), (4e-5, False)])
+def test_a_fit_is_weak_above_a_condition_number_of_1e5(spread, weak):
+    """Unit-norm columns 1 and 1 + δ·(±1): condition number about 2/δ (1.5e5 and 5e4 here)."""
+    cols = {"bias": np.ones(4), "bias_temp": 1.0 + spread * np.array([1.0, -1.0, 1.0, -1.0])}
+    y = 1e-4 + 1e-5 * cols["bias_temp"]
+    fit = fit_error_model(cols, y, terms=["bias", "bias_temp"])
+    assert fit.weak == (["bias", "bias_temp"] if weak else [])
+
+
+def test_backward_elimination_never_drops_the_bias():
+    rng = np.random.default_rng(5)
+    rate = np.repeat([-100.0, -10.0, 10.0, 100.0], 500) * np.pi / 180
+    cols = regressors(rate, np.tile(np.linspace(-30.0, 30.0, 500), 4))
+    y = 2e-4 * rate + 1e-6 * rng.standard_normal(rate.size)    # no bias at all
+    fit = fit_error_model(cols, y, terms="auto")
+    assert "bias" in fit.names and "sf_error" in fit.names and "bias" not in fit.dropped
