@@ -379,3 +379,29 @@ def test_noise_types_pass_the_difference_order_on():
     rate = np.cumsum(np.cumsum(np.random.default_rng(1).standard_normal(4000)))
     assert noise_types(rate, [1, 4, 16], False, d_max=3).tolist() == [-4, -4, -4]
     assert noise_types(rate, [1, 4, 16], False).tolist() == [-2, -2, -2]
+
+
+def test_intervals_take_each_kinds_own_edf_on_its_own_count_of_phase_points(phase_dat):
+    """N rate samples are N + 1 phase points; gradev counts only the samples present; each total
+    kind takes its own form (checked against the published forms above)."""
+    factors, ones = [4, 8], [1.0, 1.0]
+    rate = np.random.default_rng(2).standard_normal(1000)
+    for kind, form in (("totdev", edf_totdev), ("mtotdev", edf_mtotdev), ("ttotdev", edf_mtotdev),
+                       ("htotdev", edf_htotdev), ("theo1", edf_theo1)):
+        _, edf, _, _ = intervals(kind, factors, ones, rate, False, alphas=[0, -1])
+        assert edf.tolist() == [form(0, 4, 1001), form(-1, 8, 1001)], kind
+        _, edf, _, _ = intervals(kind, factors, ones, phase_dat, True, alphas=[0, -1])
+        assert edf.tolist() == [form(0, 4, 1001), form(-1, 8, 1001)], kind
+    # T/τ = 1000/4 on 1000 rate samples: SP 1065's 1.5·T/τ for white FM
+    assert intervals("totdev", [4], [1.0], rate, False, alphas=[0])[1][0] == pytest.approx(375.0, rel=1e-12)
+    gappy = phase_dat.copy()
+    gappy[100:110] = np.nan
+    _, edf, _, _ = intervals("gradev", factors, ones, gappy, True, alphas=[0, -1])
+    assert edf.tolist() == [edf_greenhall(0, 2, 4, 991, True, False), edf_greenhall(-1, 2, 8, 991, True, False)]
+    # identified on the samples present, as phase, and to the kind's difference order
+    alphas, _, _, _ = intervals("gradev", factors, ones, gappy, True)
+    assert alphas.tolist() == noise_types(gappy[~np.isnan(gappy)], factors, True).tolist()
+    assert alphas.tolist() != noise_types(gappy[~np.isnan(gappy)], factors, False).tolist()
+    twice = np.cumsum(np.cumsum(rate))
+    alphas, _, _, _ = intervals("htotdev", [1, 4, 16], [1.0] * 3, twice, False)
+    assert alphas.tolist() == [-4, -4, -4]
