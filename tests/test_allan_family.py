@@ -405,3 +405,48 @@ def test_intervals_take_each_kinds_own_edf_on_its_own_count_of_phase_points(phas
     twice = np.cumsum(np.cumsum(rate))
     alphas, _, _, _ = intervals("htotdev", [1, 4, 16], [1.0] * 3, twice, False)
     assert alphas.tolist() == [-4, -4, -4]
+
+
+def test_the_lag1_series_reuses_only_the_block_means_of_a_factor_it_is_a_multiple_of():
+    from tfgyro.allan_edf import _lag1_series
+
+    rate = np.random.default_rng(3).standard_normal(1200)
+    base: dict = {}
+    assert _lag1_series(rate, 2, False, base).tolist() == rate.reshape(-1, 2).mean(axis=1).tolist()
+    assert set(base) == {2}                                  # 600 means of 2 span the whole log
+    assert _lag1_series(rate, 4, False, base) == pytest.approx(rate.reshape(-1, 4).mean(axis=1), rel=1e-13)
+    # 3 is no multiple of 2: its means are the samples' own, not pairs of the cached ones
+    assert _lag1_series(rate, 3, False, base).tolist() == rate.reshape(-1, 3).mean(axis=1).tolist()
+    assert _lag1_series(rate, 3, True, base).tolist() == rate[::3].tolist()     # phase: decimated
+
+
+def test_the_lag1_noise_type_of_edge_cases():
+    """Three points are enough and two are not; a series without variance reads as uncorrelated
+    (r1 = 0: white, α = 2 for phase, 0 for rate); the differencing stops at d_max."""
+    from tfgyro.allan_edf import noise_type_lag1
+
+    assert noise_type_lag1(np.array([1.0, 3.0, 2.0]), 1, phase=True) in range(-4, 5)
+    with pytest.raises(ValueError, match="^too few points to identify the noise type$"):
+        noise_type_lag1(np.array([1.0, 3.0]), 1, phase=True)
+    assert noise_type_lag1(np.ones(50), 1, phase=True) == 2
+    assert noise_type_lag1(np.ones(50), 1, phase=False) == 0
+    # a thrice-integrated white rate is still correlated after two differences (δ ≈ 1/2): p = −1 − 4
+    thrice = np.cumsum(np.cumsum(np.cumsum(np.random.default_rng(1).standard_normal(4000))))
+    assert noise_type_lag1(thrice, 1, phase=False, d_max=2) == -5
+    assert noise_type_lag1(thrice, 1, phase=False, d_max=3) == -6
+
+
+def test_noise_types_are_clipped_to_white_pm_flagged_only_below_the_floor_and_carried_from_white_fm():
+    from tfgyro.allan_edf import noise_types_clamped
+
+    rng = np.random.default_rng(1)
+    # differenced white noise as phase: r1 = −1/2, δ = −1, α = 4 before the clip to white PM's 2
+    alphas, flags = noise_types_clamped(np.diff(rng.standard_normal(1001)), [1], True)
+    assert alphas.tolist() == [2] and flags.tolist() == [False]
+    # random-walk FM is the Allan family's floor itself: not flagged
+    alphas, flags = noise_types_clamped(np.cumsum(rng.standard_normal(4000)), [1, 4, 16], False)
+    assert alphas.tolist() == [-2, -2, -2] and flags.tolist() == [False] * 3
+    # 30 points are enough (white PM read as such); below, before any factor had enough, white FM
+    assert noise_types_clamped(rng.standard_normal(60), [2], True)[0].tolist() == [2]
+    alphas, flags = noise_types_clamped(rng.standard_normal(40), [2, 4], True)
+    assert alphas.tolist() == [0, 0] and flags.tolist() == [False, False]
