@@ -699,3 +699,26 @@ def test_a_face_that_moves_is_refused_against_the_faces_spread_or_a_given_limit(
         ferraris(acc, gyro, 100.0, sections, static_limit=1e-5)
     with pytest.raises(FerrarisError, match="section 'x_rot' does not turn"):
         ferraris(acc, gyro, 100.0, sections, static_limit=0.1)
+
+
+def test_turn_statistics_summarise_fitted_and_held_out_turns_numbers_worked_by_hand():
+    from tfgyro.triad.model import TriadCalibration
+    from tfgyro.triad.multiposition import TURN_MIN_DEG, turn_statistics
+
+    cal = TriadCalibration(np.eye(3), np.zeros(3), np.eye(3), np.zeros(3), np.zeros((3, 3)))
+    cal.residuals = {
+        "rotation 1": {"integrated_turn_deg": 91.0, "gravity_turn_deg": 90.0, "held_out": False},
+        "rotation 2": {"integrated_turn_deg": 87.0, "gravity_turn_deg": 90.0, "held_out": False},
+        "rotation 3": {"integrated_turn_deg": 88.2, "gravity_turn_deg": 90.0, "held_out": False},
+        "rotation 4": {"integrated_turn_deg": 2 * TURN_MIN_DEG, "gravity_turn_deg": TURN_MIN_DEG, "held_out": False},
+        "rotation 5": {"integrated_turn_deg": 45.45, "gravity_turn_deg": 45.0, "held_out": True},
+        "pose 1": {"integrated_turn_deg": 0.0, "gravity_turn_deg": 90.0, "held_out": False},
+    }
+    stats = turn_statistics(cal)
+    # errors 1/90, 3/90, 1.8/90 (a turn of just TURN_MIN_DEG and a pose are not counted); held out 0.01
+    assert stats == {"fitted": {"turns": 3, "median_error": pytest.approx(1.8 / 90, rel=1e-12),
+                                "largest_error": pytest.approx(3 / 90, rel=1e-12)},
+                     "held out": {"turns": 1, "median_error": pytest.approx(0.01, rel=1e-12),
+                                  "largest_error": pytest.approx(0.01, rel=1e-12)}}
+    assert turn_statistics(cal, min_deg=89.0)["fitted"]["turns"] == 3
+    assert "held out" not in turn_statistics(cal, min_deg=50.0)
