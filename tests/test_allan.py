@@ -96,7 +96,7 @@ def test_rate_and_phase_input_agree(phase_dat):
     for kind in BLOCK_PASS:
         a = allan_deviation(phase_dat, tau0=1.0, kind=kind, phase=True)
         b = allan_deviation(rate, tau0=1.0, kind=kind)
-        assert np.allclose(a.deviation, b.deviation, rtol=1e-12), kind
+        assert np.allclose(a.deviation, b.deviation, rtol=1e-12, atol=0), kind
 
 
 def exact_sums(y, m, order, dtype=np.longdouble):
@@ -283,7 +283,7 @@ def test_white_noise_slope_and_level():
     y = rng.standard_normal(400_000) * sigma
     r = allan_deviation(y, fs=fs, taus=[0.1, 1.0, 10.0])
     # white rate noise: σ(τ) = σ_y/sqrt(m) with m = τ fs
-    assert np.allclose(r.deviation, sigma / np.sqrt(r.tau * fs), rtol=0.05)
+    assert np.allclose(r.deviation, sigma / np.sqrt(r.tau * fs), rtol=0.05, atol=0)
 
 
 def test_too_long_tau_is_left_out_and_said():
@@ -339,9 +339,13 @@ def test_confidence_intervals_match_stable32_octave_tables(phase_dat, ocxo, kind
                      if line.strip() and not line.startswith("#")], dtype=float)
     factors, alphas, low, sigma, high = rows[:, 0].astype(int), rows[:, 3].astype(int), rows[:, 4], rows[:, 5], rows[:, 6]
     data = phase_dat if phase else ocxo
-    # Stable32's own noise types, so that the edf is what is tested here
+    # Stable32's own noise types, so that the edf is what is tested here. Measured: the Greenhall–Riley
+    # kinds within 6e-4 of Stable32's bounds on both sets, totdev within 1.7e-3 on the OCXO (its edf is
+    # SP 1065's fitted form); a bound moves by about Δν/(2ν·√(2ν)), so 1e-3 holds the edf to a few %
+    tolerance = 2e-3 if kind == "totdev" else 1e-3
     _, edf, ours_low, ours_high = intervals(kind, factors, sigma, data, phase, alphas=alphas)
-    assert np.allclose(ours_low, low, rtol=1e-2) and np.allclose(ours_high, high, rtol=1e-2)
+    # atol=0: numpy's default 1e-8 is a thousand times the OCXO's deviations, and let any edf pass
+    assert np.allclose(ours_low, low, rtol=tolerance, atol=0) and np.allclose(ours_high, high, rtol=tolerance, atol=0)
     assert np.all(ours_low <= sigma) and np.all(sigma <= ours_high)
 
 
@@ -400,8 +404,8 @@ def test_confidence_interval_is_chi_squared_of_the_edf():
     for confidence in (0.683, 0.95):
         low, high = confidence_interval(dev, edf, confidence)
         tail = (1 - confidence) / 2
-        assert np.allclose(low, dev * np.sqrt(edf / chi2.ppf(1 - tail, edf)), rtol=1e-12)
-        assert np.allclose(high, dev * np.sqrt(edf / chi2.ppf(tail, edf)), rtol=1e-12)
+        assert np.allclose(low, dev * np.sqrt(edf / chi2.ppf(1 - tail, edf)), rtol=1e-12, atol=0)
+        assert np.allclose(high, dev * np.sqrt(edf / chi2.ppf(tail, edf)), rtol=1e-12, atol=0)
 
 
 def test_fit_recovers_the_simulated_devices_noise(default_device):

@@ -74,7 +74,7 @@ def test_phase_dat_matches_stable32(phase_dat, kind, name):
     taus = factor.astype(float)
     result = allan_deviation(phase_dat, tau0=1.0, kind=kind, taus=taus, phase=True)
     assert result.factor.tolist() == factor.tolist()
-    assert np.allclose(result.tau, tau, rtol=1e-12)  # Theo1's τ is 0.75 m τ0
+    assert np.allclose(result.tau, tau, rtol=1e-12, atol=0)  # Theo1's τ is 0.75 m τ0
     assert np.allclose(result.terms, count, rtol=PRINTED, atol=0)  # Theo1's count is printed as %.4e
     assert np.max(np.abs(result.deviation / value - 1)) < PRINTED
 
@@ -97,7 +97,7 @@ def test_bias_removal_divides_by_the_bias_at_the_identified_noise_types(phase_da
                               bias_removal=True)
     alphas = noise_types(phase_dat, factors, True, d_max=3)
     assert alphas.tolist() == [0] * 6  # Stable32's at these τ, where 30 points or more remain
-    assert np.allclose(removed.deviation, raw.deviation / np.sqrt([1, *[0.995] * 5]), rtol=1e-12)
+    assert np.allclose(removed.deviation, raw.deviation / np.sqrt([1, *[0.995] * 5]), rtol=1e-12, atol=0)
 
 
 def test_the_alpha_1_theo1_table_is_the_raw_theo1_times_one_constant(phase_dat):
@@ -122,7 +122,7 @@ def test_mtie_and_tierms_are_their_definitions():
 def test_time_total_is_tau_over_root3_times_modified_total(phase_dat):
     mod = allan_deviation(phase_dat, tau0=2.0, kind="mtotdev", phase=True)
     time = allan_deviation(phase_dat, tau0=2.0, kind="ttotdev", phase=True)
-    assert np.allclose(time.deviation, mod.deviation * mod.tau / np.sqrt(3), rtol=1e-13)
+    assert np.allclose(time.deviation, mod.deviation * mod.tau / np.sqrt(3), rtol=1e-13, atol=0)
 
 
 def test_total_deviations_of_rate_equal_those_of_its_phase(phase_dat):
@@ -133,7 +133,7 @@ def test_total_deviations_of_rate_equal_those_of_its_phase(phase_dat):
         if kind in ("tierms", "mtie"):  # rate is integrated about its mean: the phase less its line
             line = phase_dat[0] + (phase_dat[-1] - phase_dat[0]) * np.arange(phase_dat.size) / (phase_dat.size - 1)
             a = allan_deviation(phase_dat - line, tau0=2.0, kind=kind, phase=True)
-        assert np.allclose(a.deviation, b.deviation, rtol=1e-9), kind
+        assert np.allclose(a.deviation, b.deviation, rtol=1e-9, atol=0), kind
 
 
 def test_theo1_reaches_three_quarters_of_the_record_where_allan_stops_at_half(phase_dat):
@@ -147,7 +147,7 @@ def test_gradev_without_gaps_is_the_overlapping_allan_deviation(phase_dat):
     for phase, data in ((True, phase_dat), (False, np.diff(phase_dat))):
         a = allan_deviation(data, tau0=1.0, kind="gradev", phase=phase)
         b = allan_deviation(data, tau0=1.0, kind="oadev", phase=phase)
-        assert np.allclose(a.deviation, b.deviation, rtol=1e-10) and a.terms.tolist() == b.terms.tolist()
+        assert np.allclose(a.deviation, b.deviation, rtol=1e-10, atol=0) and a.terms.tolist() == b.terms.tolist()
         assert a.gaps == 0
 
 

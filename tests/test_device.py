@@ -129,7 +129,7 @@ def test_centrifugal_inertia_eq_22_from_point_masses(default_device):
     exact = frame + 2 * d.proof_mass * (d.lever_arm + shift) ** 2
     # first order in Ω² agrees; the (Δx)² term is the only difference
     assert np.allclose(d.sense_inertia_at(0.0, rate) - d.sense_inertia, exact - d.sense_inertia,
-                       rtol=1e-6)
+                       rtol=1e-6, atol=0)   # the differences are about 1e-22 kg·m²: no absolute slack
 
 
 def test_a_drawn_lot_that_breaks_a_relation_names_its_first_failing_unit_and_how_many(default_device):
