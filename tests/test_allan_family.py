@@ -450,3 +450,10 @@ def test_noise_types_are_clipped_to_white_pm_flagged_only_below_the_floor_and_ca
     assert noise_types_clamped(rng.standard_normal(60), [2], True)[0].tolist() == [2]
     alphas, flags = noise_types_clamped(rng.standard_normal(40), [2, 4], True)
     assert alphas.tolist() == [0, 0] and flags.tolist() == [False, False]
+
+
+def test_an_exponent_outside_the_power_laws_is_refused_by_the_edf():
+    with pytest.raises(ValueError, match=r"^noise exponent α = 3 is outside 2 … −4$"):
+        edf_greenhall(3, 2, 4, 1001)
+    with pytest.raises(ValueError, match=r"^noise exponent α = -5 is outside 2 … −4$"):
+        edf_greenhall(-5, 3, 4, 1001)
