@@ -36,7 +36,9 @@ def inputs(tmp_path_factory):
 RECORDED = json.loads(MESSAGES.read_text(encoding="utf-8"))
 
 
-@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+# ASCII ids: pytest escapes "°" in a test id as "\xb0", and cannot then select the test by that id
+# (a mutation run selects tests by id)
+@pytest.mark.parametrize("case", CASES, ids=[c.name.replace("°", "deg").replace("²", "^2") for c in CASES])
 def test_case(case, inputs, tmp_path):
     verdict, why = run_in_process(case, inputs, tmp_path / "case")
     assert verdict == "clear", f"{case.klass}: {verdict}: {why}"

@@ -442,7 +442,7 @@ PARAMETER = {"angle_deg": "angle", "latitude_deg": "latitude", "bias_instability
              "init_s": "static_init"}
 
 
-@pytest.mark.parametrize("name, outside, edge, says", FERRARIS_DOMAINS)
+@pytest.mark.parametrize("name, outside, edge, says", FERRARIS_DOMAINS, ids=[f"{d[0]}={d[1]}" for d in FERRARIS_DOMAINS])
 def test_each_ferraris_argument_has_its_domain_its_error_and_its_words(name, outside, edge, says):
     from tfgyro.triad.ferraris import FerrarisError, ferraris
 
@@ -455,7 +455,8 @@ def test_each_ferraris_argument_has_its_domain_its_error_and_its_words(name, out
         ferraris(data, data, **{"fs": 100.0, "sections": {}, name: edge})
 
 
-@pytest.mark.parametrize("name, outside, edge, says", MULTI_POSITION_DOMAINS)
+@pytest.mark.parametrize("name, outside, edge, says", MULTI_POSITION_DOMAINS,
+                         ids=[f"{d[0]}={d[1]}" for d in MULTI_POSITION_DOMAINS])
 def test_each_multi_position_argument_has_its_domain_its_error_and_its_words(name, outside, edge, says):
     from tfgyro.errors import TfgyroError
     from tfgyro.triad.multiposition import MultiPositionError, multi_position
@@ -483,7 +484,7 @@ LONG_GARBAGE = "0.03 1 2 three " + "x" * 70
      f"{NOT_TXYZ}: line 3 is {LONG_GARBAGE[:60]!r} (", None),
     (b"0 1 2 3\n0 1 2\n", f"{NOT_TXYZ} (", None),          # numbers, but ragged: no line to name
     (b"\xff\xfe\x00\x01garbage\n", f"{NOT_TXYZ} (", None),  # not UTF-8 text
-])
+], ids=["three-columns", "empty", "nan", "garbage-line", "ragged", "not-utf8"])
 def test_a_txyz_file_that_is_not_one_is_refused_naming_its_line_or_row(tmp_path, text, says, row):
     from tfgyro.triad.imu_tk import read_txyz
     from tfgyro.triad.model import TriadError
