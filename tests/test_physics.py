@@ -405,6 +405,12 @@ def test_the_paper_forms_are_what_it_prints(default_device):
     h = abs(1 / (k_theta - d.sense_inertia * b**2 * omega**2 + 1j * dy * omega))
     expected = -torque / (k_theta * 4 * m * l0 * omega * amp * h)
     assert physics.paper_bias_eq12(d, fx, fz, dT) == pytest.approx(expected, rel=1e-12, abs=0)
+    # an open-loop drive off its reference temperature runs at another frequency and amplitude
+    omega, amp = physics.drive_state(d, dT, "open-loop")
+    h = abs(1 / (k_theta - d.sense_inertia * b**2 * omega**2 + 1j * dy * omega))
+    open_loop = -torque / (k_theta * 4 * m * l0 * omega * amp * h)
+    assert physics.paper_bias_eq12(d, fx, fz, dT, "open-loop") == pytest.approx(open_loop, rel=1e-12, abs=0)
+    assert abs(open_loop / expected - 1) > 1e-3
 
 
 def test_the_prediction_records_its_operating_point_and_modes(default_device):
