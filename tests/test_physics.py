@@ -514,3 +514,38 @@ def test_predict_refuses_a_device_whose_model_breaks_within_its_difference_steps
     assert all(math.isfinite(v) for v in p.coefficients.values())
     with pytest.raises(physics.PhysicsError, match=r"f_z of 1\.6 g .*\(at 1\.5 g eq"):
         physics.predict(dataclasses.replace(default_device, sense_gap=3 * gap), fz=0.6 * g)
+
+
+def test_the_prediction_records_its_own_drives_amplitude_arw_and_sensitivity(default_device):
+    d, g, k_b = default_device, 9.80665, 1.380649e-23
+    t_k = d.reference_temperature + 30.0
+    loose, locked = physics.predict(d, "open-loop", t_k), physics.predict(d, "pll", t_k)
+    # an open-loop drive keeps its frequency; 30 K off its resonance (Q·|α + β|·ΔT ≫ 1) the amplitude falls
+    assert loose.drive_frequency_hz == d.drive_frequency and loose.drive_amplitude_m < 0.05 * d.drive_amplitude
+    assert locked.drive_frequency_hz < d.drive_frequency     # a PLL follows the softer, warmer resonance
+    # Brownian ARW √(4 k_B T D_y)/G_c, G_c = 4 m l0 ω X with each drive's own ω and X
+    for p in (loose, locked):
+        gain = 4 * d.proof_mass * d.lever_arm * 2 * math.pi * p.drive_frequency_hz * p.drive_amplitude_m
+        assert p.arw_brownian == pytest.approx(math.sqrt(4 * k_b * t_k * d.sense_damping(30.0)) / gain, rel=1e-9)
+    # eq. (21): the pick-off gain, and only it, grows by 1 + λ_fz·f_z
+    ref, up = physics.predict(d), physics.predict(d, fz=g)
+    assert up.mechanical_sensitivity == pytest.approx(ref.mechanical_sensitivity, rel=1e-12)
+    assert up.sensitivity_v_per_rad_s / ref.sensitivity_v_per_rad_s == pytest.approx(1 + d.lambda_fz * g, rel=1e-12)
+    # an expanding lever arm multiplies the Coriolis gain, so both sensitivities, by 1 + βΔT
+    grown = physics.predict(d, "pll", t_k, lever_arm_expands=True)
+    factor = 1 + d.expansion_coefficient * 30.0
+    assert grown.mechanical_sensitivity / locked.mechanical_sensitivity == pytest.approx(factor, rel=1e-12)
+    assert grown.sensitivity_v_per_rad_s / locked.sensitivity_v_per_rad_s == pytest.approx(factor, rel=1e-12)
+
+
+def test_predict_refuses_f_x_and_rates_whose_difference_steps_leave_the_model(default_device):
+    d, g = default_device, 9.80665
+    # the comb drive's limit |f_x| < X ω_x² put at 0.5 g, inside the ±1 g steps
+    narrow = dataclasses.replace(d, drive_amplitude=0.5 * g / d.drive_omega0**2)
+    with pytest.raises(physics.PhysicsError, match=r"^a specific force f_x of 1 g .*limit 0\.5 g") as err:
+        physics.predict(narrow)
+    assert err.value.parameter == "fx"
+    # a rate 5 deg/s below the sense mode's natural frequency, whose +10 deg/s step reaches it
+    with pytest.raises(physics.PhysicsError, match="reaches the sense mode's natural frequency") as err:
+        physics.predict(d, rate=d.sense_omega0 - math.radians(5.0))
+    assert err.value.parameter == "rate"
