@@ -164,3 +164,33 @@ def test_a_replaced_parameter_is_validated_and_named_with_its_device(default_dev
     assert str(refused.value) == ("device 'default': parameter 'drive_q' = 0.4 1: must be > 0.5 and <= 1e+15 "
                                   f"({PARAMETERS['drive_q'].description})")
     assert default_device.replace(drive_q=500.0).drive_q == 500.0
+
+
+@pytest.mark.parametrize("text, says", [
+    ('base = "default"\nproof_mass = "5e-9 kg"\n',
+     "unknown top-level key 'proof_mass'; allowed: base, description, name, parameters"),
+    ('base = "nope"\n', "base device 'nope' is not shipped; choose one of default, industrial, matched"),
+    ('base = "default"\n[parameters]\nzzzz = 1\n', "unknown parameter 'zzzz'"),     # nothing close: no hint
+])
+def test_a_device_file_names_its_mistake_word_for_word(tmp_path, text, says):
+    path = tmp_path / "my.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(DeviceError) as refused:
+        load_device(path)
+    assert str(refused.value) == f"{path}: {says}"
+
+
+def test_a_device_is_found_by_name_or_by_path(tmp_path, default_device):
+    assert [load_device(n).name for n in shipped_devices()] == shipped_devices()
+    # a base and no [parameters] table: the base device's values under the file's name
+    (tmp_path / "copy.toml").write_text('base = "default"\n', encoding="utf-8")
+    copy = load_device(tmp_path / "copy.toml")
+    assert copy.name == "copy" and all(getattr(copy, k) == getattr(default_device, k) for k in PARAMETERS)
+    # a path with a folder in it is a path, even without .toml: it is not looked up as a name
+    with pytest.raises(DeviceError) as refused:
+        load_device(str(tmp_path / "missing" / "dev"))
+    assert str(refused.value) == f"{tmp_path / 'missing' / 'dev'}: no such device file"
+    with pytest.raises(DeviceError) as refused:
+        load_device("nope")
+    assert str(refused.value) == ("unknown device 'nope'; shipped devices: default, industrial, matched, or give "
+                                  "the path of a .toml file")
