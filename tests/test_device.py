@@ -180,12 +180,20 @@ def test_a_device_file_names_its_mistake_word_for_word(tmp_path, text, says):
     assert str(refused.value) == f"{path}: {says}"
 
 
-def test_a_device_is_found_by_name_or_by_path(tmp_path, default_device):
+def test_a_device_is_found_by_name_or_by_path(tmp_path, default_device, monkeypatch):
     assert [load_device(n).name for n in shipped_devices()] == shipped_devices()
     # a base and no [parameters] table: the base device's values under the file's name
     (tmp_path / "copy.toml").write_text('base = "default"\n', encoding="utf-8")
     copy = load_device(tmp_path / "copy.toml")
     assert copy.name == "copy" and all(getattr(copy, k) == getattr(default_device, k) for k in PARAMETERS)
+    # a file's own name wins over its file name, and the device remembers where it came from
+    (tmp_path / "named.toml").write_text('base = "default"\nname = "mine"\n', encoding="utf-8")
+    named = load_device(tmp_path / "named.toml")
+    assert named.name == "mine" and named.source == str(tmp_path / "named.toml")
+    # a file in the working folder is a path without .toml or a folder in its name, too
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "plain").write_text('base = "default"\n', encoding="utf-8")
+    assert load_device("plain").name == "plain"
     # a path with a folder in it is a path, even without .toml: it is not looked up as a name
     with pytest.raises(DeviceError) as refused:
         load_device(str(tmp_path / "missing" / "dev"))
