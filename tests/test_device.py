@@ -202,3 +202,23 @@ def test_a_device_is_found_by_name_or_by_path(tmp_path, default_device, monkeypa
         load_device("nope")
     assert str(refused.value) == ("unknown device 'nope'; shipped devices: default, industrial, matched, or give "
                                   "the path of a .toml file")
+
+
+def test_the_relations_between_parameters_hold_at_their_edges_and_say_so_word_for_word(default_device):
+    d = default_device
+    two_masses = 2.0 * d.proof_mass * d.lever_arm**2
+    for change, says in (
+            ({"resonator_mass": 6e-9}, "parameter 'resonator_mass' = 6e-09 kg is less than the two proof masses "
+                                       "(2 m = 1e-08 kg); it must include both masses and the frame"),
+            ({"reference_temperature": 363.15}, "'reference_temperature' = 90 °C must lie in the operating range "
+                                                "[-40, 85] °C"),
+            ({"sense_inertia": two_masses * (1 - 1e-9)},
+             "parameter 'sense_inertia' = 1.6e-15 kg*m^2 is less than the two proof masses alone give (2 m l0^2 = "
+             "1.6e-15 kg*m^2); raise it or check proof_mass and lever_arm")):
+        with pytest.raises(DeviceError) as refused:
+            validate(dataclasses.replace(d, **change), "my.toml")
+        assert str(refused.value) == f"my.toml: {says}"
+    # the edges themselves are allowed: a frame of no inertia, T_ref at either end of the range
+    for change in ({"sense_inertia": two_masses}, {"resonator_mass": 2 * d.proof_mass},
+                   {"reference_temperature": d.temperature_min}, {"reference_temperature": d.temperature_max}):
+        validate(dataclasses.replace(d, **change), "my.toml")
