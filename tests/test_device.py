@@ -186,10 +186,11 @@ def test_a_device_is_found_by_name_or_by_path(tmp_path, default_device, monkeypa
     (tmp_path / "copy.toml").write_text('base = "default"\n', encoding="utf-8")
     copy = load_device(tmp_path / "copy.toml")
     assert copy.name == "copy" and all(getattr(copy, k) == getattr(default_device, k) for k in PARAMETERS)
+    assert copy.description == ""     # not the base's, and not "None"
     # a file's own name wins over its file name, and the device remembers where it came from
-    (tmp_path / "named.toml").write_text('base = "default"\nname = "mine"\n', encoding="utf-8")
+    (tmp_path / "named.toml").write_text('base = "default"\nname = "mine"\ndescription = "a spare"\n', encoding="utf-8")
     named = load_device(tmp_path / "named.toml")
-    assert named.name == "mine" and named.source == str(tmp_path / "named.toml")
+    assert named.name == "mine" and named.source == str(tmp_path / "named.toml") and named.description == "a spare"
     # a file in the working folder is a path without .toml or a folder in its name, too
     monkeypatch.chdir(tmp_path)
     (tmp_path / "plain").write_text('base = "default"\n', encoding="utf-8")
