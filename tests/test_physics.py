@@ -549,3 +549,22 @@ def test_predict_refuses_f_x_and_rates_whose_difference_steps_leave_the_model(de
     with pytest.raises(physics.PhysicsError, match="reaches the sense mode's natural frequency") as err:
         physics.predict(d, rate=d.sense_omega0 - math.radians(5.0))
     assert err.value.parameter == "rate"
+
+
+@pytest.mark.parametrize("operation, says", [
+    (lambda: np.float64(1e300) * np.float64(1e300), "overflow encountered"),
+    (lambda: np.float64(1.0) / np.float64(0.0), "divide by zero encountered"),
+    (lambda: np.sqrt(np.float64(-1.0)), "invalid value encountered"),
+])
+def test_an_overflow_a_division_by_zero_or_an_invalid_value_is_a_physics_error(default_device, operation, says):
+    before = np.geterr()
+    with pytest.raises(physics.PhysicsError, match=rf"^shipped device 'default': the physics of device 'default' overflows \({says}"):
+        with physics.overflow_as_error(default_device):
+            operation()
+    assert np.geterr() == before                  # numpy's own error state is back
+    with pytest.raises(physics.PhysicsError, match=r"the default device's: none$"):   # it is the default
+        with physics.overflow_as_error(default_device):
+            operation()
+    with pytest.raises(KeyError):                 # any other error passes through unchanged
+        with physics.overflow_as_error(default_device):
+            raise KeyError("x")

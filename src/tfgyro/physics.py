@@ -559,7 +559,7 @@ def _outliers(device: Device) -> str:
         if mine > 0 and theirs > 0 and mine != theirs:
             spread.append((abs(math.log10(mine / theirs)), key, getattr(device, key), spec.unit))
     spread.sort(reverse=True)
-    return ", ".join(f"{key} = {value:g}{'' if unit == '1' else ' ' + unit}" for _, key, value, unit in spread[:2])
+    return ", ".join(f"{key} = {value:g}{'' if unit == '1' else ' ' + unit}" for _, key, value, unit in spread[:2]) or "none"
 
 
 def coefficients(device: Device, drive: str = "pll", dT=0.0, fx=0.0, fz=0.0, rate=0.0,
