@@ -156,6 +156,7 @@ def test_a_parameter_in_its_range_passes_its_check():
     assert PARAMETERS["drive_q"].check(100.0) is None
     assert PARAMETERS["angle_random_walk"].check(0.0) is None  # a closed lower bound
     assert PARAMETERS["drive_q"].check(0.5) == "must be > 0.5 and <= 1e+15"
+    assert PARAMETERS["drive_q"].check(1e15) is None                 # the upper bound is closed
 
 
 def test_a_replaced_parameter_is_validated_and_named_with_its_device(default_device):
