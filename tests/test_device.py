@@ -224,3 +224,26 @@ def test_the_relations_between_parameters_hold_at_their_edges_and_say_so_word_fo
     for change in ({"sense_inertia": two_masses}, {"resonator_mass": 2 * d.proof_mass},
                    {"reference_temperature": d.temperature_min}, {"reference_temperature": d.temperature_max}):
         validate(dataclasses.replace(d, **change), "my.toml")
+
+
+def test_each_relation_of_a_drawn_lot_names_its_first_failing_units_values(default_device):
+    d = default_device
+    bad = np.array([1.0, 1.0, 0.0, 1.0])      # unit 2 of 4 fails
+    lots = [
+        ({"resonator_mass": np.where(bad, 3 * d.proof_mass, 1.5 * d.proof_mass),
+          "proof_mass": d.proof_mass * np.array([1.0, 0.9, 0.8, 0.7])},
+         f"parameter 'resonator_mass' = {1.5 * d.proof_mass:g} kg is less than the two proof masses "
+         f"(2 m = {2 * 0.8 * d.proof_mass:g} kg); it must include both masses and the frame"),
+        ({"reference_temperature": np.where(bad, 298.15, 373.15), "temperature_max": np.array([358.15, 363.15, 368.15, 373.15])},
+         "'reference_temperature' = 100 °C must lie in the operating range [-40, 95] °C"),
+        ({"drive_amplitude": np.where(bad, d.drive_amplitude, d.lever_arm), "lever_arm": d.lever_arm * np.ones(4)},
+         f"'drive_amplitude' = {d.lever_arm:g} m must be smaller than 'lever_arm' = {d.lever_arm:g} m"),
+        ({"output_rate": np.array([1000.0, 2000.0, 2 * d.sense_bandwidth, 4000.0])},
+         f"'sense_bandwidth' = {d.sense_bandwidth:g} Hz must be below half the output rate ({d.sense_bandwidth:g} Hz)"),
+    ]
+    for change, says in lots:
+        with pytest.raises(DeviceError) as refused:
+            validate(dataclasses.replace(d, **change), "lot")
+        assert str(refused.value) == f"lot: {says} (in 1 of 4 drawn units)"
+    # a bandwidth of 0.4 of the output rate is below half of it
+    validate(dataclasses.replace(d, sense_bandwidth=0.4 * d.output_rate), "lot")
