@@ -568,3 +568,19 @@ def test_an_overflow_a_division_by_zero_or_an_invalid_value_is_a_physics_error(d
     with pytest.raises(KeyError):                 # any other error passes through unchanged
         with physics.overflow_as_error(default_device):
             raise KeyError("x")
+
+
+def test_predict_names_a_bad_drive_and_each_input_that_is_not_finite(default_device):
+    from tfgyro.errors import TfgyroError
+
+    with pytest.raises(TfgyroError) as refused:
+        physics.predict(default_device, "bogus")
+    assert str(refused.value) == "unknown drive mode 'bogus'; choose one of open-loop, pll, pll-agc"
+    assert refused.value.parameter == "drive"
+    for name, inputs in (("fx", (math.nan, 0.0, 0.0)), ("fz", (0.0, math.inf, 0.0)), ("rate", (0.0, 0.0, math.nan))):
+        with pytest.raises(physics.PhysicsError) as refused:
+            physics.check_conditions(default_device, *inputs)
+        assert str(refused.value) == f"the {name} input must be finite" and refused.value.parameter == name
+    # a rate of exactly the sense mode's natural frequency is refused, not only one above it
+    with pytest.raises(physics.PhysicsError, match="reaches the sense mode's natural frequency"):
+        physics.check_conditions(default_device, 0.0, 0.0, default_device.sense_omega0)
