@@ -78,7 +78,7 @@ fuzz: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
 
-# mutation testing (docs/testing.md): all the modules of [tool.mutmut] take about 1.5 hours on 2 cores;
+# mutation testing (docs/testing.md): all the modules of [tool.mutmut] take about 3 hours on 2 cores;
 # one at a time with MUTANTS, e.g. make mutation MUTANTS='tfgyro.errormodel.*'
 MUTANTS ?=
 mutation: $(STAMP)
