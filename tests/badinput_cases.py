@@ -53,13 +53,11 @@ def make_inputs(folder: Path) -> Inputs:
     from tfgyro.workflows import run_campaign
 
     folder.mkdir(parents=True, exist_ok=True)
-    camp = folder / "campaign"
-    run_campaign(load_device("default"), 0, True).write(camp)
-    cal = folder / "cal.json"
-    calibrate([camp]).to_file(cal)
-    ferraris = folder / "ferraris.parquet"
-    assert main(["triad", "simulate", "--out", str(ferraris), "--face-seconds", "5", "--fs", "50"]) == 0
-    return inputs_in(folder)
+    inputs = inputs_in(folder)
+    run_campaign(load_device("default"), 0, True).write(inputs.campaign)
+    calibrate([inputs.campaign]).to_file(inputs.cal)
+    assert main(["triad", "simulate", "--out", str(inputs.ferraris), "--face-seconds", "5", "--fs", "50"]) == 0
+    return inputs
 
 
 def inputs_in(folder: Path) -> Inputs:

@@ -119,10 +119,9 @@ def identifiability(columns: dict, names: list[str]):
     near-null singular vectors name the combinations the data cannot separate; of each, the lowest
     term in `TERMS` order is kept (its estimate then absorbs the others) and the rest are refused.
     """
-    for name in names:
-        _check_finite(f"column '{name}'", columns[name])
     refused, active = [], []
     for name in names:
+        _check_finite(f"column '{name}'", columns[name])
         if np.max(np.abs(columns[name])) < EXCITATION * SCALES[name]:
             refused.append(Unidentifiable([name], {name: 1.0}, "its column is zero in every sample"))
         else:
