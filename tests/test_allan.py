@@ -6,16 +6,30 @@ import numpy as np
 import pytest
 from conftest import DATA, adis16405_log
 
-from tfgyro.allan import BLOCK, AllanError, allan_deviation, tau_list, tau_rounding
+from tfgyro import allan_sums
+from tfgyro.allan import AllanError, allan_deviation, tau_list, tau_rounding
+from tfgyro.allan_kernels import BLOCK
 from tfgyro.allan_kinds import BLOCK_PASS
 
 NIST = DATA / "nist"
+NUMPY_LONGEST = allan_sums.NUMPY_SAMPLES  # the longest record numpy's sums take (read before a test moves it)
 
 
 def stable32(path):
     rows = [line.split() for line in path.read_text().splitlines() if line.strip() and not line.startswith("#")]
     table = np.array(rows, dtype=float)
     return table[:, 0].astype(int), table[:, 2].astype(int), table[:, 5]
+
+
+@pytest.fixture(params=["numpy", "compiled"])
+def sums(request, monkeypatch):
+    """Every block-pass deviation through numpy's sums (a short record's) and through the compiled pass (a long one's)."""
+    if request.param == "compiled":
+        monkeypatch.setattr(allan_sums, "NUMPY_SAMPLES", -1)
+    else:
+        monkeypatch.setattr(allan_sums, "NUMPY_SAMPLES", 1 << 62)
+        monkeypatch.setattr(allan_sums, "NUMPY_WORK", 1 << 62)
+    return request.param
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +45,7 @@ def ocxo():
 
 @pytest.mark.parametrize("suffix", ["", "_octave"])
 @pytest.mark.parametrize("kind", BLOCK_PASS)
-def test_phase_dat_matches_stable32(phase_dat, kind, suffix):
+def test_phase_dat_matches_stable32(phase_dat, kind, suffix, sums):
     factors, counts, reference = stable32(NIST / "phasedat" / f"phase_dat_{kind}{suffix}.txt")
     result = allan_deviation(phase_dat, tau0=1.0, kind=kind, taus=factors.astype(float), phase=True)
     assert result.factor.tolist() == factors.tolist()
@@ -41,7 +55,7 @@ def test_phase_dat_matches_stable32(phase_dat, kind, suffix):
 
 
 @pytest.mark.parametrize("kind", ["adev", "oadev", "mdev", "hdev", "ohdev"])
-def test_ocxo_rate_data_matches_stable32_at_every_factor(ocxo, kind):
+def test_ocxo_rate_data_matches_stable32_at_every_factor(ocxo, kind, sums):
     factors, counts, reference = stable32(NIST / "ocxo" / f"stable32_{kind}_alltau.txt")
     result = allan_deviation(ocxo, tau0=1.0, kind=kind, taus=factors.astype(float))
     assert result.factor.tolist() == factors.tolist()
@@ -68,7 +82,7 @@ NBS14 = {  # NIST SP 1065, 1000-point set (frequency data, τ0 = 1 s), τ = 1, 1
 
 
 @pytest.mark.parametrize("kind", sorted(NBS14))
-def test_nbs14_1000_point_to_all_printed_digits(kind):
+def test_nbs14_1000_point_to_all_printed_digits(kind, sums):
     result = allan_deviation(nbs14_1000(), tau0=1.0, kind=kind, taus=[1.0, 10.0, 100.0])
     for value, printed in zip(result.deviation, NBS14[kind], strict=False):
         # within one unit of the 7th significant digit: the table rounds some values and
@@ -83,7 +97,7 @@ NBS14_10 = {"adev": (91.22945, 115.8082), "oadev": (91.22945, 85.95287), "mdev":
 
 
 @pytest.mark.parametrize("kind", sorted(NBS14_10))
-def test_nbs14_10_point(kind):
+def test_nbs14_10_point(kind, sums):
     y = np.array([892, 809, 823, 798, 671, 644, 883, 903, 677], dtype=float)
     result = allan_deviation(y, tau0=1.0, kind=kind, taus=[1.0, 2.0])
     # the published table has 7 significant digits; hdev and ohdev at τ = 1 are printed as
@@ -91,7 +105,7 @@ def test_nbs14_10_point(kind):
     assert np.allclose(result.deviation, NBS14_10[kind], rtol=2e-7, atol=0)
 
 
-def test_rate_and_phase_input_agree(phase_dat):
+def test_rate_and_phase_input_agree(phase_dat, sums):
     rate = np.diff(phase_dat)
     for kind in BLOCK_PASS:
         a = allan_deviation(phase_dat, tau0=1.0, kind=kind, phase=True)
@@ -149,15 +163,15 @@ def reference_sums(y, n, noise, order, f):
 @pytest.mark.parametrize("order", [2, 3])
 @pytest.mark.parametrize("rest", ["phase array", "stream kernel"])
 def test_fused_sums_equal_the_exact_sums(n, noise, order, rest, monkeypatch):
-    from tfgyro import allan
-    from tfgyro.allan import _difference_sums
+    from tfgyro import allan_kernels
+    from tfgyro.allan_kernels import difference_sums
 
     if rest == "stream kernel":  # the other factors' path for records longer than PHASE_SUMS_LIMIT
-        monkeypatch.setattr(allan, "PHASE_SUMS_LIMIT", 0)
+        monkeypatch.setattr(allan_kernels, "PHASE_SUMS_LIMIT", 0)
 
     y = fused_input(n, noise)
     f = kernel_factors(n, order)
-    over, over_n, non, non_n = _difference_sums(y, f, order, True)
+    over, over_n, non, non_n = difference_sums(y, f, order, True)
     exact, double = reference_sums(y, n, noise, order, f)
     # within 1e-9 of the exact sums (CONDITION_LIMIT's promise), or as close as the same sums from a
     # double-precision phase (the ramp's phase is a parabola: 1e-9 at the longest Hadamard τ); the
@@ -173,7 +187,7 @@ def test_fused_sums_equal_the_exact_sums(n, noise, order, rest, monkeypatch):
 @pytest.mark.parametrize("order", [2, 3])
 def test_aligned_error_follows_the_condition_number(noise, order):
     # CONDITION_LIMIT rests on this: an aligned factor's relative error stays below 1e-14·κ
-    from tfgyro.allan import _aligned_sums, _block_pass
+    from tfgyro.allan_kernels import _aligned_sums, _block_pass
 
     n = 300_001
     rng = np.random.default_rng(11)
@@ -184,7 +198,7 @@ def test_aligned_error_follows_the_condition_number(noise, order):
     aligned = aligned[order * aligned <= n]
     lags = np.unique(np.outer(aligned // BLOCK, np.arange(1, order + 1)))
     centre = float(y.mean())
-    # every argument given, as _difference_sums gives them: an omitted default is another numba signature
+    # every argument given, as difference_sums gives them: an omitted default is another numba signature
     _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, False)
     over, condition, _ = _aligned_sums(y, BLOCK, centre, aligned, coef, S, Q, U, H, lags, False)
     exact = np.array([exact_sums(y, int(m), order)[0] for m in aligned])
@@ -192,10 +206,11 @@ def test_aligned_error_follows_the_condition_number(noise, order):
 
 
 @pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
-def test_modified_allan_through_the_block_pass_equals_the_exact_sum(noise):
+def test_modified_allan_equals_the_exact_sum(noise, sums):
     # MVAR = Σ_j [Σ_{i=j}^{j+m−1} (x_{i+2m} − 2x_{i+m} + x_i)]² / (2 m² τ² (N − 3m + 1)), straight
-    # from its definition with the phase in extended precision
-    n, tau0 = 300_001, 0.01
+    # from its definition with the phase in extended precision; numpy's sums at the longest record
+    # they take
+    n, tau0 = (300_001 if sums == "compiled" else NUMPY_LONGEST), 0.01
     rng = np.random.default_rng(7)
     y = {"white": rng.standard_normal(n), "random walk": np.cumsum(rng.standard_normal(n)),
          "ramp on an offset": 5 + 1e-3 * np.arange(n) + rng.standard_normal(n)}[noise]
@@ -210,10 +225,17 @@ def test_modified_allan_through_the_block_pass_equals_the_exact_sum(noise):
 
 
 @pytest.mark.parametrize("noise", ["white", "random walk"])
-def test_total_deviation_equals_its_definition_on_the_reflected_phase(noise):
+@pytest.mark.parametrize("chunks", ["whole", "short"])
+def test_total_deviation_equals_its_definition_on_the_reflected_phase(noise, sums, chunks, monkeypatch):
     # TOTVAR = Σ_{i=1}^{N−2} (x*_{i−m} − 2x*_i + x*_{i+m})² / (2 τ² (N − 2)), x* the phase reflected
-    # about both end points, built here in full (NIST SP 1065 §5.2.11)
-    n, tau0 = 100_001, 0.01
+    # about both end points, built here in full (NIST SP 1065 §5.2.11); with "short", the ends are
+    # read in chunks, and the phase summed from stored points, that do not divide the record
+    from tfgyro import allan
+
+    if chunks == "short":
+        monkeypatch.setattr(allan_sums, "SLICE_CHUNK", 4099)
+        monkeypatch.setattr(allan, "EDGE_CHUNK", 3001)
+    n, tau0 = (100_001 if sums == "compiled" else NUMPY_LONGEST), 0.01
     rng = np.random.default_rng(8)
     y = rng.standard_normal(n) if noise == "white" else np.cumsum(rng.standard_normal(n))
     result = allan_deviation(y, tau0=tau0, kind="totdev", taus="octave")
@@ -228,13 +250,28 @@ def test_total_deviation_equals_its_definition_on_the_reflected_phase(noise):
         assert dev**2 == pytest.approx(exact, rel=1e-10, abs=0), m
 
 
+def test_phase_slices_are_the_phase_array(monkeypatch):
+    from tfgyro.allan_sums import PhaseSlices, drift_free_phase
+
+    monkeypatch.setattr(allan_sums, "SLICE_CHUNK", 1000)
+    rate = 3.0 + np.random.default_rng(9).standard_normal(10_007)
+    x, slices = drift_free_phase(rate, 0.01), PhaseSlices(rate, 0.01)
+    assert slices.size == x.size and slices.first == 0.0 and slices.last == pytest.approx(x[-1], abs=1e-13)
+    scale = np.max(np.abs(x))
+    for a, b in [(0, 0), (0, 1), (0, x.size), (999, 1001), (1000, 1000), (1000, 3001), (4321, 4322),
+                 (x.size - 1, x.size), (7000, x.size)]:
+        part = slices.range(a, b)
+        assert part.shape == (b - a,)
+        assert np.all(np.abs(part - x[a:b]) <= 1e-14 * scale), (a, b)
+
+
 def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):
     # a sine of period 4096 with 1e-6 of noise: at m a multiple of the period the differences are
     # the noise, the blocks' phases are the sine, and the block decomposition cancels 1e15-fold
-    from tfgyro import allan
-    from tfgyro.allan import BLOCK, CONDITION_LIMIT, _aligned_sums, _block_pass, _difference_sums
+    from tfgyro import allan_kernels
+    from tfgyro.allan_kernels import CONDITION_LIMIT, _aligned_sums, _block_pass, difference_sums
 
-    monkeypatch.setattr(allan, "PHASE_SUMS_LIMIT", 0)  # the stream kernel, as for a long record
+    monkeypatch.setattr(allan_kernels, "PHASE_SUMS_LIMIT", 0)  # the stream kernel, as for a long record
     n, order = 200_000, 2
     rng = np.random.default_rng(3)
     y = np.sin(2 * np.pi * np.arange(n) / 4096) + 1e-6 * rng.standard_normal(n)
@@ -244,7 +281,7 @@ def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):
     _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, False)
     _, condition, _ = _aligned_sums(y, BLOCK, centre, aligned, coef, S, Q, U, H, lags, False)
     assert np.all(condition > CONDITION_LIMIT)
-    over = _difference_sums(y, aligned, order, False)[0]
+    over = difference_sums(y, aligned, order, False)[0]
     exact = np.array([exact_sums(y, int(m), order)[0] for m in aligned])
     double = np.array([exact_sums(y, int(m), order, np.float64)[0] for m in aligned])
     # as close as a double-precision phase gets (1e-8 here), where the decomposition would give 1e-2
@@ -254,21 +291,21 @@ def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):
 def test_fused_sums_are_the_same_bits_on_one_thread_and_two():
     import numba
 
-    from tfgyro.allan import _difference_sums
+    from tfgyro.allan_kernels import difference_sums
 
     y = np.random.default_rng(4).standard_normal(200_000)
     f = kernel_factors(y.size, 2)
-    two = _difference_sums(y, f, 2, True)
+    two = difference_sums(y, f, 2, True)
     numba.set_num_threads(1)
     try:
-        one = _difference_sums(y, f, 2, True)
+        one = difference_sums(y, f, 2, True)
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=False))
 
 
 @pytest.mark.parametrize("kind", BLOCK_PASS)
-def test_a_late_bad_sample_is_named_and_overflow_is_said(kind):
+def test_a_late_bad_sample_is_named_and_overflow_is_said(kind, sums):
     y = np.random.default_rng(5).standard_normal(50_000)
     y[41_234] = np.inf
     with pytest.raises(AllanError, match=r"row 41235 is inf"):
@@ -292,7 +329,7 @@ def test_too_long_tau_is_left_out_and_said():
     assert r.left_out and r.left_out[0][0] == 8.0 and "needs 16 samples" in r.left_out[0][1]
 
 
-def test_constant_data_give_zeros():
+def test_constant_data_give_zeros(sums):
     r = allan_deviation(np.full(1000, 3.5), tau0=1.0)
     assert np.all(r.deviation == 0.0) and np.all(np.isfinite(r.deviation))
 

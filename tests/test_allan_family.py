@@ -186,9 +186,9 @@ def test_gradev_refuses_infinity_and_names_the_row():
 
 
 def test_a_tau_the_work_limit_cannot_afford_is_left_out_with_the_reason(monkeypatch):
-    import tfgyro.allan as allan
+    import tfgyro.allan_total as allan_total
 
-    monkeypatch.setattr(allan, "WORK_LIMIT", 1e6)
+    monkeypatch.setattr(allan_total, "WORK_LIMIT", 1e6)
     result = allan_deviation(np.random.default_rng(1).standard_normal(5000), tau0=1.0, kind="mtotdev", taus=[1, 2, 64])
     assert result.factor.tolist() == [1, 2]
     assert "operations" in result.left_out[0][1]

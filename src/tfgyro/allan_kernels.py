@@ -1,0 +1,430 @@
+"""The compiled sums of squared phase differences behind the block-pass deviations (numba, both cores).
+
+Records too short to repay loading numba take numpy's sums instead (`tfgyro.allan_sums`).
+
+Speed and memory. ``adev``, ``oadev``, ``hdev`` and ``ohdev`` for all τ come from one pass over the
+rate samples in blocks of 4096 (`_block_pass`, compiled, both cores). A factor m below the block size
+is summed from the block's own window of phase. A factor that is a multiple of it, m = M·4096, is
+summed from per-block numbers: with P_b the phase at block starts and u_b the phase within block b,
+D(b·4096 + t) = Σ_j c_j P_{b+jM} + Σ_j c_j u_{b+jM}(t), so Σ_t D² needs only Σ u_b, Σ u_b² and the
+products u_b · u_{b+L} for the lags L = M, 2M (3M): one dot product per lag and block, in which
+u_b · u_{b+L} = z_b · y_{b+L} with z_b the suffix sums of u_b, so the partner block's samples are read
+as they are. The data are read once per lag, not once per offset, and no phase array is stored: peak
+memory is the input plus about 20 doubles per block. Every aligned sum carries its condition number
+(the terms' magnitudes over the sum); one above `CONDITION_LIMIT` (a sine whose period divides m,
+say) and any factor neither below nor a multiple of the block size (the "all" list) are summed from
+the phase as a whole (`_phase_sums`, up to 2^20 samples) or by the stream kernel (`_segment_sums`,
+bounded memory). ``mdev`` and ``tdev`` are the Hadamard sums of the phase taken as samples (MVAR's
+inner sum of m second differences of x is a third difference of the running sum of x), so they
+take the same pass over one phase array of the input's size. ``totdev`` is the overlapping Allan sum
+away from the ends, from the same pass, plus the terms that reach into the reflected phase, summed
+from slices of that phase array in chunks.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .allan_sums import NotFinite
+
+BLOCK = 4096
+"""Positions per block of the stream kernel, and of the block pass unless 2000 serves more factors
+(the decade list). Measured faster than 2048 and 8192 (benchmarks/RESULTS.md)."""
+
+CHUNK = 32
+"""Blocks per task of the block pass; fixed, so the sums are the same bits whatever the thread count."""
+
+CONDITION_LIMIT = 1e5
+"""Largest condition number of the block decomposition accepted for an aligned factor. Its rounding
+error measured below 6e-15 × the condition number (white, flicker and random-walk noise, ramps,
+sines), so 1e5 keeps every variance within 1e-9 of the exact sum; a factor above it is recomputed
+by the stream kernel, whose error is that of the phase itself."""
+
+STREAM_GROUP = 32
+"""Factors per pass of the stream kernel, so that its buffers stay small whatever the τ list."""
+
+
+@njit(cache=True)
+def _running_sum(src, centre, dst, slope=0.0):
+    """dst[0] = 0 and dst[t + 1] = dst[t] + (src[t] − centre − slope·t) for t < len(src).
+
+    Four chains over the four quarters, then each quarter adds the totals before it: a single
+    chain of additions waits on itself and runs at a third of the adder's speed.
+    """
+    n = src.shape[0]
+    q = n // 4
+    s0, s1, s2, s3 = src[0:q], src[q:2 * q], src[2 * q:3 * q], src[3 * q:4 * q]
+    d0, d1, d2, d3 = dst[1:q + 1], dst[q + 1:2 * q + 1], dst[2 * q + 1:3 * q + 1], dst[3 * q + 1:4 * q + 1]
+    e0, e1, e2, e3 = centre, centre + slope * q, centre + slope * 2 * q, centre + slope * 3 * q
+    a0 = a1 = a2 = a3 = 0.0
+    for t in range(q):
+        ramp = slope * t
+        a0 += s0[t] - (e0 + ramp)
+        a1 += s1[t] - (e1 + ramp)
+        a2 += s2[t] - (e2 + ramp)
+        a3 += s3[t] - (e3 + ramp)
+        d0[t] = a0
+        d1[t] = a1
+        d2[t] = a2
+        d3[t] = a3
+    c1 = a0
+    c2 = c1 + a1
+    c3 = c2 + a2
+    for t in range(q):
+        d1[t] += c1
+        d2[t] += c2
+        d3[t] += c3
+    total = c3 + a3
+    dst[0] = 0.0
+    for t in range(4 * q, n):
+        total += src[t] - (centre + slope * t)
+        dst[t + 1] = total
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def _square_sum(v0, v1, v2, v3, coef, count):
+    """Σ_{t<count} (Σ_j coef_j · v_j[t])² (vectorised); v3 is read only for four coefficients.
+
+    The operands are views starting at their first element: an index that could be negative
+    (x[t + m]) would stop the loop from being vectorised.
+    """
+    total = 0.0
+    c0, c1, c2 = coef[0], coef[1], coef[2]
+    if coef.shape[0] == 3:
+        for t in range(count):
+            d = c0 * v0[t] + c1 * v1[t] + c2 * v2[t]
+            total += d * d
+    else:
+        c3 = coef[3]
+        for t in range(count):
+            d = c0 * v0[t] + c1 * v1[t] + c2 * v2[t] + c3 * v3[t]
+            total += d * d
+    return total
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def _centred_dot(z, y, centre):
+    """Σ_q z[q] · (y[q] − centre) over len(z) (vectorised)."""
+    total = 0.0
+    for q in range(z.shape[0]):
+        total += z[q] * (y[q] - centre)
+    return total
+
+
+@njit(cache=True, parallel=True)
+def _block_pass(y, block, centre, near, coef, lags, non_overlapping, local=False):
+    """One pass over the rate samples in blocks of ``block`` positions, both cores, no carried state.
+
+    For the near factors (m < block): the sums of squared differences, overlapping and (if asked)
+    non-overlapping, from the block's own window of phase (phase is defined up to a constant, which
+    the differences cancel). For the aligned factors (multiples of block): per block a, with u_a the
+    phase within the block (u_a(0) = 0) and z_a(q) = Σ_{t>q} u_a(t):
+        S[a] = Σ of the block's centred samples, Q[a] = Σ u_a², U[a] = Σ u_a = z_a(0),
+        H[k, a] = u_a · u_{a+lags[k]} = z_a · (centred samples of block a + lags[k]).
+    With ``local`` (order 3 only, whose differences also cancel a ramp in the samples), the near
+    window is centred on the line through its first and last samples instead: the phase taken as
+    samples (MVAR) has a level and a slope that would otherwise cost it digits at small m.
+    """
+    n = y.shape[0]
+    order = coef.shape[0] - 1
+    complete = (n + 1) // block  # blocks whose phase u(t) is defined for every t < block
+    n_blocks = (n + block - 1) // block
+    n_tasks = (n_blocks + CHUNK - 1) // CHUNK
+    k_near = near.shape[0]
+    window = block + (order * near[-1] if k_near else 0)
+    over = np.zeros((n_tasks, k_near))
+    non = np.zeros((n_tasks, k_near))
+    S = np.zeros(n_blocks)
+    Q = np.zeros(complete)
+    U = np.zeros(complete)
+    H = np.zeros((lags.shape[0], complete))
+    for task in prange(n_tasks):
+        x = np.empty(window + 1)
+        own = np.empty(block + 1 if local else 0)
+        zs = np.empty((CHUNK, block + 1))
+        first, stop = task * CHUNK, min((task + 1) * CHUNK, n_blocks)
+        for a in range(first, stop):
+            start = a * block
+            length = max(0, min(window, n - start))
+            _running_sum(y[start:start + length], centre, x)
+            S[a] = x[min(block, length)]
+            if local and length > 1:
+                own[:] = x[0:block + 1]  # the block's own phase, centred as everywhere else
+                src = y[start:start + length]
+                _running_sum(src, src[0], x, (src[length - 1] - src[0]) / (length - 1))
+            for k in range(k_near):
+                m = near[k]
+                count = min(block, n - order * m - start + 1)  # positions i with i + order·m ≤ n
+                if count <= 0:
+                    continue
+                v3 = x[3 * m:3 * m + count] if order == 3 else x[0:count]
+                over[task, k] += _square_sum(x[0:count], x[m:m + count], x[2 * m:2 * m + count], v3, coef, count)
+                if non_overlapping and m == 1:
+                    non[task, k] = over[task, k]
+                elif non_overlapping:
+                    t = (m - start % m) % m  # the positions i that are multiples of m
+                    if t < count:
+                        c = (count - t + m - 1) // m
+                        w = x[t:]
+                        v3 = w[3 * m::m] if order == 3 else w[::m]
+                        non[task, k] += _square_sum(w[::m], w[m::m], w[2 * m::m], v3, coef, c)
+            if a < complete and lags.shape[0]:
+                u = own[0:block] if local else x[0:block]
+                Q[a] = _centred_dot(u, u, 0.0)
+                suffix = zs[a - first]  # suffix[q] = Σ_{t≥q} u(t), suffix[block] = 0
+                _running_sum(u[::-1], 0.0, suffix[::-1])
+                U[a] = suffix[1]
+        for k in range(lags.shape[0]):
+            for a in range(first, min(stop, complete - lags[k])):
+                partner = (a + lags[k]) * block  # the partner blocks of a task are read in one sweep
+                H[k, a] = _centred_dot(zs[a - first, 1:block], y[partner:partner + block - 1], centre)
+    return over.sum(axis=0), non.sum(axis=0), S, Q, U, H
+
+
+@njit(cache=True)
+def _tail_square_sum(y, block, centre, phase_at, blocks, coef, count):
+    """Σ_{t<count} (Σ_j coef_j · x(blocks_j·block + t))², x from the block-start phases ``phase_at``."""
+    order = coef.shape[0] - 1
+    x = np.empty((order + 1, count + 1))
+    for j in range(order + 1):
+        start = blocks[j] * block
+        _running_sum(y[start:start + count], centre, x[j])
+    total = 0.0
+    for t in range(count):
+        d = 0.0
+        for j in range(order + 1):
+            d += coef[j] * (phase_at[j] + x[j, t])
+        total += d * d
+    return total
+
+
+def _aligned_sums(y, block, centre, factors, coef, S, Q, U, H, lags, non_overlapping):
+    """Overlapping and non-overlapping sums for factors m = M·block from the block pass's results.
+
+    With i = b·block + t and P_b the phase at block starts, D(i) = C_b + w_b(t), where
+    C_b = Σ_j c_j P_{b+jM} and w_b = Σ_j c_j u_{b+jM}; so over a block
+        Σ_t D² = block·C_b² + 2 C_b Σ_j c_j U_{b+jM} + Σ_j c_j² Q_{b+jM} + 2 Σ_{j<l} c_j c_l H_{(l−j)M}(b + jM).
+    Returns the sums and each one's condition number (Σ of the terms' magnitudes over the sum).
+    """
+    n, order = y.shape[0], coef.shape[0] - 1
+    complete = Q.shape[0]
+    phase = np.concatenate([[0.0], np.cumsum(S)])  # phase[b] = x(b·block) for b·block ≤ n
+    lag_row = {int(d): k for k, d in enumerate(lags)}
+    tail = n + 1 - complete * block  # positions left after the last complete block, the same for every m
+    over, condition, non = [], [], []
+    for m in factors:
+        M = int(m) // block
+        full = complete - order * M
+        at = [slice(j * M, j * M + full) for j in range(order + 1)]
+        C = sum(coef[j] * phase[at[j]] for j in range(order + 1))
+        CU = C * sum(coef[j] * U[at[j]] for j in range(order + 1))
+        q = sum(coef[j] ** 2 * Q[at[j]].sum() for j in range(order + 1))
+        total = block * np.dot(C, C) + 2.0 * CU.sum() + q
+        size = block * np.dot(C, C) + 2.0 * np.abs(CU).sum() + q
+        for j in range(order + 1):
+            for l in range(j + 1, order + 1):
+                h = H[lag_row[(l - j) * M], at[j]]
+                total += 2.0 * coef[j] * coef[l] * h.sum()
+                size += 2.0 * abs(coef[j] * coef[l]) * np.abs(h).sum()
+        if tail > 0:
+            blocks = full + M * np.arange(order + 1)
+            total += _tail_square_sum(y, block, centre, phase[blocks], blocks, coef, tail)
+        over.append(total)
+        condition.append(size / total if total > 0 else (0.0 if size == 0 else math.inf))
+        if non_overlapping:  # positions i = 0, m, 2m, …: every phase needed is a block start
+            starts = np.arange(0, n - order * int(m) + 1, int(m)) // block
+            d = sum(coef[j] * phase[starts + j * M] for j in range(order + 1))
+            non.append(np.dot(d, d))
+        else:
+            non.append(0.0)
+    return np.array(over), np.array(condition), np.array(non)
+
+
+@njit(cache=True)
+def _phase_values(y, positions, centre):
+    """Phase x(p) = Σ_{q<p} (y_q − centre) at sorted ``positions``, by one chain of additions from x(0) = 0."""
+    out = np.empty(positions.shape[0])
+    x = 0.0
+    q = 0
+    for j in range(positions.shape[0]):
+        target = min(positions[j], y.shape[0])  # a stream that starts past the end is never read
+        while q < target:
+            x += y[q] - centre
+            q += 1
+        out[j] = x
+    return out
+
+
+@njit(cache=True)
+def _segment_sums(y, offsets, rows, coef, factors, span, start, stop, centre, non_overlapping):
+    """Return the stream kernel: sums of squared phase differences for positions [start, stop), for factors the block pass does not serve (neither below nor a multiple of the block size, or ill-conditioned there).
+
+    Stream s holds the phase at positions i + offsets[s] for the block of i; all streams reach a
+    position by the same chain of additions, so their values are those of one cumulative sum.
+    """
+    n_rate = y.shape[0]
+    k_count = factors.shape[0]
+    n_streams = offsets.shape[0]
+    over = np.zeros(k_count)
+    non = np.zeros(k_count)
+    non_n = np.zeros(k_count, dtype=np.int64)
+    current = _phase_values(y, start + offsets, centre)
+    buf = np.empty((n_streams, BLOCK + 8))  # one cache line of padding: rows 16 KB apart alias
+    last_offset = offsets[n_streams - 1]
+    for block in range(start, stop, BLOCK):
+        n = min(BLOCK, stop - block)
+        if block + last_offset + n < n_rate:
+            # every stream has n more samples: four streams advance side by side, their running
+            # phases in registers (one stream's additions form a chain that waits on itself)
+            s = 0
+            while s + 4 <= n_streams:
+                f0, f1, f2, f3 = block + offsets[s], block + offsets[s + 1], block + offsets[s + 2], block + offsets[s + 3]
+                x0, x1, x2, x3 = current[s], current[s + 1], current[s + 2], current[s + 3]
+                r0, r1, r2, r3 = buf[s], buf[s + 1], buf[s + 2], buf[s + 3]
+                for t in range(n):
+                    r0[t] = x0
+                    r1[t] = x1
+                    r2[t] = x2
+                    r3[t] = x3
+                    x0 += y[f0 + t] - centre
+                    x1 += y[f1 + t] - centre
+                    x2 += y[f2 + t] - centre
+                    x3 += y[f3 + t] - centre
+                current[s], current[s + 1], current[s + 2], current[s + 3] = x0, x1, x2, x3
+                s += 4
+            while s < n_streams:
+                first = block + offsets[s]
+                x = current[s]
+                row = buf[s]
+                for t in range(n):
+                    row[t] = x
+                    x += y[first + t] - centre
+                current[s] = x
+                s += 1
+        else:
+            for s in range(n_streams):
+                first = block + offsets[s]
+                valid = min(n, n_rate - first + 1)  # phase positions run 0 … n_rate
+                x = current[s]
+                for t in range(valid):
+                    buf[s, t] = x
+                    if first + t < n_rate:
+                        x += y[first + t] - centre
+                current[s] = x
+        for k in range(k_count):
+            m = factors[k]
+            count = min(n, n_rate - span[k] - block + 1)  # positions i with i + span ≤ n_rate
+            if count <= 0:
+                continue
+            r = rows[k]
+            over[k] += _square_sum(buf[r[0]], buf[r[1]], buf[r[2]], buf[r[r.shape[0] - 1]], coef, count)
+            if non_overlapping:
+                t = (m - block % m) % m
+                while t < count:
+                    d = 0.0
+                    for j in range(rows.shape[1]):
+                        d += coef[j] * buf[rows[k, j], t]
+                    non[k] += d * d
+                    non_n[k] += 1
+                    t += m
+    return over, non, non_n
+
+
+@njit(cache=True, parallel=True)
+def _threaded_sums(y, offsets, rows, coef, factors, span, edges, centre, non_overlapping):
+    """`_segment_sums` over the position ranges [edges[q], edges[q+1]), one per thread, summed."""
+    n_parts = edges.shape[0] - 1
+    k_count = factors.shape[0]
+    over = np.zeros((n_parts, k_count))
+    non = np.zeros((n_parts, k_count))
+    non_n = np.zeros((n_parts, k_count), dtype=np.int64)
+    for q in prange(n_parts):
+        o, nn, c = _segment_sums(y, offsets, rows, coef, factors, span, edges[q], edges[q + 1], centre,
+                                 non_overlapping)
+        over[q], non[q], non_n[q] = o, nn, c
+    return over.sum(axis=0), non.sum(axis=0), non_n.sum(axis=0)
+
+
+def _stream_sums(y, factors, coef, centre, non_overlapping, threads: int = 2):
+    """Return the stream kernel over ``factors``, `STREAM_GROUP` factors per pass: (overlapping sums, non-overlapping sums)."""
+    over, non = np.zeros(factors.size), np.zeros(factors.size)
+    order = coef.size - 1
+    for g in range(0, factors.size, STREAM_GROUP):
+        group = factors[g:g + STREAM_GROUP]
+        multiples = np.outer(group, np.arange(order + 1))
+        offsets = np.unique(multiples)
+        rows = np.searchsorted(offsets, multiples).astype(np.int64)
+        span = (order * group).astype(np.int64)
+        edges = np.linspace(0, y.shape[0] - int(span.min()) + 1, threads + 1).astype(np.int64)
+        over[g:g + group.size], non[g:g + group.size], _ = _threaded_sums(
+            y, offsets.astype(np.int64), rows, coef, group, span, edges, centre, non_overlapping)
+    return over, non
+
+
+PHASE_SUMS_LIMIT = 1 << 20
+"""Up to this many samples, factors the block pass does not serve are summed from the whole phase
+array (a few arrays of this size, 8 MB each): the stream kernel's fixed cost per pass would dominate
+a long τ list ("all") on a short record."""
+
+
+def _phase_sums(y, factors, coef, centre, non_overlapping):
+    """Return the same sums as `_stream_sums`, from the whole phase array, one factor at a time."""
+    x = np.concatenate([[0.0], np.cumsum(y - centre)])
+    order, n = coef.size - 1, y.shape[0]
+    over, non = np.zeros(factors.size), np.zeros(factors.size)
+    for k, m in enumerate(factors):
+        d = sum(coef[j] * x[j * m:n - order * m + 1 + j * m] for j in range(order + 1))
+        over[k] = np.dot(d, d)
+        if non_overlapping:
+            non[k] = np.dot(d[::m], d[::m])
+    return over, non
+
+
+def difference_sums(y, factors, order, non_overlapping, local=False):
+    """Overlapping and non-overlapping sums of squared phase differences of ``order`` (2: Allan, 3: Hadamard) for every averaging factor (ascending), in one pass over the rate samples.
+
+    Factors below the block size and multiples of it come from `_block_pass` (the octave and decade
+    lists at any length: the data are read once for all of them); any other factor, and an aligned one
+    whose condition number exceeds `CONDITION_LIMIT`, from the phase array (`_phase_sums`) or, for
+    records longer than `PHASE_SUMS_LIMIT`, the stream kernel. The block pass centres the samples on
+    the mean of 16 stretches of 2^16 spread over the record (a memory-mapped log is not read twice
+    for it; the differences do not depend on the centre, only their rounding does); the other paths,
+    which carry one phase through the record, on the mean. Returns (overlapping sums,
+    their counts, non-overlapping sums, their counts). Raises `NotFinite` when a block's sum or a
+    result is not finite.
+    """
+    coef = np.array([1.0, -2.0, 1.0]) if order == 2 else np.array([-1.0, 3.0, -3.0, 1.0])
+    n = y.shape[0]
+    with np.errstate(over="ignore", invalid="ignore"):  # a sample that is not finite is found below
+        centre = float(np.mean([y[s:s + (1 << 16)].mean() for s in range(0, n, max(1, n // 16))]))
+    block = max((BLOCK, 2000), key=lambda b: np.count_nonzero((factors < b) | (factors % b == 0)))
+    near = factors[factors < block]
+    aligned = factors[(factors >= block) & (factors % block == 0)]
+    lags = np.unique(np.outer(aligned // block, np.arange(1, order + 1))).astype(np.int64)
+    near_over, near_non, S, Q, U, H = _block_pass(y, block, centre, near.astype(np.int64), coef, lags,
+                                                  non_overlapping, local)
+    if not np.all(np.isfinite(S)):
+        raise NotFinite
+    over, non = np.zeros(factors.size), np.zeros(factors.size)
+    served = np.isin(factors, near)
+    over[served], non[served] = near_over, near_non
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is found below, once
+        if aligned.size:
+            a_over, condition, a_non = _aligned_sums(y, block, centre, aligned, coef, S, Q, U, H, lags,
+                                                     non_overlapping)
+            good = condition <= CONDITION_LIMIT
+            at = np.searchsorted(factors, aligned[good])
+            over[at], non[at] = a_over[good], a_non[good]
+            served[at] = True
+        if not served.all():
+            rest = _phase_sums if n <= PHASE_SUMS_LIMIT else _stream_sums
+            # these carry the phase across the whole record, so its drift must be nil: the true mean
+            over[~served], non[~served] = rest(y, factors[~served], coef, float(np.mean(y)), non_overlapping)
+    if not (np.all(np.isfinite(over)) and np.all(np.isfinite(non))):
+        raise NotFinite
+    over_n = n - order * factors + 1
+    non_n = (n - order * factors) // factors + 1
+    return over, over_n, non, non_n

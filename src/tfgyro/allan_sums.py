@@ -1,0 +1,149 @@
+"""The sums of squared phase differences behind the block-pass deviations, and the drift-free phase.
+
+A record is summed by numpy when it is short (at most `NUMPY_SAMPLES` samples and `NUMPY_WORK`
+samples × factors), and by the compiled pass of `tfgyro.allan_kernels` otherwise. Loading numba and
+its cached kernels costs about 0.7 s, most of a short log's command; numpy sums such a record in
+milliseconds. Both give the same sums to within their rounding (tests/test_allan.py holds each to
+the definitions in extended precision and to Stable32's tables):
+- orders 2 and 3 (Allan, Hadamard) from the phase of the samples about their mean, as
+  differences of it at spacing m;
+- order 3 of the phase taken as samples (``local``, MVAR): the moving sum over m of the second
+  differences of that phase, which is the third difference of its running sum without forming that
+  running sum (whose size would cost it digits).
+"""
+
+from __future__ import annotations
+
+import tempfile
+
+import numpy as np
+
+NUMPY_SAMPLES = 1 << 16
+"""Longest record summed by numpy: beyond it the compiled pass is worth its loading, and the phase
+of a drifting record grows large enough for the compiled pass's local centring to matter."""
+
+NUMPY_WORK = 1 << 22
+"""Most samples × factors summed by numpy (a few tens of milliseconds)."""
+
+
+class NotFinite(ArithmeticError):
+    """The sums met a NaN or an infinity: a sample is not finite, or the data overflow."""
+
+
+def _compiled(n: int, factors: np.ndarray) -> bool:
+    return n > NUMPY_SAMPLES or n * factors.size > NUMPY_WORK
+
+
+def difference_sums(y, factors, order, non_overlapping, local=False):
+    """Overlapping and non-overlapping sums of squared phase differences of ``order`` (2: Allan, 3: Hadamard).
+
+    Parameters
+    ----------
+    y : ndarray
+        (n,) float64 samples (rate; for ``local``, phase taken as samples).
+    factors : ndarray
+        (k,) int64 averaging factors m, ascending, each with order·m ≤ n.
+    order : int
+        2 or 3.
+    non_overlapping : bool
+        Also the sums over the positions 0, m, 2m, ….
+    local : bool
+        The samples are a phase (MVAR's third differences of its running sum); order 3 only.
+
+    Returns
+    -------
+    tuple of ndarray
+        (overlapping sums, their counts n − order·m + 1, non-overlapping sums, their counts), each (k,).
+
+    Raises
+    ------
+    NotFinite
+        A sum is not finite (a sample is not, or the squares overflow).
+    """
+    if _compiled(y.shape[0], factors):
+        from .allan_kernels import difference_sums as compiled
+
+        return compiled(y, factors, order, non_overlapping, local)
+    n = y.shape[0]
+    over, non = np.zeros(factors.size), np.zeros(factors.size)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is found below, once
+        if local:
+            for k, m in enumerate(int(f) for f in factors):
+                s = y[2 * m:] - 2.0 * y[m:n - m] + y[:n - 2 * m]
+                c = np.concatenate([[0.0], np.cumsum(s)])
+                d = c[m:] - c[:-m]
+                over[k], non[k] = np.dot(d, d), (np.dot(d[::m], d[::m]) if non_overlapping else 0.0)
+        else:
+            coef = (1.0, -2.0, 1.0) if order == 2 else (-1.0, 3.0, -3.0, 1.0)
+            x = np.concatenate([[0.0], np.cumsum(y - np.mean(y))])
+            for k, m in enumerate(int(f) for f in factors):
+                d = sum(c * x[j * m:n - order * m + 1 + j * m] for j, c in enumerate(coef))
+                over[k], non[k] = np.dot(d, d), (np.dot(d[::m], d[::m]) if non_overlapping else 0.0)
+    if not (np.all(np.isfinite(over)) and np.all(np.isfinite(non))):
+        raise NotFinite
+    return over, n - order * factors + 1, non, (n - order * factors) // factors + 1
+
+
+def drift_free_phase(rate: np.ndarray, tau0: float) -> np.ndarray:
+    """Phase x_0 = 0, x_{p+1} = x_p + τ0 (y_p − ȳ) of the rate samples, their mean removed.
+
+    MVAR does not see the mean, and its rounding would. One new (n + 1,) array; a temporary file when
+    the rate is memory-mapped, so that memory stays bounded for a log larger than memory.
+    """
+    n = rate.size
+    with np.errstate(over="ignore", invalid="ignore"):  # a sample that is not finite is found later
+        mean = float(np.mean(rate))
+        x: np.ndarray
+        if isinstance(rate, np.memmap):
+            with tempfile.TemporaryFile(prefix="tfgyro-phase-") as handle:  # the map outlives the handle
+                x = np.memmap(handle, dtype=np.float64, mode="w+", shape=(n + 1,))
+        else:
+            x = np.empty(n + 1)
+        if n > NUMPY_SAMPLES:
+            from .allan_kernels import _running_sum
+
+            _running_sum(rate, mean, x)
+        else:
+            x[0] = 0.0
+            np.cumsum(rate - mean, out=x[1:])
+        x *= tau0
+    return x
+
+
+SLICE_CHUNK = 1 << 20
+"""Samples between the stored phases of `PhaseSlices`: a slice is summed from the one before it."""
+
+
+class PhaseSlices:
+    """The drift-free phase of rate samples (as `drift_free_phase`), computed a slice at a time.
+
+    Only the phase at every `SLICE_CHUNK`-th point is stored (one pass over the rate), so that a
+    statistic reading the phase near the record's ends (the total deviation's reflections) needs no
+    phase array the size of the record.
+
+    Parameters
+    ----------
+    rate : ndarray
+        (n,) rate samples.
+    tau0 : float
+        Sample interval (s).
+    """
+
+    def __init__(self, rate: np.ndarray, tau0: float):
+        self.rate, self.tau0, self.size = rate, tau0, rate.size + 1
+        with np.errstate(over="ignore", invalid="ignore"):  # a sample that is not finite is found later
+            self.mean = float(np.mean(rate))
+            sums = [float(np.sum(rate[s:s + SLICE_CHUNK] - self.mean)) for s in range(0, rate.size, SLICE_CHUNK)]
+            self.stored = tau0 * np.concatenate([[0.0], np.cumsum(sums)])
+        self.first, self.last = 0.0, float(self.range(self.size - 1, self.size)[0])
+
+    def range(self, a: int, b: int) -> np.ndarray:
+        """Return the phase x_p for a ≤ p < b (0 ≤ a ≤ b ≤ n + 1): shape (b − a,)."""
+        if b <= a:
+            return np.zeros(0)
+        k = a // SLICE_CHUNK
+        start = k * SLICE_CHUNK
+        with np.errstate(over="ignore", invalid="ignore"):
+            steps = np.cumsum(self.rate[start:b - 1] - self.mean)
+            values = self.stored[k] + self.tau0 * np.concatenate([[0.0], steps])
+        return values[a - start:]
