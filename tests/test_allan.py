@@ -262,7 +262,7 @@ def test_phase_slices_are_the_phase_array(monkeypatch):
                  (x.size - 1, x.size), (7000, x.size)]:
         part = slices.range(a, b)
         assert part.shape == (b - a,)
-        assert np.all(np.abs(part - x[a:b]) <= 1e-14 * scale), (a, b)
+        assert np.all(np.abs(part - x[a:b]) <= 1e-13 * scale), (a, b)  # two running sums in another order
 
 
 def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):

@@ -163,6 +163,10 @@ def _total_edge_sum(x: PhaseSlices, m: int) -> float:
     n = x.size
     ranges = [(1, m), (n - m, n - 1)] if 2 * m <= n - 1 else [(1, n - 1)]
     total = 0.0
+    if x.compiled:  # a long record: the compiled walk along the phase, no temporaries
+        from .allan_kernels import reflected_edge_sum
+
+        return sum(reflected_edge_sum(x.rate, x.mean, x.tau0, x.stored, x.chunk, lo, hi, m) for lo, hi in ranges)
     for lo, hi in ranges:
         for c0 in range(lo, hi, EDGE_CHUNK):
             c1 = min(c0 + EDGE_CHUNK, hi)

@@ -17,8 +17,9 @@ the phase as a whole (`_phase_sums`, up to 2^20 samples) or by the stream kernel
 bounded memory). ``mdev`` and ``tdev`` are the Hadamard sums of the phase taken as samples (MVAR's
 inner sum of m second differences of x is a third difference of the running sum of x), so they
 take the same pass over one phase array of the input's size. ``totdev`` is the overlapping Allan sum
-away from the ends, from the same pass, plus the terms that reach into the reflected phase, summed
-from slices of that phase array in chunks.
+away from the ends, from the same pass on the rate, plus the terms that reach into the reflected
+phase (`reflected_edge_sum`): its three points walk along the phase from the rate, starting from
+the phase stored at every 4096th point, so no phase array is formed for it.
 """
 
 from __future__ import annotations
@@ -428,3 +429,51 @@ def difference_sums(y, factors, order, non_overlapping, local=False):
     over_n = n - order * factors + 1
     non_n = (n - order * factors) // factors + 1
     return over, over_n, non, non_n
+
+
+@njit(cache=True)
+def _phase_at(rate, mean, tau0, stored, chunk, p):
+    """Return the drift-free phase x(p), summed from the stored phase at the chunk start before p."""
+    k = p // chunk
+    acc = 0.0
+    for q in range(k * chunk, p):
+        acc += rate[q] - mean
+    return stored[k] + tau0 * acc
+
+
+@njit(cache=True)
+def reflected_edge_sum(rate, mean, tau0, stored, chunk, lo, hi, m):
+    """Σ_{lo ≤ i < hi} (x*(i − m) − 2x(i) + x*(i + m))², x the drift-free phase of ``rate`` (n + 1 points).
+
+    x* is x reflected about both end points (NIST SP 1065 §5.2.11): x*(k) = 2x(0) − x(−k) below 0,
+    2x(N−1) − x(2(N−1) − k) above N − 1. Each of the three points walks along the phase by one
+    sample per position, forward or (in a reflection) backward, from ``stored`` (the phase at every
+    ``chunk``-th point) where it enters a region: no phase array is formed.
+    """
+    last = rate.shape[0]  # the last phase point, N − 1
+    x_last = _phase_at(rate, mean, tau0, stored, chunk, last)
+    offsets = (-m, 0, m)
+    p = np.empty(3, dtype=np.int64)  # the physical phase index each point reads
+    v = np.empty(3)  # x at it
+    region = np.full(3, -2, dtype=np.int64)
+    total = 0.0
+    for i in range(lo, hi):
+        d = 0.0
+        for j in range(3):
+            k = i + offsets[j]
+            r = -1 if k < 0 else (1 if k > last else 0)
+            target = -k if r < 0 else (2 * last - k if r > 0 else k)
+            if r != region[j]:
+                region[j] = r
+                p[j] = target
+                v[j] = _phase_at(rate, mean, tau0, stored, chunk, target)
+            elif target == p[j] + 1:
+                v[j] += tau0 * (rate[p[j]] - mean)
+                p[j] = target
+            else:  # target == p[j] − 1
+                v[j] -= tau0 * (rate[target] - mean)
+                p[j] = target
+            value = v[j] if r == 0 else (-v[j] if r < 0 else 2.0 * x_last - v[j])  # x(0) = 0
+            d += value if j != 1 else -2.0 * value
+        total += d * d
+    return total

@@ -110,8 +110,8 @@ def drift_free_phase(rate: np.ndarray, tau0: float) -> np.ndarray:
     return x
 
 
-SLICE_CHUNK = 1 << 20
-"""Samples between the stored phases of `PhaseSlices`: a slice is summed from the one before it."""
+SLICE_CHUNK = 4096
+"""Samples between the stored phases of `PhaseSlices`: a slice is summed from the stored phase before it."""
 
 
 class PhaseSlices:
@@ -130,10 +130,12 @@ class PhaseSlices:
     """
 
     def __init__(self, rate: np.ndarray, tau0: float):
-        self.rate, self.tau0, self.size = rate, tau0, rate.size + 1
+        self.rate, self.tau0, self.size, self.chunk = rate, tau0, rate.size + 1, SLICE_CHUNK
+        self.compiled = rate.size > NUMPY_SAMPLES  # numba is loaded for such a record's sums anyway
+        starts = np.arange(0, rate.size, self.chunk)
         with np.errstate(over="ignore", invalid="ignore"):  # a sample that is not finite is found later
             self.mean = float(np.mean(rate))
-            sums = [float(np.sum(rate[s:s + SLICE_CHUNK] - self.mean)) for s in range(0, rate.size, SLICE_CHUNK)]
+            sums = np.add.reduceat(rate, starts) - self.mean * np.diff(np.append(starts, rate.size))
             self.stored = tau0 * np.concatenate([[0.0], np.cumsum(sums)])
         self.first, self.last = 0.0, float(self.range(self.size - 1, self.size)[0])
 
@@ -141,9 +143,17 @@ class PhaseSlices:
         """Return the phase x_p for a ≤ p < b (0 ≤ a ≤ b ≤ n + 1): shape (b − a,)."""
         if b <= a:
             return np.zeros(0)
-        k = a // SLICE_CHUNK
-        start = k * SLICE_CHUNK
+        k = a // self.chunk
+        start = k * self.chunk
+        values = np.empty(b - start)
         with np.errstate(over="ignore", invalid="ignore"):
-            steps = np.cumsum(self.rate[start:b - 1] - self.mean)
-            values = self.stored[k] + self.tau0 * np.concatenate([[0.0], steps])
+            if self.compiled:
+                from .allan_kernels import _running_sum
+
+                _running_sum(self.rate[start:b - 1], self.mean, values)
+            else:
+                values[0] = 0.0
+                np.cumsum(self.rate[start:b - 1] - self.mean, out=values[1:])
+            values *= self.tau0
+            values += self.stored[k]
         return values[a - start:]
