@@ -32,7 +32,7 @@ import numpy as np
 from .allan_edf import noise_types
 from .allan_gaps import gap_resistant_variance
 from .allan_kinds import BLOCK_PASS, DEVIATIONS
-from .allan_sums import NotFinite, PhaseSlices, difference_sums, drift_free_phase
+from .allan_sums import NotFinite, PhaseSlices, difference_sums, drift_free_phase, modified_sums
 from .errors import TfgyroError
 from .time_error import TIME_ERRORS, time_error
 from .units import HOUR
@@ -246,14 +246,16 @@ def allan_deviation(data, fs: float | None = None, tau0: float | None = None, ki
     left_out = [(float(m * tau0), f"needs {windows * m} samples, the data have {n_rate}")
                 for m in np.setdiff1d(factors, usable)]
     tau = usable * tau0
-    # MVAR's inner sum of m second differences of x is the third difference of the running sum
-    # of x: the Hadamard sums of the phase taken as samples, divided by 2 m² τ² instead of 6 m²
-    samples = np.ascontiguousarray(rate) if kind not in ("mdev", "tdev") else drift_free_phase(rate, tau0)
+    samples = np.ascontiguousarray(rate)
     # TOTVAR away from the ends is the overlapping Allan sum; only the ends see the reflection
     summed = usable[2 * usable <= n_rate] if kind == "totdev" else usable
     try:
-        over, over_n, non, non_n = difference_sums(samples, summed.astype(np.int64), 2 if kind == "totdev"
-                                                   else windows, kind in ("adev", "hdev"), kind in ("mdev", "tdev"))
+        if kind in ("mdev", "tdev"):
+            over, over_n = modified_sums(samples, tau0, summed.astype(np.int64))
+            non, non_n = np.zeros(summed.size), over_n
+        else:
+            over, over_n, non, non_n = difference_sums(samples, summed.astype(np.int64), 2 if kind == "totdev"
+                                                       else windows, kind in ("adev", "hdev"))
     except NotFinite:
         _check(data, what)  # names the first sample that is NaN or infinite
         var = np.full(usable.size, np.inf)  # finite samples whose squares overflow: said below

@@ -7,9 +7,9 @@ milliseconds. Both give the same sums to within their rounding (tests/test_allan
 the definitions in extended precision and to Stable32's tables):
 - orders 2 and 3 (Allan, Hadamard) from the phase of the samples about their mean, as
   differences of it at spacing m;
-- order 3 of the phase taken as samples (``local``, MVAR): the moving sum over m of the second
-  differences of that phase, which is the third difference of its running sum without forming that
-  running sum (whose size would cost it digits).
+- MVAR (`modified_sums`) as the moving sum over m of the phase's second differences (numpy), or as
+  the Hadamard sums of the phase taken as samples (compiled: the third difference of its running
+  sum, each block centred on its own line), from one phase array of the record's size.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ import tempfile
 import numpy as np
 
 NUMPY_SAMPLES = 1 << 16
-"""Longest record summed by numpy: beyond it the compiled pass is worth its loading, and the phase
-of a drifting record grows large enough for the compiled pass's local centring to matter."""
+"""Longest record summed by numpy: beyond it the compiled pass is worth its loading, and numpy's
+phase array (of a drifting record, large) would cost digits and memory."""
 
 NUMPY_WORK = 1 << 22
 """Most samples × factors summed by numpy (a few tens of milliseconds)."""
@@ -34,21 +34,19 @@ def _compiled(n: int, factors: np.ndarray) -> bool:
     return n > NUMPY_SAMPLES or n * factors.size > NUMPY_WORK
 
 
-def difference_sums(y, factors, order, non_overlapping, local=False):
+def difference_sums(y, factors, order, non_overlapping):
     """Overlapping and non-overlapping sums of squared phase differences of ``order`` (2: Allan, 3: Hadamard).
 
     Parameters
     ----------
     y : ndarray
-        (n,) float64 samples (rate; for ``local``, phase taken as samples).
+        (n,) float64 rate samples.
     factors : ndarray
         (k,) int64 averaging factors m, ascending, each with order·m ≤ n.
     order : int
         2 or 3.
     non_overlapping : bool
         Also the sums over the positions 0, m, 2m, ….
-    local : bool
-        The samples are a phase (MVAR's third differences of its running sum); order 3 only.
 
     Returns
     -------
@@ -63,25 +61,63 @@ def difference_sums(y, factors, order, non_overlapping, local=False):
     if _compiled(y.shape[0], factors):
         from .allan_kernels import difference_sums as compiled
 
-        return compiled(y, factors, order, non_overlapping, local)
+        return compiled(y, factors, order, non_overlapping)
     n = y.shape[0]
     over, non = np.zeros(factors.size), np.zeros(factors.size)
+    coef = (1.0, -2.0, 1.0) if order == 2 else (-1.0, 3.0, -3.0, 1.0)
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is found below, once
-        if local:
-            for k, m in enumerate(int(f) for f in factors):
-                s = y[2 * m:] - 2.0 * y[m:n - m] + y[:n - 2 * m]
-                c = np.concatenate([[0.0], np.cumsum(s)])
-                d = c[m:] - c[:-m]
-                over[k], non[k] = np.dot(d, d), (np.dot(d[::m], d[::m]) if non_overlapping else 0.0)
-        else:
-            coef = (1.0, -2.0, 1.0) if order == 2 else (-1.0, 3.0, -3.0, 1.0)
-            x = np.concatenate([[0.0], np.cumsum(y - np.mean(y))])
-            for k, m in enumerate(int(f) for f in factors):
-                d = sum(c * x[j * m:n - order * m + 1 + j * m] for j, c in enumerate(coef))
-                over[k], non[k] = np.dot(d, d), (np.dot(d[::m], d[::m]) if non_overlapping else 0.0)
-    if not (np.all(np.isfinite(over)) and np.all(np.isfinite(non))):
-        raise NotFinite
+        x = np.concatenate([[0.0], np.cumsum(y - np.mean(y))])
+        for k, m in enumerate(int(f) for f in factors):
+            d = sum(c * x[j * m:n - order * m + 1 + j * m] for j, c in enumerate(coef))
+            over[k], non[k] = np.dot(d, d), (np.dot(d[::m], d[::m]) if non_overlapping else 0.0)
+    _finite(over, non)
     return over, n - order * factors + 1, non, (n - order * factors) // factors + 1
+
+
+def modified_sums(rate, tau0, factors):
+    """MVAR's sums Σ_i [Σ_{q=i}^{i+m−1} (x_{q+2m} − 2x_{q+m} + x_q)]² over the phase x of the rate (N = n + 1 points).
+
+    Parameters
+    ----------
+    rate : ndarray
+        (n,) float64 rate samples.
+    tau0 : float
+        Sample interval (s); x is in rate unit × s.
+    factors : ndarray
+        (k,) int64 averaging factors m, ascending, each with 3m ≤ n.
+
+    Returns
+    -------
+    tuple of ndarray
+        (the sums, their counts N − 3m + 1), each (k,).
+
+    Raises
+    ------
+    NotFinite
+        A sum is not finite.
+    """
+    x = drift_free_phase(rate, tau0)
+    if _compiled(x.shape[0], factors):
+        from .allan_kernels import difference_sums as compiled
+
+        # MVAR's inner sum of m second differences of x is the third difference of the running sum
+        # of x: the Hadamard sums of the phase taken as samples
+        over, over_n, _, _ = compiled(x, factors, 3, False, True)
+        return over, over_n
+    n = x.shape[0]
+    over = np.zeros(factors.size)
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k, m in enumerate(int(f) for f in factors):
+            c = np.concatenate([[0.0], np.cumsum(x[2 * m:] - 2.0 * x[m:n - m] + x[:n - 2 * m])])
+            d = c[m:] - c[:-m]
+            over[k] = np.dot(d, d)
+    _finite(over)
+    return over, rate.shape[0] + 2 - 3 * factors
+
+
+def _finite(*sums: np.ndarray) -> None:
+    if not all(np.all(np.isfinite(s)) for s in sums):
+        raise NotFinite
 
 
 def drift_free_phase(rate: np.ndarray, tau0: float) -> np.ndarray:
