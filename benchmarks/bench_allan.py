@@ -7,7 +7,8 @@ Each measurement runs in a fresh process, so its peak resident memory (ru_maxrss
 1. overlapping Allan deviation, octave τ, of 1e8 white-noise rate samples (800 MB): tfgyro (best of
    5 runs) and allantools.oadev (best of 2), wall time and peak memory, and the largest relative
    difference of the results; the same for the modified Allan deviation (best of 3 and of 1) and,
-   on 1e7 samples, the total deviation (best of 3 and of 2);
+   on 1e7 samples, the total deviation (best of 3 and of 2), and on 1e8 the total deviation of
+   tfgyro alone (its memory: allantools would hold about 14× the input);
 2. with --huge: 1e9 samples in a memory-mapped .npy, tfgyro only (allantools needs ~3× the data in
    memory, 24 GB here), time and peak memory.
 """
@@ -30,8 +31,9 @@ N_MAIN = 100_000_000
 def warm_up() -> None:
     """Compile the kernels outside the timing, for writable and read-only (memory-mapped) arrays alike."""
     from tfgyro.allan import allan_deviation
+    from tfgyro.allan_sums import NUMPY_SAMPLES
 
-    sample = np.random.default_rng(1).standard_normal(10_000)
+    sample = np.random.default_rng(1).standard_normal(2 * NUMPY_SAMPLES)  # long enough for the compiled pass
     allan_deviation(sample, tau0=1.0)
     sample.setflags(write=False)
     allan_deviation(sample, tau0=1.0)
@@ -128,6 +130,10 @@ def main(huge: bool) -> None:
         print(f"  tfgyro is {theirs['seconds'] / ours['seconds']:.1f}× faster (best against best; "
               f"{max(theirs['times']) / max(ours['times']):.1f}× slowest against slowest) with "
               f"{ours['peak_bytes'] / theirs['peak_bytes']:.2f}× the peak memory; largest relative difference {diff:.1e}")
+    # the total deviation's memory on the main size, where the interpreter's share is small (tfgyro only)
+    r = run("tfgyro", N_MAIN, repeats=2, kind="totdev")
+    print(f"totdev, octave τ, {N_MAIN:.0e} samples, tfgyro only: {r['seconds']:.2f} s, peak memory "
+          f"{r['peak_bytes'] / 1e6:.0f} MB ({r['peak_bytes'] / (N_MAIN * 8):.2f}× the input)")
     with tempfile.TemporaryDirectory(dir=os.environ.get("TFGYRO_BENCH_DIR")) as folder:
         for rows in (10_000_000, 50_000_000):
             r = streamed(rows, folder)

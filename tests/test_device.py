@@ -222,9 +222,13 @@ def test_the_relations_between_parameters_hold_at_their_edges_and_say_so_word_fo
             validate(dataclasses.replace(d, **change), "my.toml")
         assert str(refused.value) == f"my.toml: {says}"
     # the edges themselves are allowed: a frame of no inertia, T_ref at either end of the range
-    for change in ({"sense_inertia": two_masses}, {"resonator_mass": 2 * d.proof_mass},
+    # the inertia's allowance for rounding, 1e-12 of 2 m l0², is accepted, and one ulp below it is not
+    allowance = two_masses * (1 - 1e-12)
+    for change in ({"sense_inertia": two_masses}, {"sense_inertia": allowance}, {"resonator_mass": 2 * d.proof_mass},
                    {"reference_temperature": d.temperature_min}, {"reference_temperature": d.temperature_max}):
         validate(dataclasses.replace(d, **change), "my.toml")
+    with pytest.raises(DeviceError, match="sense_inertia"):
+        validate(dataclasses.replace(d, sense_inertia=np.nextafter(allowance, 0.0)), "my.toml")
 
 
 def test_each_relation_of_a_drawn_lot_names_its_first_failing_units_values(default_device):

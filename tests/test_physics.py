@@ -345,6 +345,8 @@ def test_the_defaults_are_the_reference_state(default_device):
     assert physics.torque_anisoelastic_paper(d, 3.0, 5.0) == physics.torque_anisoelastic_paper(d, 3.0, 5.0, 0.0)
     assert physics.lambda_rate_paper(d) == physics.lambda_rate_paper(d, 0.0)
     assert physics.mechanical_sensitivity(d) == physics.mechanical_sensitivity(d, 0.0, 0.0, "pll", False)
+    assert physics.sensitivity(d) == physics.sensitivity(d, 0.0, 0.0, 0.0, "pll", False)
+    assert physics.feedthrough_gap_factor(d) == 1.0  # no specific force, no gap change
     assert physics.paper_bias_eq12(d, 2.0, 3.0) == physics.paper_bias_eq12(d, 2.0, 3.0, 0.0, "pll")
     assert d.lever_arm_at(40.0) == d.lever_arm
     assert d.sense_inertia_at(10.0) == d.sense_inertia_at(10.0, 0.0)

@@ -319,10 +319,25 @@ def test_a_rotation_cut_short_is_refused(tmp_path, capsys):
 
 
 def _cached_unless_mutating(function):
-    """Cache a fit that takes seconds (the tests read its results, never change them), except under
-    mutmut: there every test that reads it must run it, so that mutmut maps the test to the fitted
-    code and a mutant cannot pass on a result the unmutated code cached."""
-    return function if "MUTANT_UNDER_TEST" in os.environ else functools.cache(function)
+    """Cache a fit that takes seconds (the tests read its results, never change them), per mutant.
+
+    mutmut names the mutant under test in MUTANT_UNDER_TEST at call time, and runs each mutant's
+    tests in a process of their own: a result cached under one name is never read under another, so
+    a mutant cannot pass on what the unmutated code computed. While mutmut maps tests to the code
+    they reach ("stats"), nothing is cached: every test that reads the fit must run it to be mapped.
+    """
+    results: dict = {}
+
+    @functools.wraps(function)
+    def cached(*args):
+        mutant = os.environ.get("MUTANT_UNDER_TEST")
+        if mutant == "stats":
+            return function(*args)
+        if (mutant, args) not in results:
+            results[mutant, args] = function(*args)
+        return results[mutant, args]
+
+    return cached
 
 
 @_cached_unless_mutating
@@ -764,28 +779,33 @@ def test_the_static_gyro_fit_is_weighted_least_squares_worked_out():
     lengths = [4, 5, 6, 7, 8, 9, 10]
     forces = rng.normal(0.0, 5.0, (len(lengths), 3))
     truth_b, truth_g = np.array([1.0, -2.0, 0.5]), rng.normal(0.0, 0.1, (3, 3))
-    blocks, periods, start = [], [], 0
-    for n, f in zip(lengths, forces, strict=True):
-        blocks.append(truth_b + truth_g @ f + rng.normal(0.0, 0.3, (n, 3)))
-        periods.append((start, start + n))
-        start += n
-    gyro = np.vstack(blocks)
+    noise = [rng.normal(0.0, 0.3, (n, 3)) for n in lengths]
     scale = np.diag([2000.0, 1000.0, 4000.0]) + 50.0
-    bias, g_sens, bias_sigma, g_sigma = _static_gyro_fit(gyro, periods, forces, scale)
     design = np.column_stack([np.ones(len(lengths)), forces])
-    for i in range(3):
-        means = np.array([b[:, i].mean() for b in blocks])
-        sems = np.array([b[:, i].std(ddof=1) / math.sqrt(len(b)) for b in blocks])
-        earth = math.sqrt(np.sum(scale[i] ** 2)) * EARTH_RATE / math.sqrt(3)
-        w2 = 1.0 / (sems**2 + earth**2)
-        normal = design.T @ (design * w2[:, None])
-        coef = np.linalg.solve(normal, design.T @ (w2 * means))
-        chi2 = float(np.sum(w2 * (design @ coef - means) ** 2))
-        cov = np.linalg.inv(normal) * max(1.0, chi2 / (len(lengths) - 4))
-        assert bias[i] == pytest.approx(coef[0], rel=1e-9) and g_sens[i] == pytest.approx(coef[1:], rel=1e-9)
-        assert bias_sigma[i] == pytest.approx(math.sqrt(cov[0, 0]), rel=1e-9)
-        assert g_sigma[i] == pytest.approx(np.sqrt(np.diag(cov)[1:]), rel=1e-9)
-        assert 0.2 < earth / np.median(sems) < 5    # both parts of each weight count
+    # as drawn, the scatter is within the weights (χ² < k − 4); with the fourth period 5 raw units
+    # off on every axis it is not, and the covariance is scaled up
+    for offset, inflated in ((0.0, False), (5.0, True)):
+        blocks, periods, start = [], [], 0
+        for k, (n, f) in enumerate(zip(lengths, forces, strict=True)):
+            blocks.append(truth_b + truth_g @ f + noise[k] + (offset if k == 3 else 0.0))
+            periods.append((start, start + n))
+            start += n
+        bias, g_sens, bias_sigma, g_sigma = _static_gyro_fit(np.vstack(blocks), periods, forces, scale)
+        assert bias.shape == bias_sigma.shape == (3,) and g_sens.shape == g_sigma.shape == (3, 3)
+        for i in range(3):
+            means = np.array([b[:, i].mean() for b in blocks])
+            sems = np.array([b[:, i].std(ddof=1) / math.sqrt(len(b)) for b in blocks])
+            earth = math.sqrt(np.sum(scale[i] ** 2)) * EARTH_RATE / math.sqrt(3)
+            w2 = 1.0 / (sems**2 + earth**2)
+            normal = design.T @ (design * w2[:, None])
+            coef = np.linalg.solve(normal, design.T @ (w2 * means))
+            chi2 = float(np.sum(w2 * (design @ coef - means) ** 2))
+            assert (chi2 / (len(lengths) - 4) > 1) == inflated
+            cov = np.linalg.inv(normal) * max(1.0, chi2 / (len(lengths) - 4))
+            assert bias[i] == pytest.approx(coef[0], rel=1e-9) and g_sens[i] == pytest.approx(coef[1:], rel=1e-9)
+            assert bias_sigma[i] == pytest.approx(math.sqrt(cov[0, 0]), rel=1e-9)
+            assert g_sigma[i] == pytest.approx(np.sqrt(np.diag(cov)[1:]), rel=1e-9)
+            assert 0.2 < earth / np.median(sems) < 5    # both parts of each weight count
 
 
 def test_the_multi_position_covariance_is_ordinary_least_squares_on_a_linear_problem():
@@ -800,6 +820,12 @@ def test_the_multi_position_covariance_is_ordinary_least_squares_on_a_linear_pro
     design = np.column_stack([np.ones_like(x), x])
     r = design @ np.linalg.lstsq(design, y, rcond=None)[0] - y
     assert _covariance(fit) == pytest.approx(np.linalg.inv(design.T @ design) * (r @ r) / 7, rel=1e-6)
+    # three points, two parameters: one degree of freedom, so rss itself
+    x3, y3 = x[:3], y[:3]
+    fit3 = least_squares(lambda p: p[0] + p[1] * x3 - y3, np.zeros(2))
+    d3 = design[:3]
+    r3 = d3 @ np.linalg.lstsq(d3, y3, rcond=None)[0] - y3
+    assert _covariance(fit3) == pytest.approx(np.linalg.inv(d3.T @ d3) * (r3 @ r3), rel=1e-6)
 
 
 def test_propagated_sigmas_are_first_order_with_small_central_steps():
@@ -840,3 +866,96 @@ def test_static_poses_refuse_an_initial_period_outside_the_log_or_of_two_windows
         with pytest.raises(MultiPositionError) as refused:
             static_poses(np.ones((1000, 3)), 100.0, 5.0)
     assert str(refused.value) == "the initial period shows no accelerometer noise; is the log raw data?"
+
+
+def _xsens_samples():
+    from tfgyro.triad.imu_tk import read_imu_tk
+
+    folder = DATA / "imu_tk"
+    return read_imu_tk(folder / "xsens_acc.txt", folder / "xsens_gyro.txt")
+
+
+def test_multi_position_does_not_depend_on_the_raw_unit():
+    """Signed data in another unit, (raw − 32768)·1e-3, give the same poses, the accelerometer's
+    scale times 1e-3, its bias (b − 32768)·1e-3 and the same gyro calibration: the pose threshold is a
+    multiple of the initial period's own variance, and the fit starts from zero offset for such data."""
+    from tfgyro.triad.multiposition import multi_position, static_poses
+
+    t, acc, gyro = _xsens_samples()
+    fs = 1.0 / float(np.median(np.diff(t)))
+    poses = static_poses(acc, fs, 50.0)
+    assert static_poses(acc * 1e-4, fs, 50.0) == poses == static_poses(acc * 1e4, fs, 50.0)
+    raw, _ = _xsens()
+    scaled = multi_position(t, (acc - 32768.0) * 1e-3, gyro, 50.0, 9.81744)
+    assert scaled.poses == raw.poses
+    assert scaled.acc_scale == pytest.approx(raw.acc_scale * 1e-3, rel=1e-6, abs=1e-12)
+    assert scaled.acc_bias == pytest.approx((raw.acc_bias - 32768.0) * 1e-3, rel=1e-6)
+    assert scaled.gyro_scale == pytest.approx(raw.gyro_scale, rel=1e-6)
+
+
+def test_multi_position_fits_nine_poses_as_many_as_its_unknowns():
+    from tfgyro.triad.multiposition import multi_position, static_poses
+
+    t, acc, gyro = _xsens_samples()
+    end = static_poses(acc, 100.0, 50.0)[8][1] + 5  # the log cut just after its ninth pose
+    assert len(multi_position(t[:end], acc[:end], gyro[:end], 50.0, 9.81744).poses) == 9
+
+
+def test_the_imu_tk_recipes_gyro_bias_is_the_initial_period_less_a_second_at_each_end():
+    t, _, gyro = _xsens_samples()
+    cal, _ = _xsens(("recipe", "imu_tk"))
+    assert cal.gyro_bias == pytest.approx(gyro[100:5000 - 100].mean(axis=0), rel=1e-12)  # 50 s at 100 Hz
+
+
+def test_hold_out_leaves_out_every_kth_rotation_and_one_leaves_none():
+    def held(cal):
+        return sorted(int(name.split()[1].split("→")[0]) - 1 for name, v in cal.residuals.items()
+                      if name.startswith("rotation") and v["held_out"])
+
+    every_third, _ = _xsens(("hold_out", 3))
+    rotations = len(every_third.poses) - 1
+    assert held(every_third) == [k for k in range(rotations) if k % 3 == 2]
+    assert held(_xsens(("hold_out", 1))[0]) == []
+
+
+def test_a_clipped_last_rotation_is_refused_word_for_word():
+    from tfgyro.errors import TfgyroError
+    from tfgyro.triad.multiposition import multi_position
+
+    t, acc, gyro = _xsens_samples()
+    poses = _xsens()[0].poses
+    k = len(poses) - 2  # the last rotation, poses k + 1 → k + 2
+    a, b = poses[k][1], poses[k + 1][0]
+    level = np.median(gyro[100:4900], axis=0)
+    j = int(np.argmax(np.max(np.abs(gyro[a:b] - level), axis=0)))
+    peak = a + int(np.argmax(np.abs(gyro[a:b, j] - level[j])))
+    clipped = gyro.copy()
+    clipped[peak - 20:peak + 20, j] = gyro[peak, j]
+    first, last = peak - 20, peak + 19
+    while clipped[first - 1, j] == gyro[peak, j]:
+        first -= 1
+    while clipped[last + 1, j] == gyro[peak, j]:
+        last += 1
+    with pytest.raises(TfgyroError) as refused:
+        multi_position(t, acc, clipped, 50.0, 9.81744)
+    assert str(refused.value) == (
+        f"section 'rotation {k + 1}→{k + 2}': gyro axis {'xyz'[j]} sits at {gyro[peak, j]:g} for {last - first + 1} "
+        f"consecutive samples (rows {first + 1}–{last + 1}): clipped at full scale, so the section cannot be used; "
+        "turn slower or set a larger range")
+
+
+def test_multi_positions_time_base_and_pose_count_are_said_word_for_word():
+    from tfgyro.errors import TfgyroError
+    from tfgyro.triad.multiposition import multi_position, static_poses
+
+    t, acc, gyro = _xsens_samples()
+    repeated = t.copy()
+    repeated[1000] = repeated[999]
+    with pytest.raises(TfgyroError, match="'t'"):
+        multi_position(repeated, acc, gyro, 50.0, 9.81744)
+    short = slice(0, 9000)  # the static start and a few poses
+    found = len(static_poses(acc[short], 100.0, 50.0))
+    with pytest.raises(TfgyroError) as refused:
+        multi_position(t[short], acc[short], gyro[short], 50.0, 9.81744)
+    assert str(refused.value) == (f"{found} static poses found after the initial period; the accelerometer fit has 9 "
+                                  "unknowns and needs at least 9 (better 15 or more) distinct poses")

@@ -13,7 +13,7 @@ Examples
 True
 """
 
-__version__ = "0.7.3"
+__version__ = "0.7.4"
 
 import importlib
 from typing import TYPE_CHECKING
