@@ -366,6 +366,11 @@ def test_the_imu_tk_recipe_and_the_threshold_search():
     def acc_rms(cal):
         return np.sqrt(np.mean([v["gravity_error_m_s2"] ** 2 for k, v in cal.residuals.items() if k.startswith("pose")]))
     assert searched.settings["static_threshold_factor"] in [float(k) for k in range(2, 11)]
+    from tfgyro.triad.multiposition import static_poses
+
+    acc = _xsens_samples()[1]
+    assert searched.poses == static_poses(acc, 100.0, 50.0, searched.settings["static_threshold_factor"])
+    assert searched.poses != full.poses  # the search kept another factor, whose poses are its own
     assert searched.settings["threshold_search"] == [float(k) for k in range(2, 11)]
     assert acc_rms(searched) <= acc_rms(full) + 1e-12
     assert full.settings == {"recipe": "tfgyro", "static_threshold_factor": 6.0, "threshold_search": None}
@@ -841,7 +846,7 @@ def test_propagated_sigmas_are_first_order_with_small_central_steps():
     assert got.ravel() == pytest.approx(np.sqrt(np.diag(a @ cov @ a.T)), rel=1e-8)
     for value in (1e-3, 1e3):
         cube = _propagated_sigma(lambda q: q**3, np.array([value]), np.array([[0.01 * value**2]]))
-        assert cube == pytest.approx([3 * value**2 * 0.1 * value], rel=1e-9)
+        assert cube == pytest.approx([3 * value**2 * 0.1 * value], rel=1e-9, abs=0)  # σ is 3e-10 at 1e-3
 
 
 def test_static_poses_refuse_an_initial_period_outside_the_log_or_of_two_windows_word_for_word():
@@ -904,7 +909,11 @@ def test_multi_position_fits_nine_poses_as_many_as_its_unknowns():
 def test_the_imu_tk_recipes_gyro_bias_is_the_initial_period_less_a_second_at_each_end():
     t, _, gyro = _xsens_samples()
     cal, _ = _xsens(("recipe", "imu_tk"))
-    assert cal.gyro_bias == pytest.approx(gyro[100:5000 - 100].mean(axis=0), rel=1e-12)  # 50 s at 100 Hz
+    rest = gyro[100:5000 - 100]  # 50 s at 100 Hz, less a second at each end
+    assert cal.gyro_bias == pytest.approx(rest.mean(axis=0), rel=1e-12)
+    # its σ is the standard error of that mean (ddof 1), and G is not fitted
+    assert cal.sigmas["gyro_bias"] == pytest.approx(rest.std(axis=0, ddof=1) / math.sqrt(len(rest)), rel=1e-12)
+    assert cal.sigmas["g_sensitivity"].shape == (3, 3) and not np.any(cal.sigmas["g_sensitivity"])
 
 
 def test_hold_out_leaves_out_every_kth_rotation_and_one_leaves_none():
@@ -916,6 +925,42 @@ def test_hold_out_leaves_out_every_kth_rotation_and_one_leaves_none():
     rotations = len(every_third.poses) - 1
     assert held(every_third) == [k for k in range(rotations) if k % 3 == 2]
     assert held(_xsens(("hold_out", 1))[0]) == []
+    # the held rotations are left out of the fit, so it is another fit than the one of every rotation
+    assert np.max(np.abs(every_third.gyro_scale / _xsens()[0].gyro_scale - 1)) > 1e-6
+
+
+def test_multi_positions_defaults_earth_rate_and_result_fields():
+    """Called with its defaults (a 50-s initial period, tfgyro's threshold factor) it finds the poses
+    the explicit call finds; a latitude takes M_g·Ω_E·sin(φ)/g off G's diagonal and nothing else."""
+    from tfgyro.triad.multiposition import THRESHOLD_FACTOR, multi_position, static_poses
+    from tfgyro.units import EARTH_RATE
+
+    t, acc, gyro = _xsens_samples()
+    assert static_poses(acc, 100.0, 50.0) == static_poses(acc, 100.0, 50.0, THRESHOLD_FACTOR)
+    cal, _ = _xsens()
+    defaults = multi_position(t, acc, gyro, gravity=9.81744)
+    assert defaults.poses == cal.poses and defaults.procedure == cal.procedure == "multi-position"
+    assert set(cal.sigmas) == {"acc_scale", "acc_bias", "gyro_scale", "gyro_bias", "g_sensitivity"}
+    at_45, _ = _xsens(("latitude_deg", 45.0))
+    earth = cal.gyro_scale * EARTH_RATE * math.sin(math.radians(45.0)) / 9.81744
+    assert at_45.g_sensitivity == pytest.approx(cal.g_sensitivity - earth, rel=1e-9, abs=1e-15)
+    assert at_45.gyro_scale == pytest.approx(cal.gyro_scale, rel=1e-12)
+
+
+def test_static_poses_take_the_noise_level_from_the_initial_period_alone():
+    """A synthetic log at 10 Hz: 2.5 s at rest, then turns (σ 10) and rests (σ 0.01) of 5 s. The
+    threshold is 6× the median variance inside the initial period (between its first and last
+    1-s window), so each rest is a pose of its own; a level read past the initial period's end would
+    take in the first turn and call the turns still."""
+    from tfgyro.triad.multiposition import static_poses
+
+    rng = np.random.default_rng(5)
+    parts = [rng.normal(0.0, 0.01, (25, 3))]
+    for _ in range(4):
+        parts += [rng.normal(0.0, 10.0, (50, 3)), rng.normal(0.0, 0.01, (50, 3))]
+    poses = static_poses(np.vstack(parts), 10.0, 2.5)
+    assert len(poses) == 4
+    assert all(25 + 100 * k + 50 <= a < b <= 25 + 100 * (k + 1) for k, (a, b) in enumerate(poses))
 
 
 def test_a_clipped_last_rotation_is_refused_word_for_word():
@@ -959,3 +1004,14 @@ def test_multi_positions_time_base_and_pose_count_are_said_word_for_word():
         multi_position(t[short], acc[short], gyro[short], 50.0, 9.81744)
     assert str(refused.value) == (f"{found} static poses found after the initial period; the accelerometer fit has 9 "
                                   "unknowns and needs at least 9 (better 15 or more) distinct poses")
+
+
+def test_a_still_run_exactly_min_s_long_is_a_pose():
+    from tfgyro.triad.multiposition import static_poses
+
+    _, acc, _ = _xsens_samples()
+    runs = static_poses(acc, 100.0, 50.0, min_s=0.0)
+    length = next(n for n in sorted({b - a for a, b in runs}) if n > 50 and (n / 100.0) * 100.0 == n)
+    kept = static_poses(acc, 100.0, 50.0, min_s=length / 100.0)
+    assert all(b - a >= length for a, b in kept) and any(b - a == length for a, b in kept)
+    assert kept == [(a, b) for a, b in runs if b - a >= length]
