@@ -941,6 +941,9 @@ def test_multi_positions_defaults_earth_rate_and_result_fields():
     defaults = multi_position(t, acc, gyro, gravity=9.81744)
     assert defaults.poses == cal.poses and defaults.procedure == cal.procedure == "multi-position"
     assert set(cal.sigmas) == {"acc_scale", "acc_bias", "gyro_scale", "gyro_bias", "g_sensitivity"}
+    n = len(cal.poses)
+    assert list(cal.residuals) == ([f"pose {i}" for i in range(1, n + 1)]
+                                   + [f"rotation {i}→{i + 1}" for i in range(1, n)])
     at_45, _ = _xsens(("latitude_deg", 45.0))
     earth = cal.gyro_scale * EARTH_RATE * math.sin(math.radians(45.0)) / 9.81744
     assert at_45.g_sensitivity == pytest.approx(cal.g_sensitivity - earth, rel=1e-9, abs=1e-15)
@@ -1015,3 +1018,23 @@ def test_a_still_run_exactly_min_s_long_is_a_pose():
     kept = static_poses(acc, 100.0, 50.0, min_s=length / 100.0)
     assert all(b - a >= length for a, b in kept) and any(b - a == length for a, b in kept)
     assert kept == [(a, b) for a, b in runs if b - a >= length]
+
+
+def test_a_constant_offset_per_axis_goes_into_the_biases_alone():
+    """Biases are per axis, in both recipes, as are the specific force of every static period and the
+    clipping check's rest level: adding (20000, −300, 0) counts to the gyro samples and (500, −200,
+    100) to the accelerometer's adds them to the biases and leaves the scales, G and every pose and
+    rotation as they were (no flat stretch of the offset axis reads as clipping)."""
+    from tfgyro.triad.multiposition import multi_position
+
+    t, acc, gyro = _xsens_samples()
+    gyro_offset, acc_offset = np.array([20000.0, -300.0, 0.0]), np.array([500.0, -200.0, 100.0])
+    for recipe in ("tfgyro", "imu_tk"):
+        cal = _xsens(("recipe", recipe))[0]
+        moved = multi_position(t, acc + acc_offset, gyro + gyro_offset, 50.0, 9.81744, recipe=recipe)
+        assert moved.acc_bias == pytest.approx(cal.acc_bias + acc_offset, rel=1e-9)
+        assert moved.acc_scale == pytest.approx(cal.acc_scale, rel=1e-7, abs=1e-12)
+        assert moved.gyro_bias == pytest.approx(cal.gyro_bias + gyro_offset, rel=1e-9)
+        assert moved.gyro_scale == pytest.approx(cal.gyro_scale, rel=1e-7)
+        assert moved.g_sensitivity == pytest.approx(cal.g_sensitivity, rel=1e-5, abs=1e-9)
+        assert moved.poses == cal.poses and list(moved.residuals) == list(cal.residuals)
