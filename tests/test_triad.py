@@ -1038,3 +1038,27 @@ def test_a_constant_offset_per_axis_goes_into_the_biases_alone():
         assert moved.gyro_scale == pytest.approx(cal.gyro_scale, rel=1e-7)
         assert moved.g_sensitivity == pytest.approx(cal.g_sensitivity, rel=1e-5, abs=1e-9)
         assert moved.poses == cal.poses and list(moved.residuals) == list(cal.residuals)
+
+
+def test_a_flat_stretch_is_clipping_only_outside_its_axis_rest_band():
+    """The clipping check's band is each axis's own: its median and 10 standard deviations over the
+    initial period. With the x gyro offset by 20000 counts (far from the other axes' levels), a flat
+    stretch at x's extreme in the first rotation is accepted where x stays at rest (its samples there
+    replaced by rest noise), and refused where x turns 13 standard deviations away."""
+    from tfgyro.errors import TfgyroError
+    from tfgyro.triad.multiposition import multi_position
+
+    t, acc, gyro = _xsens_samples()
+    gyro = gyro + np.array([20000.0, 0.0, 0.0])
+    a, b = _xsens()[0].poses[0][1], _xsens()[0].poses[1][0]  # rotation 1→2: x turns least
+    at_rest = gyro.copy()
+    at_rest[a:b, 0] = gyro[100:100 + b - a, 0]
+    level = np.median(gyro[100:4900, 0])
+    for data, refused in ((at_rest, False), (gyro.copy(), True)):
+        peak = a + int(np.argmax(np.abs(data[a:b, 0] - level)))  # the extreme furthest from rest
+        data[peak - 3:peak + 3, 0] = data[peak, 0]
+        if refused:
+            with pytest.raises(TfgyroError, match="section 'rotation 1→2': gyro axis x sits at"):
+                multi_position(t, acc, data, 50.0, 9.81744)
+        else:
+            assert len(multi_position(t, acc, data, 50.0, 9.81744).poses) == len(_xsens()[0].poses)
