@@ -177,6 +177,30 @@ def test_a_clipped_rotation_is_refused(tmp_path, capsys, x_offset):
     assert code == 2 and "section 'y_rot'" in err and "gyro axis y sits at 4000" in err and "clipped" in err
 
 
+def test_a_flat_stretch_of_an_axis_at_rest_is_not_clipping(tmp_path, capsys):
+    """With the x gyro at rest through the y rotation (its samples there replaced by those of a
+    static section), six samples held at its extreme there are quantisation, not clipping, and are
+    accepted with the x axis 20000 counts off the others (a level taken over all axes at once would
+    put x's extreme 20000 counts out of band)."""
+    lines = (IMUCAL / "annotated_session.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    x_col = header.index("gyr_x")
+    rows = [line.split(",") for line in lines[1:]]
+    for cells in rows:
+        cells[x_col] = str(int(float(cells[x_col])) + 20000)
+    y_rot = [i for i, cells in enumerate(rows) if cells[0].strip('"') == "y_rot"]
+    static = [i for i, cells in enumerate(rows) if cells[0].strip('"') == "y_p"]
+    for i, j in zip(y_rot, static * 2, strict=False):
+        rows[i][x_col] = rows[j][x_col]
+    rest = np.median([int(rows[i][x_col]) for i in static])
+    peak = max(y_rot[10:-10], key=lambda i: abs(int(rows[i][x_col]) - rest))
+    for i in range(peak - 3, peak + 3):
+        rows[i][x_col] = rows[peak][x_col]
+    path = tmp_path / "flat.csv"
+    path.write_text("\n".join([lines[0]] + [",".join(cells) for cells in rows]) + "\n")
+    assert main(["triad", "ferraris", str(path), "--fs", "204.8", "--sections", "part"]) == 0, capsys.readouterr().err
+
+
 def test_triad_calibration_applied_by_compensate(tmp_path, capsys):
     cal = tmp_path / "triad.json"
     assert main(["triad", "ferraris", str(IMUCAL / "annotated_session.csv"), "--fs", "204.8", "--sections", "part",
@@ -932,6 +956,7 @@ def test_hold_out_leaves_out_every_kth_rotation_and_one_leaves_none():
 def test_multi_positions_defaults_earth_rate_and_result_fields():
     """Called with its defaults (a 50-s initial period, tfgyro's threshold factor) it finds the poses
     the explicit call finds; a latitude takes M_g·Ω_E·sin(φ)/g off G's diagonal and nothing else."""
+    from tfgyro.triad.model import EARTH_NOTE
     from tfgyro.triad.multiposition import THRESHOLD_FACTOR, multi_position, static_poses
     from tfgyro.units import EARTH_RATE
 
@@ -944,10 +969,21 @@ def test_multi_positions_defaults_earth_rate_and_result_fields():
     n = len(cal.poses)
     assert list(cal.residuals) == ([f"pose {i}" for i in range(1, n + 1)]
                                    + [f"rotation {i}→{i + 1}" for i in range(1, n)])
+    assert all(set(cal.residuals[f"rotation {i}→{i + 1}"]) == {"gravity_turn_deg", "integrated_turn_deg",
+                                                              "direction_error_deg", "held_out"} for i in range(1, n))
+    assert {k: np.shape(v) for k, v in cal.sigmas.items()} == {"acc_scale": (3, 3), "acc_bias": (3,), "gyro_scale": (3, 3),
+                                                            "gyro_bias": (3,), "g_sensitivity": (3, 3)}
+    unobservable = ("the rotation about gravity between poses is unobservable to this method: a scale error shows only "
+                    "through turns about horizontal axes")
+    assert cal.not_identifiable == [unobservable, EARTH_NOTE]
+    assert _xsens(("recipe", "imu_tk"))[0].not_identifiable == [
+        unobservable, "g-sensitivity: not fitted (recipe imu_tk: gyro bias from the initial static period, no "
+        "g-sensitivity term)", EARTH_NOTE]
     at_45, _ = _xsens(("latitude_deg", 45.0))
     earth = cal.gyro_scale * EARTH_RATE * math.sin(math.radians(45.0)) / 9.81744
     assert at_45.g_sensitivity == pytest.approx(cal.g_sensitivity - earth, rel=1e-9, abs=1e-15)
     assert at_45.gyro_scale == pytest.approx(cal.gyro_scale, rel=1e-12)
+    assert EARTH_NOTE not in at_45.not_identifiable
 
 
 def test_static_poses_take_the_noise_level_from_the_initial_period_alone():
@@ -1062,3 +1098,17 @@ def test_a_flat_stretch_is_clipping_only_outside_its_axis_rest_band():
                 multi_position(t, acc, data, 50.0, 9.81744)
         else:
             assert len(multi_position(t, acc, data, 50.0, 9.81744).poses) == len(_xsens()[0].poses)
+
+
+def test_an_initial_period_ending_just_before_the_first_turn_gives_the_same_biases():
+    """The Xsens rests until 52.5 s; its initial period taken to 51.99 s instead of 50 s adds 2 s of
+    the same rest, so the static fit's gyro bias moves by less than 0.15 σ and G by less than 0.3 σ
+    (measured: 0.065 and 0.12). The static period is the initial one less a second at each end: one
+    that reached a second past its end would take in half a second of the first turn (0.29 σ, 0.67 σ)."""
+    from tfgyro.triad.multiposition import multi_position
+
+    t, acc, gyro = _xsens_samples()
+    cal = _xsens()[0]
+    later = multi_position(t, acc, gyro, 51.99, 9.81744)
+    assert np.max(np.abs(later.gyro_bias - cal.gyro_bias) / cal.sigmas["gyro_bias"]) < 0.15
+    assert np.max(np.abs(later.g_sensitivity - cal.g_sensitivity) / cal.sigmas["g_sensitivity"]) < 0.3
