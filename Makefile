@@ -83,7 +83,9 @@ bench: $(STAMP)
 MUTANTS ?=
 mutation: $(STAMP)
 	$(BIN)/python -m pip install -q -e '.[mutation]'
-	$(if $(MUTANTS),,rm -rf mutants)
+	@# a named run keeps the other results but maps every test afresh: mutmut's own update of the map
+	@# drops older tests of a changed function (docs/testing.md, the pitfalls)
+	$(if $(MUTANTS),rm -f mutants/mutmut-stats.json,rm -rf mutants)
 	@# the bad-input cases read files simulated once by the unmutated tree, not once per mutant
 	rm -rf .mutation-inputs && $(BIN)/python -c "import sys; sys.path.insert(0, 'tests'); \
 	    from pathlib import Path; from badinput_cases import make_inputs; make_inputs(Path('.mutation-inputs'))" > /dev/null

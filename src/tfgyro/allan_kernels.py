@@ -29,8 +29,6 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .allan_sums import NotFinite
-
 BLOCK = 4096
 """Positions per block of the stream kernel, and of the block pass unless 2000 serves more factors
 (the decade list). Measured faster than 2048 and 8192 (benchmarks/RESULTS.md)."""
@@ -49,7 +47,7 @@ STREAM_GROUP = 32
 
 
 @njit(cache=True)
-def _running_sum(src, centre, dst, slope=0.0):
+def running_sum(src, centre, dst, slope=0.0):
     """dst[0] = 0 and dst[t + 1] = dst[t] + (src[t] − centre − slope·t) for t < len(src).
 
     Four chains over the four quarters, then each quarter adds the totals before it: a single
@@ -150,12 +148,12 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, local=False
         for a in range(first, stop):
             start = a * block
             length = max(0, min(window, n - start))
-            _running_sum(y[start:start + length], centre, x)
+            running_sum(y[start:start + length], centre, x)
             S[a] = x[min(block, length)]
             if local and length > 1:
                 own[:] = x[0:block + 1]  # the block's own phase, centred as everywhere else
                 src = y[start:start + length]
-                _running_sum(src, src[0], x, (src[length - 1] - src[0]) / (length - 1))
+                running_sum(src, src[0], x, (src[length - 1] - src[0]) / (length - 1))
             for k in range(k_near):
                 m = near[k]
                 count = min(block, n - order * m - start + 1)  # positions i with i + order·m ≤ n
@@ -176,7 +174,7 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, local=False
                 u = own[0:block] if local else x[0:block]
                 Q[a] = _centred_dot(u, u, 0.0)
                 suffix = zs[a - first]  # suffix[q] = Σ_{t≥q} u(t), suffix[block] = 0
-                _running_sum(u[::-1], 0.0, suffix[::-1])
+                running_sum(u[::-1], 0.0, suffix[::-1])
                 U[a] = suffix[1]
         for k in range(lags.shape[0]):
             for a in range(first, min(stop, complete - lags[k])):
@@ -192,7 +190,7 @@ def _tail_square_sum(y, block, centre, phase_at, blocks, coef, count):
     x = np.empty((order + 1, count + 1))
     for j in range(order + 1):
         start = blocks[j] * block
-        _running_sum(y[start:start + count], centre, x[j])
+        running_sum(y[start:start + count], centre, x[j])
     total = 0.0
     for t in range(count):
         d = 0.0
@@ -394,8 +392,8 @@ def difference_sums(y, factors, order, non_overlapping, local=False):
     the mean of 16 stretches of 2^16 spread over the record (a memory-mapped log is not read twice
     for it; the differences do not depend on the centre, only their rounding does); the other paths,
     which carry one phase through the record, on the mean. Returns (overlapping sums,
-    their counts, non-overlapping sums, their counts). Raises `NotFinite` when a block's sum or a
-    result is not finite.
+    their counts, non-overlapping sums, their counts); a sum that is not finite (a sample is not,
+    or the squares overflow) is returned as it is, for the caller to say why.
     """
     coef = np.array([1.0, -2.0, 1.0]) if order == 2 else np.array([-1.0, 3.0, -3.0, 1.0])
     n = y.shape[0]
@@ -407,8 +405,10 @@ def difference_sums(y, factors, order, non_overlapping, local=False):
     lags = np.unique(np.outer(aligned // block, np.arange(1, order + 1))).astype(np.int64)
     near_over, near_non, S, Q, U, H = _block_pass(y, block, centre, near.astype(np.int64), coef, lags,
                                                   non_overlapping, local)
-    if not np.all(np.isfinite(S)):
-        raise NotFinite
+    over_n = n - order * factors + 1
+    non_n = (n - order * factors) // factors + 1
+    if not np.all(np.isfinite(S)):  # a sample is not finite: no sum is worth finishing
+        return np.full(factors.size, np.inf), over_n, np.full(factors.size, np.inf), non_n
     over, non = np.zeros(factors.size), np.zeros(factors.size)
     served = np.isin(factors, near)
     over[served], non[served] = near_over, near_non
@@ -424,10 +424,6 @@ def difference_sums(y, factors, order, non_overlapping, local=False):
             rest = _phase_sums if n <= PHASE_SUMS_LIMIT else _stream_sums
             # these carry the phase across the whole record, so its drift must be nil: the true mean
             over[~served], non[~served] = rest(y, factors[~served], coef, float(np.mean(y)), non_overlapping)
-    if not (np.all(np.isfinite(over)) and np.all(np.isfinite(non))):
-        raise NotFinite
-    over_n = n - order * factors + 1
-    non_n = (n - order * factors) // factors + 1
     return over, over_n, non, non_n
 
 

@@ -61,7 +61,9 @@ def difference_sums(y, factors, order, non_overlapping):
     if _compiled(y.shape[0], factors):
         from .allan_kernels import difference_sums as compiled
 
-        return compiled(y, factors, order, non_overlapping)
+        sums = compiled(y, factors, order, non_overlapping)
+        _finite(sums[0], sums[2])
+        return sums
     n = y.shape[0]
     over, non = np.zeros(factors.size), np.zeros(factors.size)
     coef = (1.0, -2.0, 1.0) if order == 2 else (-1.0, 3.0, -3.0, 1.0)
@@ -103,6 +105,7 @@ def modified_sums(rate, tau0, factors):
         # MVAR's inner sum of m second differences of x is the third difference of the running sum
         # of x: the Hadamard sums of the phase taken as samples
         over, over_n, _, _ = compiled(x, factors, 3, False, True)
+        _finite(over)
         return over, over_n
     n = x.shape[0]
     over = np.zeros(factors.size)
@@ -136,9 +139,9 @@ def drift_free_phase(rate: np.ndarray, tau0: float) -> np.ndarray:
         else:
             x = np.empty(n + 1)
         if n > NUMPY_SAMPLES:
-            from .allan_kernels import _running_sum
+            from .allan_kernels import running_sum
 
-            _running_sum(rate, mean, x)
+            running_sum(rate, mean, x)
         else:
             x[0] = 0.0
             np.cumsum(rate - mean, out=x[1:])
@@ -184,9 +187,9 @@ class PhaseSlices:
         values = np.empty(b - start)
         with np.errstate(over="ignore", invalid="ignore"):
             if self.compiled:
-                from .allan_kernels import _running_sum
+                from .allan_kernels import running_sum
 
-                _running_sum(self.rate[start:b - 1], self.mean, values)
+                running_sum(self.rate[start:b - 1], self.mean, values)
             else:
                 values[0] = 0.0
                 np.cumsum(self.rate[start:b - 1] - self.mean, out=values[1:])
