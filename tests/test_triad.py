@@ -378,6 +378,8 @@ def test_the_imu_tk_recipe_and_the_threshold_search():
     """Issue 14.12. imu_tk's recipe (gyro bias from the initial period, no g-sensitivity) is offered
     for comparison; the full method integrates the Xsens recording's turns better. imu_tk's search over
     threshold factors 2 … 10 keeps the factor whose accelerometer fit leaves the least residual."""
+    from tfgyro.triad.multiposition import static_poses
+
     full, full_turns = _xsens()
     imu_tk, imu_tk_turns = _xsens(("recipe", "imu_tk"))
     assert np.all(imu_tk.g_sensitivity == 0) and not np.all(full.g_sensitivity == 0)
@@ -390,8 +392,6 @@ def test_the_imu_tk_recipe_and_the_threshold_search():
     def acc_rms(cal):
         return np.sqrt(np.mean([v["gravity_error_m_s2"] ** 2 for k, v in cal.residuals.items() if k.startswith("pose")]))
     assert searched.settings["static_threshold_factor"] in [float(k) for k in range(2, 11)]
-    from tfgyro.triad.multiposition import static_poses
-
     acc = _xsens_samples()[1]
     assert searched.poses == static_poses(acc, 100.0, 50.0, searched.settings["static_threshold_factor"])
     assert searched.poses != full.poses  # the search kept another factor, whose poses are its own

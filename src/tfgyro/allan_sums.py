@@ -138,15 +138,20 @@ def drift_free_phase(rate: np.ndarray, tau0: float) -> np.ndarray:
                 x = np.memmap(handle, dtype=np.float64, mode="w+", shape=(n + 1,))
         else:
             x = np.empty(n + 1)
-        if n > NUMPY_SAMPLES:
-            from .allan_kernels import running_sum
-
-            running_sum(rate, mean, x)
-        else:
-            x[0] = 0.0
-            np.cumsum(rate - mean, out=x[1:])
+        _running_phase(rate, mean, x, n > NUMPY_SAMPLES)
         x *= tau0
     return x
+
+
+def _running_phase(src: np.ndarray, mean: float, out: np.ndarray, compiled: bool) -> None:
+    """out[0] = 0 and out[t + 1] = out[t] + (src[t] − mean): compiled (four chains) for a long record."""
+    if compiled:  # numba is loaded for such a record's sums anyway
+        from .allan_kernels import running_sum
+
+        running_sum(src, mean, out)
+    else:
+        out[0] = 0.0
+        np.cumsum(src - mean, out=out[1:src.size + 1])
 
 
 SLICE_CHUNK = 4096
@@ -170,7 +175,7 @@ class PhaseSlices:
 
     def __init__(self, rate: np.ndarray, tau0: float):
         self.rate, self.tau0, self.size, self.chunk = rate, tau0, rate.size + 1, SLICE_CHUNK
-        self.compiled = rate.size > NUMPY_SAMPLES  # numba is loaded for such a record's sums anyway
+        self.compiled = rate.size > NUMPY_SAMPLES
         starts = np.arange(0, rate.size, self.chunk)
         with np.errstate(over="ignore", invalid="ignore"):  # a sample that is not finite is found later
             self.mean = float(np.mean(rate))
@@ -186,13 +191,7 @@ class PhaseSlices:
         start = k * self.chunk
         values = np.empty(b - start)
         with np.errstate(over="ignore", invalid="ignore"):
-            if self.compiled:
-                from .allan_kernels import running_sum
-
-                running_sum(self.rate[start:b - 1], self.mean, values)
-            else:
-                values[0] = 0.0
-                np.cumsum(self.rate[start:b - 1] - self.mean, out=values[1:])
+            _running_phase(self.rate[start:b - 1], self.mean, values, self.compiled)
             values *= self.tau0
             values += self.stored[k]
         return values[a - start:]
