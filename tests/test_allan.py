@@ -201,9 +201,28 @@ def test_aligned_error_follows_the_condition_number(noise, order):
     lags = np.unique(np.outer(aligned // BLOCK, np.arange(1, order + 1)))
     centre = float(y.mean())
     # every argument given, as difference_sums gives them: an omitted default is another numba signature
-    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, False)
-    over, condition, _ = _aligned_sums(y, BLOCK, centre, aligned, coef, S, Q, U, H, lags, False)
+    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, np.zeros(0), 0.0)
+    over, condition, _ = _aligned_sums(n, lambda s, c: y[s:s + c], BLOCK, centre, aligned, coef, S, Q, U, H,
+                                       lags, False)
     exact = np.array([exact_sums(y, int(m), order)[0] for m in aligned])
+    assert np.all(np.abs(over / exact - 1) <= 1e-14 * condition + 1e-15)
+
+
+@pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
+def test_aligned_error_of_the_phase_built_from_the_rate_follows_the_condition_number(noise):
+    # the same for MVAR's aligned factors, whose samples (the phase) the pass builds from the rate
+    from tfgyro.allan_kernels import _aligned_sums, _block_pass, _phase_starts, _segments
+
+    n = 300_000
+    y = fused_input(n, noise)
+    coef, aligned = np.array([-1.0, 3.0, -3.0, 1.0]), BLOCK * 2 ** np.arange(0, 5)
+    lags = np.unique(np.outer(aligned // BLOCK, np.arange(1, 4)))
+    starts, mean = _phase_starts(y, BLOCK, float(y[:1000].mean()))
+    centre = float(starts.mean())
+    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, starts, mean)
+    over, condition, _ = _aligned_sums(n + 1, _segments(y, BLOCK, starts, mean), BLOCK, centre, aligned, coef, S,
+                                       Q, U, H, lags, False)
+    exact = np.array([exact_modified_sums(y, int(m)) for m in aligned])
     assert np.all(np.abs(over / exact - 1) <= 1e-14 * condition + 1e-15)
 
 
@@ -267,6 +286,65 @@ def test_phase_slices_are_the_phase_array(monkeypatch):
         assert np.all(np.abs(part - x[a:b]) <= 1e-13 * scale), (a, b)  # two running sums in another order
 
 
+def exact_modified_sums(rate, m, dtype=np.longdouble):
+    """MVAR's sum Σ_i [Σ_{q=i}^{i+m−1} (x_{q+2m} − 2x_{q+m} + x_q)]², from the drift-free phase x (τ0 = 1) in ``dtype``."""
+    x = np.concatenate([[0.0], np.cumsum((rate - rate.mean()).astype(dtype))])
+    c = np.concatenate([[0.0], np.cumsum(x[2 * m:] - 2 * x[m:-m] + x[:-2 * m])])
+    v = c[m:] - c[:-m]
+    return float(np.dot(v, v))
+
+
+def no_phase_array():
+    raise AssertionError("the phase array was asked for")
+
+
+# rate lengths whose phase (one point more) falls around the block boundaries, and factors across the
+# short windows of the small ones and the block
+@pytest.mark.parametrize("n", [2 * BLOCK - 2, 2 * BLOCK - 1, 2 * BLOCK, 3 * BLOCK - 2, 3 * BLOCK, 10 * BLOCK - 2])
+@pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
+@pytest.mark.parametrize("taus", ["octave", "decade"])
+def test_modified_sums_from_the_rate_equal_the_exact_sums(n, noise, taus):
+    from tfgyro.allan_kernels import SMALL_FACTOR, SUB_BLOCK, difference_sums
+
+    y = fused_input(n, noise)
+    f = np.unique(np.concatenate([tau_list(n + 1, 1.0, taus),
+                                  [3, SMALL_FACTOR - 1, SMALL_FACTOR, SUB_BLOCK // 3, SUB_BLOCK + 1]]))
+    f = f[3 * f <= n + 1].astype(np.int64)
+    # the octave or decade factors with these: no phase array is asked for
+    over, over_n, _, _ = difference_sums(y, f, 3, False, phase=no_phase_array)
+    exact = np.array([exact_modified_sums(y, int(m)) for m in f])
+    double = np.array([exact_modified_sums(y, int(m), np.float64) for m in f])
+    # within 1e-9, or as close as the same sums from a double-precision phase
+    assert np.all(np.abs(over / exact - 1) <= 1e-9 + 2 * np.abs(double / exact - 1))
+    assert over_n.tolist() == (n + 2 - 3 * f).tolist()
+
+
+@pytest.mark.parametrize("rest", ["phase array", "stream kernel"])
+def test_modified_sums_from_the_rate_hand_other_factors_to_the_phase_array(rest, monkeypatch):
+    # a factor neither below nor a multiple of the block, and a phase that is a sine whose period
+    # divides the block (the decomposition cancels): these are summed from the phase, asked for once
+    from tfgyro import allan_kernels
+    from tfgyro.allan_kernels import difference_sums
+
+    if rest == "stream kernel":
+        monkeypatch.setattr(allan_kernels, "PHASE_SUMS_LIMIT", 0)
+    n = 200_000
+    t = np.arange(n)
+    y = 2 * np.pi / BLOCK * np.cos(2 * np.pi * t / BLOCK) + 1e-7 * np.random.default_rng(5).standard_normal(n)
+    f = np.array([1, 2048, BLOCK, 5000, 2 * BLOCK], np.int64)
+    asked = []
+
+    def phase():
+        asked.append(1)
+        return allan_sums.drift_free_phase(y, 1.0)
+
+    over = difference_sums(y, f, 3, False, phase=phase)[0]
+    assert len(asked) == 1
+    exact = np.array([exact_modified_sums(y, int(m)) for m in f])
+    double = np.array([exact_modified_sums(y, int(m), np.float64) for m in f])
+    assert np.all(np.abs(over / exact - 1) <= 1e-9 + 2 * np.abs(double / exact - 1))
+
+
 def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):
     # a sine of period 4096 with 1e-6 of noise: at m a multiple of the period the differences are
     # the noise, the blocks' phases are the sine, and the block decomposition cancels 1e15-fold
@@ -280,8 +358,9 @@ def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):
     coef, aligned = np.array([1.0, -2.0, 1.0]), np.array([4096, 8192, 16384])
     lags = np.unique(np.outer(aligned // BLOCK, [1, 2]))
     centre = float(y.mean())
-    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, False)
-    _, condition, _ = _aligned_sums(y, BLOCK, centre, aligned, coef, S, Q, U, H, lags, False)
+    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, np.zeros(0), 0.0)
+    _, condition, _ = _aligned_sums(n, lambda s, c: y[s:s + c], BLOCK, centre, aligned, coef, S, Q, U, H, lags,
+                                    False)
     assert np.all(condition > CONDITION_LIMIT)
     over = difference_sums(y, aligned, order, False)[0]
     exact = np.array([exact_sums(y, int(m), order)[0] for m in aligned])

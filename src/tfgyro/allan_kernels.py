@@ -16,7 +16,8 @@ say) and any factor neither below nor a multiple of the block size (the "all" li
 the phase as a whole (`_phase_sums`, up to 2^20 samples) or by the stream kernel (`_segment_sums`,
 bounded memory). ``mdev`` and ``tdev`` are the Hadamard sums of the phase taken as samples (MVAR's
 inner sum of m second differences of x is a third difference of the running sum of x), so they
-take the same pass over one phase array of the input's size. ``totdev`` is the overlapping Allan sum
+take the same pass, which builds each block's phase from the rate and the phase at block starts:
+no phase array is formed for the factors it serves. ``totdev`` is the overlapping Allan sum
 away from the ends, from the same pass on the rate, plus the terms that reach into the reflected
 phase (`reflected_edge_sum`): its three points walk along the phase from the rate, starting from
 the phase stored at every 4096th point, so no phase array is formed for it.
@@ -41,6 +42,15 @@ CONDITION_LIMIT = 1e5
 error measured below 6e-15 × the condition number (white, flicker and random-walk noise, ramps,
 sines), so 1e5 keeps every variance within 1e-9 of the exact sum; a factor above it is recomputed
 by the stream kernel, whose error is that of the phase itself."""
+
+SMALL_FACTOR = 16
+"""MVAR's sums over the phase built from the rate are third differences of the phase's running sum
+over a window: its rounding, on a random-walk rate, is about (window/m)^2.5 × 1e-16 of a term. Over
+the block's window (up to 4·4096 points) that is 1e-9 at m = 16 but 1e-6 at m = 1, so the factors
+below this one are summed over windows of `SUB_BLOCK` positions instead (2e-10 at m = 1)."""
+
+SUB_BLOCK = 256
+"""Positions per window of the factors below `SMALL_FACTOR`; the windows overlap by 3(m − 1)."""
 
 STREAM_GROUP = 32
 """Factors per pass of the stream kernel, so that its buffers stay small whatever the τ list."""
@@ -114,8 +124,12 @@ def _centred_dot(z, y, centre):
 
 
 @njit(cache=True, parallel=True)
-def _block_pass(y, block, centre, near, coef, lags, non_overlapping, local=False):
+def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mean):
     """One pass over the rate samples in blocks of ``block`` positions, both cores, no carried state.
+
+    The samples are ``y`` itself, or, when ``starts`` is not empty, the phase of ``y``: its n + 1
+    points x(p) = starts[p // block] + Σ (y_q − mean) over the block's q < p, built block by block
+    (the Hadamard sums of the phase are MVAR's, order 3 only), so that no phase array is formed.
 
     For the near factors (m < block): the sums of squared differences, overlapping and (if asked)
     non-overlapping, from the block's own window of phase (phase is defined up to a constant, which
@@ -123,16 +137,21 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, local=False
     phase within the block (u_a(0) = 0) and z_a(q) = Σ_{t>q} u_a(t):
         S[a] = Σ of the block's centred samples, Q[a] = Σ u_a², U[a] = Σ u_a = z_a(0),
         H[k, a] = u_a · u_{a+lags[k]} = z_a · (centred samples of block a + lags[k]).
-    With ``local`` (order 3 only, whose differences also cancel a ramp in the samples), the near
-    window is centred on the line through its first and last samples instead: the phase taken as
-    samples (MVAR) has a level and a slope that would otherwise cost it digits at small m.
+    Of the phase of ``y``, the window's phase starts from zero (the differences cancel a constant)
+    and its running sum is centred on its chord (order-3 differences of a running sum also cancel a
+    slope of the samples); the factors below `SMALL_FACTOR` are summed over shorter windows
+    (`_short_window_sums`), where that running sum is small enough to keep their digits; and H takes
+    the partner block's rate samples as they are:
+    z_a · x_b = (starts[b] − centre)·Σ z_a + Σ_r (y_{b,r} − mean)·Σ_{q>r} z_a(q).
     """
-    n = y.shape[0]
+    of_phase = starts.shape[0] > 0
+    n = y.shape[0] + 1 if of_phase else y.shape[0]  # samples
     order = coef.shape[0] - 1
     complete = (n + 1) // block  # blocks whose phase u(t) is defined for every t < block
     n_blocks = (n + block - 1) // block
     n_tasks = (n_blocks + CHUNK - 1) // CHUNK
     k_near = near.shape[0]
+    small = near[near < SMALL_FACTOR] if of_phase else near[0:0]
     window = block + (order * near[-1] if k_near else 0)
     over = np.zeros((n_tasks, k_near))
     non = np.zeros((n_tasks, k_near))
@@ -142,22 +161,33 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, local=False
     H = np.zeros((lags.shape[0], complete))
     for task in prange(n_tasks):
         x = np.empty(window + 1)
-        own = np.empty(block + 1 if local else 0)
+        samples = np.empty(window if of_phase else 0)
+        own = np.empty(block + 1 if of_phase else 0)
+        short = np.empty(SUB_BLOCK + order * SMALL_FACTOR + 1 if of_phase else 0)
         zs = np.empty((CHUNK, block + 1))
         first, stop = task * CHUNK, min((task + 1) * CHUNK, n_blocks)
         for a in range(first, stop):
             start = a * block
             length = max(0, min(window, n - start))
-            running_sum(y[start:start + length], centre, x)
-            S[a] = x[min(block, length)]
-            if local and length > 1:
-                own[:] = x[0:block + 1]  # the block's own phase, centred as everywhere else
-                src = y[start:start + length]
-                running_sum(src, src[0], x, (src[length - 1] - src[0]) / (length - 1))
+            if of_phase:
+                # the window's phase from zero about its first rate sample (a constant rate is a slope
+                # of phase, which MVAR cancels); the block's own phase adds the slope back
+                running_sum(y[start:start + length - 1], y[start], samples)
+                running_sum(samples[0:min(block, length)], centre - starts[a], own, mean - y[start])
+                S[a] = own[min(block, length)]
+                if k_near and near[-1] >= SMALL_FACTOR and length > 1:  # centred on its chord
+                    running_sum(samples[0:length], 0.0, x, samples[length - 1] / (length - 1))
+                if small.shape[0]:
+                    over[task, 0:small.shape[0]] += _short_window_sums(samples[0:length], small, coef, block, short)
+            else:
+                running_sum(y[start:start + length], centre, x)
+                S[a] = x[min(block, length)]
             for k in range(k_near):
                 m = near[k]
                 count = min(block, n - order * m - start + 1)  # positions i with i + order·m ≤ n
                 if count <= 0:
+                    continue
+                if of_phase and m < SMALL_FACTOR:
                     continue
                 v3 = x[3 * m:3 * m + count] if order == 3 else x[0:count]
                 over[task, k] += _square_sum(x[0:count], x[m:m + count], x[2 * m:2 * m + count], v3, coef, count)
@@ -171,26 +201,51 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, local=False
                         v3 = w[3 * m::m] if order == 3 else w[::m]
                         non[task, k] += _square_sum(w[::m], w[m::m], w[2 * m::m], v3, coef, c)
             if a < complete and lags.shape[0]:
-                u = own[0:block] if local else x[0:block]
+                u = own[0:block] if of_phase else x[0:block]
                 Q[a] = _centred_dot(u, u, 0.0)
                 suffix = zs[a - first]  # suffix[q] = Σ_{t≥q} u(t), suffix[block] = 0
                 running_sum(u[::-1], 0.0, suffix[::-1])
                 U[a] = suffix[1]
+                if of_phase:  # then zs[a] holds Σ_{j≥q} suffix[j], the weights of the partner's rate
+                    x[0:block] = suffix[0:block]
+                    running_sum(x[0:block][::-1], 0.0, suffix[::-1])
         for k in range(lags.shape[0]):
             for a in range(first, min(stop, complete - lags[k])):
-                partner = (a + lags[k]) * block  # the partner blocks of a task are read in one sweep
-                H[k, a] = _centred_dot(zs[a - first, 1:block], y[partner:partner + block - 1], centre)
+                b = a + lags[k]
+                partner = b * block  # the partner blocks of a task are read in one sweep
+                if of_phase:
+                    H[k, a] = ((starts[b] - centre) * zs[a - first, 1]
+                               + _centred_dot(zs[a - first, 2:block], y[partner:partner + block - 2], mean))
+                else:
+                    H[k, a] = _centred_dot(zs[a - first, 1:block], y[partner:partner + block - 1], centre)
     return over.sum(axis=0), non.sum(axis=0), S, Q, U, H
 
 
 @njit(cache=True)
-def _tail_square_sum(y, block, centre, phase_at, blocks, coef, count):
-    """Σ_{t<count} (Σ_j coef_j · x(blocks_j·block + t))², x from the block-start phases ``phase_at``."""
+def _short_window_sums(x, small, coef, block, phase):
+    """Σ_i (Σ_j coef_j · X(i + j·m))² over a block's positions i (i < block, i + order·m ≤ len(x)) for each factor m of ``small``, X the running sum of x over windows of `SUB_BLOCK` positions, each from zero and centred on its chord (buffer ``phase``)."""
     order = coef.shape[0] - 1
+    totals = np.zeros(small.shape[0])
+    for p in range(0, min(block, x.shape[0] - order * small[0] + 1), SUB_BLOCK):
+        length = min(SUB_BLOCK + order * small[-1], x.shape[0] - p)
+        w = x[p:p + length]
+        running_sum(w, w[0], phase, (w[length - 1] - w[0]) / (length - 1))
+        for k in range(small.shape[0]):
+            m = small[k]
+            c = min(SUB_BLOCK, block - p, x.shape[0] - order * m + 1 - p)
+            if c > 0:
+                totals[k] += _square_sum(phase[0:c], phase[m:m + c], phase[2 * m:2 * m + c], phase[3 * m:3 * m + c], coef,
+                                         c)
+    return totals
+
+
+@njit(cache=True)
+def _tail_square_sum(rows, centre, phase_at, coef):
+    """Σ_{t ≤ len(rows[j])} (Σ_j coef_j · x_j(t))², x_j(t) = phase_at[j] + Σ_{q<t} (rows[j, q] − centre)."""
+    order, count = coef.shape[0] - 1, rows.shape[1] + 1
     x = np.empty((order + 1, count + 1))
     for j in range(order + 1):
-        start = blocks[j] * block
-        running_sum(y[start:start + count], centre, x[j])
+        running_sum(rows[j], centre, x[j])
     total = 0.0
     for t in range(count):
         d = 0.0
@@ -200,15 +255,18 @@ def _tail_square_sum(y, block, centre, phase_at, blocks, coef, count):
     return total
 
 
-def _aligned_sums(y, block, centre, factors, coef, S, Q, U, H, lags, non_overlapping):
-    """Overlapping and non-overlapping sums for factors m = M·block from the block pass's results.
+def _aligned_sums(n, segment, block, centre, factors, coef, S, Q, U, H, lags, non_overlapping):
+    """Overlapping and non-overlapping sums for factors m = M·block from the block pass's results, for n samples.
+
+    ``segment(start, count)`` returns the samples [start, start + count) (start a block start), which
+    the positions past the last complete block read.
 
     With i = b·block + t and P_b the phase at block starts, D(i) = C_b + w_b(t), where
     C_b = Σ_j c_j P_{b+jM} and w_b = Σ_j c_j u_{b+jM}; so over a block
         Σ_t D² = block·C_b² + 2 C_b Σ_j c_j U_{b+jM} + Σ_j c_j² Q_{b+jM} + 2 Σ_{j<l} c_j c_l H_{(l−j)M}(b + jM).
     Returns the sums and each one's condition number (Σ of the terms' magnitudes over the sum).
     """
-    n, order = y.shape[0], coef.shape[0] - 1
+    order = coef.shape[0] - 1
     complete = Q.shape[0]
     phase = np.concatenate([[0.0], np.cumsum(S)])  # phase[b] = x(b·block) for b·block ≤ n
     lag_row = {int(d): k for k, d in enumerate(lags)}
@@ -230,7 +288,8 @@ def _aligned_sums(y, block, centre, factors, coef, S, Q, U, H, lags, non_overlap
                 size += 2.0 * abs(coef[j] * coef[l]) * np.abs(h).sum()
         if tail > 0:
             blocks = full + M * np.arange(order + 1)
-            total += _tail_square_sum(y, block, centre, phase[blocks], blocks, coef, tail)
+            rows = np.stack([segment(int(b) * block, tail - 1) for b in blocks])
+            total += _tail_square_sum(rows, centre, phase[blocks], coef)
         over.append(total)
         condition.append(size / total if total > 0 else (0.0 if size == 0 else math.inf))
         if non_overlapping:  # positions i = 0, m, 2m, …: every phase needed is a block start
@@ -382,7 +441,43 @@ def _phase_sums(y, factors, coef, centre, non_overlapping):
     return over, non
 
 
-def difference_sums(y, factors, order, non_overlapping, local=False):
+@njit(cache=True, parallel=True, fastmath={"reassoc"})
+def _block_totals(y, block, centre):
+    """Σ (y_q − centre) over each block of ``block`` samples (the last one possibly shorter)."""
+    n_blocks = (y.shape[0] + block - 1) // block
+    out = np.empty(n_blocks)
+    for a in prange(n_blocks):
+        total = 0.0
+        for q in range(a * block, min((a + 1) * block, y.shape[0])):
+            total += y[q] - centre
+        out[a] = total
+    return out
+
+
+def _phase_starts(y, block, centre):
+    """Return (the drift-free phase x(a·block) at every block start of the n + 1 phase points, the mean of y), in one pass."""
+    n = y.shape[0]
+    totals = _block_totals(y, block, centre)
+    mean = centre + float(np.sum(totals)) / n
+    lengths = np.minimum(block, n - block * np.arange(totals.size))
+    x = np.concatenate([[0.0], np.cumsum(totals - (mean - centre) * lengths)])
+    return x[:(n + block) // block], mean
+
+
+def _segments(y, block, starts, mean):
+    """Return segment(start, count): the samples [start, start + count) at a block start, ``y``'s own or, with ``starts`` not empty, its phase built from its value there (as `_block_pass` takes them)."""
+    if not starts.size:
+        return lambda start, count: y[start:start + count]
+
+    def segment(start, count):
+        out = np.empty(count + 1)
+        running_sum(y[start:start + count], mean, out)  # clipped at the record's end: the phase has n + 1 points
+        return out[:count] + starts[start // block]
+
+    return segment
+
+
+def difference_sums(y, factors, order, non_overlapping, phase=None):
     """Overlapping and non-overlapping sums of squared phase differences of ``order`` (2: Allan, 3: Hadamard) for every averaging factor (ascending), in one pass over the rate samples.
 
     Factors below the block size and multiples of it come from `_block_pass` (the octave and decade
@@ -394,17 +489,30 @@ def difference_sums(y, factors, order, non_overlapping, local=False):
     which carry one phase through the record, on the mean. Returns (overlapping sums,
     their counts, non-overlapping sums, their counts); a sum that is not finite (a sample is not,
     or the squares overflow) is returned as it is, for the caller to say why.
+
+    With ``phase`` (a callable returning an array), the samples are instead the drift-free phase of
+    ``y`` (n + 1 points, x_0 = 0, x_{p+1} = x_p + y_p − ȳ), as MVAR takes it: the block pass builds
+    it block by block from its value at block starts (one more pass), so no array of the record's
+    size is formed. ``phase()`` returns that phase as an array; it is called only for the factors
+    the block pass does not serve.
     """
     coef = np.array([1.0, -2.0, 1.0]) if order == 2 else np.array([-1.0, 3.0, -3.0, 1.0])
     n = y.shape[0]
     with np.errstate(over="ignore", invalid="ignore"):  # a sample that is not finite is found below
         centre = float(np.mean([y[s:s + (1 << 16)].mean() for s in range(0, n, max(1, n // 16))]))
     block = max((BLOCK, 2000), key=lambda b: np.count_nonzero((factors < b) | (factors % b == 0)))
+    starts, mean = np.zeros(0), 0.0
+    if phase is not None:
+        with np.errstate(over="ignore", invalid="ignore"):
+            starts, mean = _phase_starts(y, block, centre)
+            centre = float(np.mean(starts))
+        n += 1
+    segment = _segments(y, block, starts, mean)
     near = factors[factors < block]
     aligned = factors[(factors >= block) & (factors % block == 0)]
     lags = np.unique(np.outer(aligned // block, np.arange(1, order + 1))).astype(np.int64)
     near_over, near_non, S, Q, U, H = _block_pass(y, block, centre, near.astype(np.int64), coef, lags,
-                                                  non_overlapping, local)
+                                                  non_overlapping, starts, mean)
     over_n = n - order * factors + 1
     non_n = (n - order * factors) // factors + 1
     if not np.all(np.isfinite(S)):  # a sample is not finite: no sum is worth finishing
@@ -414,16 +522,18 @@ def difference_sums(y, factors, order, non_overlapping, local=False):
     over[served], non[served] = near_over, near_non
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is found below, once
         if aligned.size:
-            a_over, condition, a_non = _aligned_sums(y, block, centre, aligned, coef, S, Q, U, H, lags,
-                                                     non_overlapping)
+            a_over, condition, a_non = _aligned_sums(n, segment, block, centre, aligned, coef, S, Q, U, H,
+                                                     lags, non_overlapping)
             good = condition <= CONDITION_LIMIT
             at = np.searchsorted(factors, aligned[good])
             over[at], non[at] = a_over[good], a_non[good]
             served[at] = True
         if not served.all():
+            samples = y if phase is None else phase()
             rest = _phase_sums if n <= PHASE_SUMS_LIMIT else _stream_sums
             # these carry the phase across the whole record, so its drift must be nil: the true mean
-            over[~served], non[~served] = rest(y, factors[~served], coef, float(np.mean(y)), non_overlapping)
+            over[~served], non[~served] = rest(samples, factors[~served], coef, float(np.mean(samples)),
+                                               non_overlapping)
     return over, over_n, non, non_n
 
 

@@ -7,9 +7,10 @@ milliseconds. Both give the same sums to within their rounding (tests/test_allan
 the definitions in extended precision and to Stable32's tables):
 - orders 2 and 3 (Allan, Hadamard) from the phase of the samples about their mean, as
   differences of it at spacing m;
-- MVAR (`modified_sums`) as the moving sum over m of the phase's second differences (numpy), or as
-  the Hadamard sums of the phase taken as samples (compiled: the third difference of its running
-  sum, each block centred on its own line), from one phase array of the record's size.
+- MVAR (`modified_sums`) as the moving sum over m of the phase's second differences (numpy, from
+  one phase array of the record's size), or as the Hadamard sums of the phase taken as samples
+  (compiled: the third difference of its running sum, each block's phase built from the rate and
+  centred on its own line, so that no phase array is formed).
 """
 
 from __future__ import annotations
@@ -98,15 +99,16 @@ def modified_sums(rate, tau0, factors):
     NotFinite
         A sum is not finite.
     """
-    x = drift_free_phase(rate, tau0)
-    if _compiled(x.shape[0], factors):
+    if _compiled(rate.shape[0] + 1, factors):
         from .allan_kernels import difference_sums as compiled
 
         # MVAR's inner sum of m second differences of x is the third difference of the running sum
-        # of x: the Hadamard sums of the phase taken as samples
-        over, over_n, _, _ = compiled(x, factors, 3, False, True)
+        # of x: the Hadamard sums of the phase taken as samples, which the pass builds block by block
+        over, over_n, _, _ = compiled(rate, factors, 3, False, phase=lambda: drift_free_phase(rate, 1.0))
+        over *= tau0 * tau0
         _finite(over)
         return over, over_n
+    x = drift_free_phase(rate, tau0)
     n = x.shape[0]
     over = np.zeros(factors.size)
     with np.errstate(over="ignore", invalid="ignore"):
