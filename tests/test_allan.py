@@ -201,9 +201,9 @@ def test_aligned_error_follows_the_condition_number(noise, order):
     lags = np.unique(np.outer(aligned // BLOCK, np.arange(1, order + 1)))
     centre = float(y.mean())
     # every argument given, as difference_sums gives them: an omitted default is another numba signature
-    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, np.zeros(0), 0.0)
+    _, _, S, Q, U, H, T, level = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, np.zeros(0), 0.0)
     over, condition, _ = _aligned_sums(n, lambda s, c: y[s:s + c], BLOCK, centre, aligned, coef, S, Q, U, H,
-                                       lags, False)
+                                       T, level, lags, False)
     exact = np.array([exact_sums(y, int(m), order)[0] for m in aligned])
     assert np.all(np.abs(over / exact - 1) <= 1e-14 * condition + 1e-15)
 
@@ -219,9 +219,9 @@ def test_aligned_error_of_the_phase_built_from_the_rate_follows_the_condition_nu
     lags = np.unique(np.outer(aligned // BLOCK, np.arange(1, 4)))
     starts, mean = _phase_starts(y, BLOCK, float(y[:1000].mean()))
     centre = float(starts.mean())
-    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, starts, mean)
+    _, _, S, Q, U, H, T, level = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, starts, mean)
     over, condition, _ = _aligned_sums(n + 1, _segments(y, BLOCK, starts, mean), BLOCK, centre, aligned, coef, S,
-                                       Q, U, H, lags, False)
+                                       Q, U, H, T, level, lags, False)
     exact = np.array([exact_modified_sums(y, int(m)) for m in aligned])
     assert np.all(np.abs(over / exact - 1) <= 1e-14 * condition + 1e-15)
 
@@ -299,8 +299,10 @@ def no_phase_array():
 
 
 # rate lengths whose phase (one point more) falls around the block boundaries, and factors across the
-# short windows of the small ones and the block
-@pytest.mark.parametrize("n", [2 * BLOCK - 2, 2 * BLOCK - 1, 2 * BLOCK, 3 * BLOCK - 2, 3 * BLOCK, 10 * BLOCK - 2])
+# short windows of the small ones and the block; on the longest, the ramp's and the random walk's
+# aligned factors are well conditioned only with each block's phase about its own first point
+@pytest.mark.parametrize("n", [2 * BLOCK - 2, 2 * BLOCK - 1, 2 * BLOCK, 3 * BLOCK - 2, 3 * BLOCK, 10 * BLOCK - 2,
+                               LONG_RECORD - 1])
 @pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
 @pytest.mark.parametrize("taus", ["octave", "decade"])
 def test_modified_sums_from_the_rate_equal_the_exact_sums(n, noise, taus):
@@ -358,9 +360,9 @@ def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):
     coef, aligned = np.array([1.0, -2.0, 1.0]), np.array([4096, 8192, 16384])
     lags = np.unique(np.outer(aligned // BLOCK, [1, 2]))
     centre = float(y.mean())
-    _, _, S, Q, U, H = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, np.zeros(0), 0.0)
-    _, condition, _ = _aligned_sums(n, lambda s, c: y[s:s + c], BLOCK, centre, aligned, coef, S, Q, U, H, lags,
-                                    False)
+    _, _, S, Q, U, H, T, level = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, np.zeros(0), 0.0)
+    _, condition, _ = _aligned_sums(n, lambda s, c: y[s:s + c], BLOCK, centre, aligned, coef, S, Q, U, H, T,
+                                    level, lags, False)
     assert np.all(condition > CONDITION_LIMIT)
     over = difference_sums(y, aligned, order, False)[0]
     exact = np.array([exact_sums(y, int(m), order)[0] for m in aligned])
