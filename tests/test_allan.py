@@ -371,20 +371,35 @@ def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):
     assert np.all(np.abs(over / exact - 1) <= 2 * np.abs(double / exact - 1) + 1e-12)
 
 
-def test_fused_sums_are_the_same_bits_on_one_thread_and_two():
+@pytest.mark.parametrize("samples", ["rate", "phase of the rate"])
+def test_fused_sums_are_the_same_bits_on_one_thread_and_two(samples):
     import numba
 
     from tfgyro.allan_kernels import difference_sums
 
     y = np.random.default_rng(4).standard_normal(200_000)
-    f = kernel_factors(y.size, 2)
-    two = difference_sums(y, f, 2, True)
+    if samples == "rate":
+        f, how = kernel_factors(y.size, 2), {"order": 2, "non_overlapping": True}
+    else:
+        f, how = tau_list(y.size, 1.0, "octave"), {"order": 3, "non_overlapping": False, "phase": no_phase_array}
+    two = difference_sums(y, f[3 * f <= y.size], **how)
     numba.set_num_threads(1)
     try:
-        one = difference_sums(y, f, 2, True)
+        one = difference_sums(y, f[3 * f <= y.size], **how)
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=False))
+
+
+@pytest.mark.parametrize("kind", ["mdev", "totdev", "oadev"])
+def test_a_memory_mapped_log_gives_the_same_bits_as_the_array(kind, tmp_path):
+    # a .npy log arrives memory-mapped and read-only: its own kernels, the same sums
+    y = np.cumsum(np.random.default_rng(6).standard_normal(200_000))
+    np.save(tmp_path / "y.npy", y)
+    mapped = np.load(tmp_path / "y.npy", mmap_mode="r")
+    a = allan_deviation(y, tau0=0.01, kind=kind, taus="octave")
+    b = allan_deviation(mapped, tau0=0.01, kind=kind, taus="octave")
+    assert np.array_equal(a.deviation, b.deviation) and np.array_equal(a.factor, b.factor)
 
 
 @pytest.mark.parametrize("kind", BLOCK_PASS)

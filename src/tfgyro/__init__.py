@@ -13,7 +13,7 @@ Examples
 True
 """
 
-__version__ = "0.7.5"
+__version__ = "0.7.6"
 
 import importlib
 from typing import TYPE_CHECKING
