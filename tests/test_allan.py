@@ -326,7 +326,14 @@ def test_modified_sums_from_the_rate_hand_other_factors_to_the_phase_array(rest,
     # a factor neither below nor a multiple of the block, and a phase that is a sine whose period
     # divides the block (the decomposition cancels): these are summed from the phase, asked for once
     from tfgyro import allan_kernels
-    from tfgyro.allan_kernels import difference_sums
+    from tfgyro.allan_kernels import (
+        CONDITION_LIMIT,
+        _aligned_sums,
+        _block_pass,
+        _phase_starts,
+        _segments,
+        difference_sums,
+    )
 
     if rest == "stream kernel":
         monkeypatch.setattr(allan_kernels, "PHASE_SUMS_LIMIT", 0)
@@ -334,6 +341,13 @@ def test_modified_sums_from_the_rate_hand_other_factors_to_the_phase_array(rest,
     t = np.arange(n)
     y = 2 * np.pi / BLOCK * np.cos(2 * np.pi * t / BLOCK) + 1e-7 * np.random.default_rng(5).standard_normal(n)
     f = np.array([1, 2048, BLOCK, 5000, 2 * BLOCK], np.int64)
+    aligned, coef = f[f % BLOCK == 0], np.array([-1.0, 3.0, -3.0, 1.0])
+    lags = np.unique(np.outer(aligned // BLOCK, np.arange(1, 4)))
+    starts, mean = _phase_starts(y, BLOCK, 0.0)
+    parts = _block_pass(y, BLOCK, 0.0, np.zeros(0, np.int64), coef, lags, False, starts, mean)[2:]
+    condition = _aligned_sums(n + 1, _segments(y, BLOCK, starts, mean), BLOCK, 0.0, aligned, coef, *parts, lags,
+                              False)[1]
+    assert np.all(condition > CONDITION_LIMIT)
     asked = []
 
     def phase():
@@ -381,11 +395,12 @@ def test_fused_sums_are_the_same_bits_on_one_thread_and_two(samples):
     if samples == "rate":
         f, how = kernel_factors(y.size, 2), {"order": 2, "non_overlapping": True}
     else:
-        f, how = tau_list(y.size, 1.0, "octave"), {"order": 3, "non_overlapping": False, "phase": no_phase_array}
-    two = difference_sums(y, f[3 * f <= y.size], **how)
+        f = tau_list(y.size, 1.0, "octave")
+        f, how = f[3 * f <= y.size], {"order": 3, "non_overlapping": False, "phase": no_phase_array}
+    two = difference_sums(y, f, **how)
     numba.set_num_threads(1)
     try:
-        one = difference_sums(y, f[3 * f <= y.size], **how)
+        one = difference_sums(y, f, **how)
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=False))

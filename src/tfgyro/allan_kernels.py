@@ -50,7 +50,8 @@ the block's window (up to 4·4096 points) that is 1e-9 at m = 16 but 1e-6 at m =
 below this one are summed over windows of `SUB_BLOCK` positions instead (2e-10 at m = 1)."""
 
 SUB_BLOCK = 256
-"""Positions per window of the factors below `SMALL_FACTOR`; the windows overlap by 3(m − 1)."""
+"""Positions per window of the factors below `SMALL_FACTOR`; each window reads 3·(the largest of them)
+points past its positions."""
 
 STREAM_GROUP = 32
 """Factors per pass of the stream kernel, so that its buffers stay small whatever the τ list."""
