@@ -185,45 +185,52 @@ def test_fused_sums_equal_the_exact_sums(n, noise, order, rest, monkeypatch):
     assert non_n.tolist() == [len(range(0, n - order * m + 1, m)) for m in f]
 
 
+def aligned_sums_and_conditions(y, aligned, order, of_phase):
+    """The aligned factors' sums and condition numbers, the block pass wired as difference_sums wires it."""
+    from tfgyro.allan_kernels import _aligned_sums, _block_pass, _block_slopes, _phase_starts, _segments
+
+    coef = np.array([1.0, -2.0, 1.0]) if order == 2 else np.array([-1.0, 3.0, -3.0, 1.0])
+    lags = np.unique(np.outer(aligned // BLOCK, np.arange(1, order + 1))).astype(np.int64)
+    n, starts, mean, centre = y.size, np.zeros(0), 0.0, float(y.mean())
+    if of_phase:
+        starts, mean = _phase_starts(y, BLOCK, float(y[:1000].mean()))
+        n, centre = n + 1, float(starts.mean())
+    slopes = _block_slopes(starts, BLOCK, (n + 1) // BLOCK)
+    # every argument given, as difference_sums gives them: an omitted default is another numba signature
+    _, _, parts = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, starts, mean, slopes)
+    over, condition, _ = _aligned_sums(n, _segments(y, BLOCK, starts, mean), BLOCK, centre, aligned, coef, parts,
+                                       slopes, lags, False)
+    return over, condition
+
+
 @pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
 @pytest.mark.parametrize("order", [2, 3])
 def test_aligned_error_follows_the_condition_number(noise, order):
     # CONDITION_LIMIT rests on this: an aligned factor's relative error stays below 1e-14·κ
-    from tfgyro.allan_kernels import _aligned_sums, _block_pass
-
     n = 300_001
     rng = np.random.default_rng(11)
     y = {"white": rng.standard_normal(n), "random walk": np.cumsum(rng.standard_normal(n)),
          "ramp on an offset": 1e3 + 1e-4 * np.arange(n) + rng.standard_normal(n)}[noise]
-    coef = np.array([1.0, -2.0, 1.0]) if order == 2 else np.array([-1.0, 3.0, -3.0, 1.0])
     aligned = BLOCK * 2 ** np.arange(0, 6)
     aligned = aligned[order * aligned <= n]
-    lags = np.unique(np.outer(aligned // BLOCK, np.arange(1, order + 1)))
-    centre = float(y.mean())
-    # every argument given, as difference_sums gives them: an omitted default is another numba signature
-    _, _, S, Q, U, H, T, level = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, np.zeros(0), 0.0)
-    over, condition, _ = _aligned_sums(n, lambda s, c: y[s:s + c], BLOCK, centre, aligned, coef, S, Q, U, H,
-                                       T, level, lags, False)
+    over, condition = aligned_sums_and_conditions(y, aligned, order, of_phase=False)
     exact = np.array([exact_sums(y, int(m), order)[0] for m in aligned])
     assert np.all(np.abs(over / exact - 1) <= 1e-14 * condition + 1e-15)
 
 
 @pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
 def test_aligned_error_of_the_phase_built_from_the_rate_follows_the_condition_number(noise):
-    # the same for MVAR's aligned factors, whose samples (the phase) the pass builds from the rate
-    from tfgyro.allan_kernels import _aligned_sums, _block_pass, _phase_starts, _segments
-
-    n = 300_000
-    y = fused_input(n, noise)
-    coef, aligned = np.array([-1.0, 3.0, -3.0, 1.0]), BLOCK * 2 ** np.arange(0, 5)
-    lags = np.unique(np.outer(aligned // BLOCK, np.arange(1, 4)))
-    starts, mean = _phase_starts(y, BLOCK, float(y[:1000].mean()))
-    centre = float(starts.mean())
-    _, _, S, Q, U, H, T, level = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, starts, mean)
-    over, condition, _ = _aligned_sums(n + 1, _segments(y, BLOCK, starts, mean), BLOCK, centre, aligned, coef, S,
-                                       Q, U, H, T, level, lags, False)
+    # the same for MVAR's aligned factors, whose samples (the phase) the pass builds from the rate:
+    # about each block's own line their condition numbers are near 1 (a ramp's m = 4096: 1.3), and
+    # what is left is the error a double-precision phase itself gives the sums (up to 8e-14 here;
+    # the pass's, measured over six more seeds, at most 2.5× that of the same factor)
+    y = fused_input(300_000, noise)
+    aligned = BLOCK * 2 ** np.arange(0, 5)
+    over, condition = aligned_sums_and_conditions(y, aligned, 3, of_phase=True)
+    assert np.all(condition < 20)
     exact = np.array([exact_modified_sums(y, int(m)) for m in aligned])
-    assert np.all(np.abs(over / exact - 1) <= 1e-14 * condition + 1e-15)
+    double = np.array([exact_modified_sums(y, int(m), np.float64) for m in aligned])
+    assert np.all(np.abs(over / exact - 1) <= 1e-14 * condition + 4 * np.abs(double / exact - 1).max())
 
 
 @pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
@@ -326,14 +333,7 @@ def test_modified_sums_from_the_rate_hand_other_factors_to_the_phase_array(rest,
     # a factor neither below nor a multiple of the block, and a phase that is a sine whose period
     # divides the block (the decomposition cancels): these are summed from the phase, asked for once
     from tfgyro import allan_kernels
-    from tfgyro.allan_kernels import (
-        CONDITION_LIMIT,
-        _aligned_sums,
-        _block_pass,
-        _phase_starts,
-        _segments,
-        difference_sums,
-    )
+    from tfgyro.allan_kernels import CONDITION_LIMIT, difference_sums
 
     if rest == "stream kernel":
         monkeypatch.setattr(allan_kernels, "PHASE_SUMS_LIMIT", 0)
@@ -341,13 +341,7 @@ def test_modified_sums_from_the_rate_hand_other_factors_to_the_phase_array(rest,
     t = np.arange(n)
     y = 2 * np.pi / BLOCK * np.cos(2 * np.pi * t / BLOCK) + 1e-7 * np.random.default_rng(5).standard_normal(n)
     f = np.array([1, 2048, BLOCK, 5000, 2 * BLOCK], np.int64)
-    aligned, coef = f[f % BLOCK == 0], np.array([-1.0, 3.0, -3.0, 1.0])
-    lags = np.unique(np.outer(aligned // BLOCK, np.arange(1, 4)))
-    starts, mean = _phase_starts(y, BLOCK, 0.0)
-    parts = _block_pass(y, BLOCK, 0.0, np.zeros(0, np.int64), coef, lags, False, starts, mean)[2:]
-    condition = _aligned_sums(n + 1, _segments(y, BLOCK, starts, mean), BLOCK, 0.0, aligned, coef, *parts, lags,
-                              False)[1]
-    assert np.all(condition > CONDITION_LIMIT)
+    assert np.all(aligned_sums_and_conditions(y, f[f % BLOCK == 0], 3, of_phase=True)[1] > CONDITION_LIMIT)
     asked = []
 
     def phase():
@@ -365,19 +359,14 @@ def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):
     # a sine of period 4096 with 1e-6 of noise: at m a multiple of the period the differences are
     # the noise, the blocks' phases are the sine, and the block decomposition cancels 1e15-fold
     from tfgyro import allan_kernels
-    from tfgyro.allan_kernels import CONDITION_LIMIT, _aligned_sums, _block_pass, difference_sums
+    from tfgyro.allan_kernels import CONDITION_LIMIT, difference_sums
 
     monkeypatch.setattr(allan_kernels, "PHASE_SUMS_LIMIT", 0)  # the stream kernel, as for a long record
     n, order = 200_000, 2
     rng = np.random.default_rng(3)
     y = np.sin(2 * np.pi * np.arange(n) / 4096) + 1e-6 * rng.standard_normal(n)
-    coef, aligned = np.array([1.0, -2.0, 1.0]), np.array([4096, 8192, 16384])
-    lags = np.unique(np.outer(aligned // BLOCK, [1, 2]))
-    centre = float(y.mean())
-    _, _, S, Q, U, H, T, level = _block_pass(y, BLOCK, centre, np.zeros(0, np.int64), coef, lags, False, np.zeros(0), 0.0)
-    _, condition, _ = _aligned_sums(n, lambda s, c: y[s:s + c], BLOCK, centre, aligned, coef, S, Q, U, H, T,
-                                    level, lags, False)
-    assert np.all(condition > CONDITION_LIMIT)
+    aligned = np.array([4096, 8192, 16384])
+    assert np.all(aligned_sums_and_conditions(y, aligned, order, of_phase=False)[1] > CONDITION_LIMIT)
     over = difference_sums(y, aligned, order, False)[0]
     exact = np.array([exact_sums(y, int(m), order)[0] for m in aligned])
     double = np.array([exact_sums(y, int(m), order, np.float64)[0] for m in aligned])

@@ -125,16 +125,17 @@ def _centred_dot(z, y, centre):
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"})
-def _ramp_dot(u):
-    """Σ_t t·u[t] (vectorised)."""
-    total = 0.0
+def _moments(u):
+    """Return (Σ_t t·u[t], Σ_t t(t − 1)/2·u[t]) (vectorised)."""
+    first = second = 0.0
     for t in range(u.shape[0]):
-        total += t * u[t]
-    return total
+        first += t * u[t]
+        second += 0.5 * t * (t - 1) * u[t]
+    return first, second
 
 
 @njit(cache=True, parallel=True)
-def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mean):
+def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mean, slopes):
     """One pass over the rate samples in blocks of ``block`` positions, both cores, no carried state.
 
     The samples are ``y`` itself, or, when ``starts`` is not empty, the phase of ``y``: its n + 1
@@ -143,23 +144,26 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mea
 
     For the near factors (m < block): the sums of squared differences, overlapping and (if asked)
     non-overlapping, from the block's own window of phase (phase is defined up to a constant, which
-    the differences cancel). For the aligned factors (multiples of block): per block a, with ℓ_a its
-    level (the centre; of the phase of ``y``, its first sample), u_a the phase of its samples about
-    ℓ_a within the block (u_a(0) = 0) and z_a(q) = Σ_{t>q} u_a(t):
+    the differences cancel). For the aligned factors (multiples of block): per block a, with the
+    line ℓ_a + q·slopes[a] its samples are taken about (the centre; of the phase of ``y``, the line
+    from its first point with the block's mean slope), u_a the phase of its samples about that line
+    within the block (u_a(0) = 0) and z_a(q) = Σ_{t>q} u_a(t):
         S[a] = Σ of the block's samples about the centre, level[a] = ℓ_a − centre,
-        Q[a] = Σ u_a², U[a] = Σ u_a = z_a(0), T[a] = Σ_t t·u_a(t) (used with a level only),
-        H[k, a] = u_a · u_{a+lags[k]} = z_a · (samples of block a + lags[k] about their ℓ).
-    The phase of a rate wanders far from any one centre; about its own first sample a block's phase
-    stays small, and so do the decomposition's terms and its condition number (a random-walk rate's
-    MVAR at m = 4096: 61 instead of 4.4e4; a ramp's: 1.3e3 instead of 7e5). Rate samples keep the
-    centre: about a block's first sample, white noise's blocks would gain a slope (its condition
-    number 6 would become 2e4), and their mean is not known before the pass.
+        Q[a] = Σ u_a², U[a] = Σ u_a = z_a(0), T[a] = Σ_t t·u_a(t), R[a] = Σ_t t(t − 1)/2·u_a(t)
+        (T and R used with a line only),
+        H[k, a] = u_a · u_{a+lags[k]} = z_a · (samples of block a + lags[k] about their line).
+    The phase of a rate wanders far from any one centre, and a drifting rate's phase curves; about
+    its own line a block's phase stays small, and so do the decomposition's terms and its condition
+    number (MVAR at m = 4096 of a random-walk rate: 5 instead of 4.4e4; of white noise on a ramp of
+    100 σ: 3.7 instead of 1.4e6). Rate samples keep the centre: about a block's first sample, white
+    noise's blocks would gain a slope (its condition number 6 would become 2e4), and their mean is
+    not known before the pass.
     Of the phase of ``y``, the window's phase starts from zero (the differences cancel a constant)
     and its running sum is centred on its chord (order-3 differences of a running sum also cancel a
     slope of the samples); the factors below `SMALL_FACTOR` are summed over shorter windows
     (`_short_window_sums`), where that running sum is small enough to keep their digits; and H takes
     the partner block's rate samples as they are:
-    z_a · (x_b − x_b(0)) = Σ_r (y_{b,r} − mean)·Σ_{q>r} z_a(q).
+    z_a · (x_b(q) − x_b(0) − q·slopes[b]) = Σ_r (y_{b,r} − mean − slopes[b])·Σ_{q>r} z_a(q).
     """
     of_phase = starts.shape[0] > 0
     n = y.shape[0] + 1 if of_phase else y.shape[0]  # samples
@@ -176,6 +180,7 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mea
     Q = np.zeros(complete)
     U = np.zeros(complete)
     T = np.zeros(complete)
+    R = np.zeros(complete)
     level = np.zeros(complete)
     H = np.zeros((lags.shape[0], complete))
     for task in prange(n_tasks):
@@ -192,8 +197,10 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mea
                 # the window's phase from zero about its first rate sample (a constant rate is a slope
                 # of phase, which MVAR cancels); the block's own phase adds the slope back
                 running_sum(y[start:start + length - 1], y[start], samples)
-                running_sum(samples[0:min(block, length)], 0.0, own, mean - y[start])
-                S[a] = own[min(block, length)] + min(block, length) * (starts[a] - centre)
+                slope = slopes[a] if a < complete else 0.0
+                own_length = min(block, length)
+                running_sum(samples[0:own_length], 0.0, own, mean - y[start] + slope)
+                S[a] = own[own_length] + slope * own_length * (own_length - 1) / 2 + own_length * (starts[a] - centre)
                 if k_near and near[-1] >= SMALL_FACTOR and length > 1:  # centred on its chord
                     running_sum(samples[0:length], 0.0, x, samples[length - 1] / (length - 1))
                 if small.shape[0]:
@@ -223,7 +230,7 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mea
                 u = own[0:block] if of_phase else x[0:block]
                 if of_phase:
                     level[a] = starts[a] - centre
-                    T[a] = _ramp_dot(u)
+                    T[a], R[a] = _moments(u)
                 Q[a] = _centred_dot(u, u, 0.0)
                 suffix = zs[a - first]  # suffix[q] = Σ_{t≥q} u(t), suffix[block] = 0
                 running_sum(u[::-1], 0.0, suffix[::-1])
@@ -236,10 +243,10 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mea
                 b = a + lags[k]
                 partner = b * block  # the partner blocks of a task are read in one sweep
                 if of_phase:
-                    H[k, a] = _centred_dot(zs[a - first, 2:block], y[partner:partner + block - 2], mean)
+                    H[k, a] = _centred_dot(zs[a - first, 2:block], y[partner:partner + block - 2], mean + slopes[b])
                 else:
                     H[k, a] = _centred_dot(zs[a - first, 1:block], y[partner:partner + block - 1], centre)
-    return over.sum(axis=0), non.sum(axis=0), S, Q, U, H, T, level
+    return over.sum(axis=0), non.sum(axis=0), (S, Q, U, H, T, R, level)
 
 
 @njit(cache=True)
@@ -276,23 +283,28 @@ def _tail_square_sum(rows, centre, phase_at, coef):
     return total
 
 
-def _aligned_sums(n, segment, block, centre, factors, coef, S, Q, U, H, T, level, lags, non_overlapping):
-    """Overlapping and non-overlapping sums for factors m = M·block from the block pass's results, for n samples.
+def _aligned_sums(n, segment, block, centre, factors, coef, parts, slopes, lags, non_overlapping):
+    """Overlapping and non-overlapping sums for factors m = M·block from the block pass's results ``parts``, for n samples.
 
     ``segment(start, count)`` returns the samples [start, start + count) (start a block start), which
-    the positions past the last complete block read.
+    the positions past the last complete block read; ``slopes`` are those the pass was given.
 
-    With i = b·block + t and P_b the phase at block starts, D(i) = C_b + t·L_b + w_b(t), where
-    C_b = Σ_j c_j P_{b+jM}, L_b = Σ_j c_j level_{b+jM} and w_b = Σ_j c_j u_{b+jM}; so over a block
-        Σ_t D² = block·C_b² + 2 C_b L_b Σt + L_b² Σt² + 2 C_b Σ_j c_j U_{b+jM} + 2 L_b Σ_j c_j T_{b+jM}
+    With i = b·block + t, P_b the phase at block starts and g(t) = t(t − 1)/2,
+    D(i) = C_b + t·L_b + g(t)·K_b + w_b(t), where C_b = Σ_j c_j P_{b+jM}, L_b = Σ_j c_j level_{b+jM},
+    K_b = Σ_j c_j slopes_{b+jM} and w_b = Σ_j c_j u_{b+jM}; so over a block
+        Σ_t D² = block·C_b² + L_b² Σt² + K_b² Σg² + 2 C_b L_b Σt + 2 C_b K_b Σg + 2 L_b K_b Σtg
+                 + 2 C_b Σ_j c_j U_{b+jM} + 2 L_b Σ_j c_j T_{b+jM} + 2 K_b Σ_j c_j R_{b+jM}
                  + Σ_j c_j² Q_{b+jM} + 2 Σ_{j<l} c_j c_l H_{(l−j)M}(b + jM).
     Returns the sums and each one's condition number (Σ of the terms' magnitudes over the sum).
     """
     order = coef.shape[0] - 1
+    S, Q, U, H, T, R, level = parts
     complete = Q.shape[0]
     phase = np.concatenate([[0.0], np.cumsum(S)])  # phase[b] = x(b·block) for b·block ≤ n
     lag_row = {int(d): k for k, d in enumerate(lags)}
-    ramp, ramp2 = block * (block - 1) / 2.0, (block - 1) * block * (2 * block - 1) / 6.0  # Σ t, Σ t², t < block
+    t = np.arange(block, dtype=np.float64)
+    g = t * (t - 1) / 2
+    st, st2, sg, sg2, stg = t.sum(), t @ t, g.sum(), g @ g, t @ g  # Σ t, Σ t², Σ g, Σ g², Σ t·g over t < block
     tail = n + 1 - complete * block  # positions left after the last complete block, the same for every m
     over, condition, non = [], [], []
     for m in factors:
@@ -301,12 +313,14 @@ def _aligned_sums(n, segment, block, centre, factors, coef, S, Q, U, H, T, level
         at = [slice(j * M, j * M + full) for j in range(order + 1)]
         C = sum(coef[j] * phase[at[j]] for j in range(order + 1))
         L = sum(coef[j] * level[at[j]] for j in range(order + 1))
-        terms = [block * C * C, 2.0 * ramp * C * L, ramp2 * L * L,
+        K = sum(coef[j] * slopes[at[j]] for j in range(order + 1))
+        terms = [block * C * C, st2 * L * L, sg2 * K * K, 2.0 * st * C * L, 2.0 * sg * C * K, 2.0 * stg * L * K,
                  2.0 * C * sum(coef[j] * U[at[j]] for j in range(order + 1)),
-                 2.0 * L * sum(coef[j] * T[at[j]] for j in range(order + 1))]
+                 2.0 * L * sum(coef[j] * T[at[j]] for j in range(order + 1)),
+                 2.0 * K * sum(coef[j] * R[at[j]] for j in range(order + 1))]
         q = sum(coef[j] ** 2 * Q[at[j]].sum() for j in range(order + 1))
-        total = sum(t.sum() for t in terms) + q
-        size = sum(np.abs(t).sum() for t in terms) + q
+        total = sum(term.sum() for term in terms) + q
+        size = sum(np.abs(term).sum() for term in terms) + q
         for j in range(order + 1):
             for l in range(j + 1, order + 1):
                 h = H[lag_row[(l - j) * M], at[j]]
@@ -490,6 +504,14 @@ def _phase_starts(y, block, centre):
     return x[:(n + block) // block], mean
 
 
+def _block_slopes(starts, block, complete):
+    """Return the slope of the phase over each complete block, (starts[a + 1] − starts[a]) / block (the last one's from the block before it), or zeros without ``starts``: the lines `_block_pass` takes each block's phase about."""
+    if not starts.size:
+        return np.zeros(complete)
+    slopes = np.diff(starts) / block
+    return np.append(slopes, slopes[-1:])[:complete] if slopes.size else np.zeros(complete)
+
+
 def _segments(y, block, starts, mean):
     """Return segment(start, count): the samples [start, start + count) at a block start, ``y``'s own or, with ``starts`` not empty, its phase built from its value there (as `_block_pass` takes them)."""
     if not starts.size:
@@ -533,23 +555,24 @@ def difference_sums(y, factors, order, non_overlapping, phase=None):
             starts, mean = _phase_starts(y, block, centre)
             centre = float(np.mean(starts))
         n += 1
+    slopes = _block_slopes(starts, block, (n + 1) // block)
     segment = _segments(y, block, starts, mean)
     near = factors[factors < block]
     aligned = factors[(factors >= block) & (factors % block == 0)]
     lags = np.unique(np.outer(aligned // block, np.arange(1, order + 1))).astype(np.int64)
-    near_over, near_non, S, Q, U, H, T, level = _block_pass(y, block, centre, near.astype(np.int64), coef, lags,
-                                                            non_overlapping, starts, mean)
+    near_over, near_non, parts = _block_pass(y, block, centre, near.astype(np.int64), coef, lags, non_overlapping,
+                                             starts, mean, slopes)
     over_n = n - order * factors + 1
     non_n = (n - order * factors) // factors + 1
-    if not np.all(np.isfinite(S)):  # a sample is not finite: no sum is worth finishing
+    if not np.all(np.isfinite(parts[0])):  # a sample is not finite: no sum is worth finishing
         return np.full(factors.size, np.inf), over_n, np.full(factors.size, np.inf), non_n
     over, non = np.zeros(factors.size), np.zeros(factors.size)
     served = np.isin(factors, near)
     over[served], non[served] = near_over, near_non
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is found below, once
         if aligned.size:
-            a_over, condition, a_non = _aligned_sums(n, segment, block, centre, aligned, coef, S, Q, U, H, T,
-                                                     level, lags, non_overlapping)
+            a_over, condition, a_non = _aligned_sums(n, segment, block, centre, aligned, coef, parts, slopes, lags,
+                                                     non_overlapping)
             good = condition <= CONDITION_LIMIT
             at = np.searchsorted(factors, aligned[good])
             over[at], non[at] = a_over[good], a_non[good]
