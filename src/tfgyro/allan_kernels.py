@@ -195,7 +195,8 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mea
             length = max(0, min(window, n - start))
             if of_phase:
                 # the window's phase from zero about its first rate sample (a constant rate is a slope
-                # of phase, which MVAR cancels); the block's own phase adds the slope back
+                # of phase, which MVAR cancels); the block's own phase, about its line, puts back the
+                # difference of that sample from the mean and takes off the block's slope
                 running_sum(y[start:start + length - 1], y[start], samples)
                 slope = slopes[a] if a < complete else 0.0
                 own_length = min(block, length)
