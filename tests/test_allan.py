@@ -233,6 +233,30 @@ def test_aligned_error_of_the_phase_built_from_the_rate_follows_the_condition_nu
     assert np.all(np.abs(over / exact - 1) <= 1e-14 * condition + 4 * np.abs(double / exact - 1).max())
 
 
+@pytest.mark.parametrize("statistic", ["Allan", "Hadamard", "MVAR"])
+def test_a_drifting_rate_keeps_its_aligned_factors_well_conditioned(statistic):
+    # white noise on a ramp of 100 σ over 1e6 samples: about one centre, m = 4096 was conditioned
+    # 2.6e4 (Allan), 1.1e7 (Hadamard, above CONDITION_LIMIT: the stream kernel) and, as MVAR's
+    # phase, above it too (1.4e6 at 1e7 samples: the phase array); about each block's own level
+    # (and, for MVAR's phase, its slope) they are 52, 2.4e4 and 1.3, and stay in the pass
+    from tfgyro.allan_kernels import CONDITION_LIMIT
+
+    n = 1_000_000
+    y = np.random.default_rng(12).standard_normal(n) + 100.0 * np.arange(n) / n
+    order, of_phase = {"Allan": (2, False), "Hadamard": (3, False), "MVAR": (3, True)}[statistic]
+    aligned = BLOCK * 2 ** np.arange(0, 6)
+    aligned = aligned[order * aligned <= n]
+    over, condition = aligned_sums_and_conditions(y, aligned, order, of_phase)
+    assert np.all(condition < CONDITION_LIMIT / 4)
+
+    exact = np.array([exact_modified_sums(y, int(m)) if of_phase else exact_sums(y, int(m), order)[0]
+                      for m in aligned])
+    # κ does not count the rounding of the phase at block starts, which MVAR's decomposition
+    # differences (its running sum of the phase, 1e13 here): measured up to 3.2e-12 at m = 4096,
+    # against 7.6e-14 for the same sums from a double-precision phase; within CONDITION_LIMIT's 1e-9
+    assert np.all(np.abs(over / exact - 1) <= 1e-10)
+
+
 @pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
 def test_modified_allan_equals_the_exact_sum(noise, sums):
     # MVAR = Σ_j [Σ_{i=j}^{j+m−1} (x_{i+2m} − 2x_{i+m} + x_i)]² / (2 m² τ² (N − 3m + 1)), straight

@@ -125,13 +125,10 @@ def _centred_dot(z, y, centre):
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"})
-def _moments(u):
-    """Return (Σ_t t·u[t], Σ_t t(t − 1)/2·u[t]) (vectorised)."""
-    first = second = 0.0
-    for t in range(u.shape[0]):
-        first += t * u[t]
-        second += 0.5 * t * (t - 1) * u[t]
-    return first, second
+def _minus_ramp(x, slope, out):
+    """out[t] = x[t] − t·slope (vectorised)."""
+    for t in range(x.shape[0]):
+        out[t] = x[t] - t * slope
 
 
 @njit(cache=True, parallel=True)
@@ -145,19 +142,19 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mea
     For the near factors (m < block): the sums of squared differences, overlapping and (if asked)
     non-overlapping, from the block's own window of phase (phase is defined up to a constant, which
     the differences cancel). For the aligned factors (multiples of block): per block a, with the
-    line ℓ_a + q·slopes[a] its samples are taken about (the centre; of the phase of ``y``, the line
-    from its first point with the block's mean slope), u_a the phase of its samples about that line
-    within the block (u_a(0) = 0) and z_a(q) = Σ_{t>q} u_a(t):
+    line ℓ_a + q·slopes[a] its samples are taken about (rate samples: their mean; the phase of
+    ``y``: the line from its first point with the block's mean slope), u_a the phase of its samples
+    about that line within the block (u_a(0) = 0) and z_a(q) = Σ_{t>q} u_a(t):
         S[a] = Σ of the block's samples about the centre, level[a] = ℓ_a − centre,
-        Q[a] = Σ u_a², U[a] = Σ u_a = z_a(0), T[a] = Σ_t t·u_a(t), R[a] = Σ_t t(t − 1)/2·u_a(t)
-        (T and R used with a line only),
-        H[k, a] = u_a · u_{a+lags[k]} = z_a · (samples of block a + lags[k] about their line).
-    The phase of a rate wanders far from any one centre, and a drifting rate's phase curves; about
-    its own line a block's phase stays small, and so do the decomposition's terms and its condition
-    number (MVAR at m = 4096 of a random-walk rate: 5 instead of 4.4e4; of white noise on a ramp of
-    100 σ: 3.7 instead of 1.4e6). Rate samples keep the centre: about a block's first sample, white
-    noise's blocks would gain a slope (its condition number 6 would become 2e4), and their mean is
-    not known before the pass.
+        Q[a] = Σ u_a², U[a] = Σ u_a = z_a(0), T[a] = Σ_t t·u_a(t), R[a] = Σ_t t(t − 1)/2·u_a(t),
+        H[k, a] = u_a · u_{a+lags[k]} = z_a · (samples of block a + lags[k] about their line),
+        and the magnitude it is computed from (size, for the condition number).
+    A drifting rate's blocks sit far from any one centre, and the phase of a rate wanders and curves;
+    about its own line a block's phase stays small, and so do the decomposition's terms and its
+    condition number (at m = 4096 of white noise on a ramp of 100 σ, 1e7 samples: MVAR 3.7 instead
+    of 1.4e6). A partner block's mean is not known while the pass reads it, so for rate samples H
+    is taken about the centre and moved to the partner's mean after the pass:
+    z_a · (y_b − ℓ_b) = z_a · (y_b − centre) − level[b]·T[a].
     Of the phase of ``y``, the window's phase starts from zero (the differences cancel a constant)
     and its running sum is centred on its chord (order-3 differences of a running sum also cancel a
     slope of the samples); the factors below `SMALL_FACTOR` are summed over shorter windows
@@ -183,10 +180,12 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mea
     R = np.zeros(complete)
     level = np.zeros(complete)
     H = np.zeros((lags.shape[0], complete))
+    ramp = np.arange(block) * 1.0  # t and t(t − 1)/2, the weights of T and R
+    bend = ramp * (ramp - 1.0) / 2.0
     for task in prange(n_tasks):
         x = np.empty(window + 1)
         samples = np.empty(window if of_phase else 0)
-        own = np.empty(block + 1 if of_phase else 0)
+        own = np.empty(block + 1)
         short = np.empty(SUB_BLOCK + order * SMALL_FACTOR + 1 if of_phase else 0)
         zs = np.empty((CHUNK, block + 1))
         first, stop = task * CHUNK, min((task + 1) * CHUNK, n_blocks)
@@ -228,10 +227,15 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mea
                         v3 = w[3 * m::m] if order == 3 else w[::m]
                         non[task, k] += _square_sum(w[::m], w[m::m], w[2 * m::m], v3, coef, c)
             if a < complete and lags.shape[0]:
-                u = own[0:block] if of_phase else x[0:block]
                 if of_phase:
                     level[a] = starts[a] - centre
-                    T[a], R[a] = _moments(u)
+                else:  # about the block's mean
+                    level[a] = S[a] / block
+                    _minus_ramp(x[0:block], level[a], own)
+                u = own[0:block]
+                T[a] = _centred_dot(u, ramp, 0.0)
+                if of_phase:
+                    R[a] = _centred_dot(u, bend, 0.0)
                 Q[a] = _centred_dot(u, u, 0.0)
                 suffix = zs[a - first]  # suffix[q] = Σ_{t≥q} u(t), suffix[block] = 0
                 running_sum(u[::-1], 0.0, suffix[::-1])
@@ -247,7 +251,14 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mea
                     H[k, a] = _centred_dot(zs[a - first, 2:block], y[partner:partner + block - 2], mean + slopes[b])
                 else:
                     H[k, a] = _centred_dot(zs[a - first, 1:block], y[partner:partner + block - 1], centre)
-    return over.sum(axis=0), non.sum(axis=0), (S, Q, U, H, T, R, level)
+    size = np.abs(H)  # the magnitude of what each product is computed from, for the condition number
+    if not of_phase:  # the partner about its mean: its level was not known in the loop
+        for k in range(lags.shape[0]):
+            for a in range(complete - lags[k]):
+                correction = level[a + lags[k]] * T[a]  # Σ_q z_a(q) = Σ_t t·u_a(t)
+                size[k, a] += abs(correction)
+                H[k, a] -= correction
+    return over.sum(axis=0), non.sum(axis=0), (S, Q, U, H, size, T, R, level)
 
 
 @njit(cache=True)
@@ -299,7 +310,7 @@ def _aligned_sums(n, segment, block, centre, factors, coef, parts, slopes, lags,
     Returns the sums and each one's condition number (Σ of the terms' magnitudes over the sum).
     """
     order = coef.shape[0] - 1
-    S, Q, U, H, T, R, level = parts
+    S, Q, U, H, H_size, T, R, level = parts
     complete = Q.shape[0]
     phase = np.concatenate([[0.0], np.cumsum(S)])  # phase[b] = x(b·block) for b·block ≤ n
     lag_row = {int(d): k for k, d in enumerate(lags)}
@@ -326,7 +337,7 @@ def _aligned_sums(n, segment, block, centre, factors, coef, parts, slopes, lags,
             for l in range(j + 1, order + 1):
                 h = H[lag_row[(l - j) * M], at[j]]
                 total += 2.0 * coef[j] * coef[l] * h.sum()
-                size += 2.0 * abs(coef[j] * coef[l]) * np.abs(h).sum()
+                size += 2.0 * abs(coef[j] * coef[l]) * H_size[lag_row[(l - j) * M], at[j]].sum()
         if tail > 0:
             blocks = full + M * np.arange(order + 1)
             rows = np.stack([segment(int(b) * block, tail - 1) for b in blocks])
