@@ -142,8 +142,8 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mea
     For the near factors (m < block): the sums of squared differences, overlapping and (if asked)
     non-overlapping, from the block's own window of phase (phase is defined up to a constant, which
     the differences cancel). For the aligned factors (multiples of block): per block a, with the
-    line ℓ_a + q·slopes[a] its samples are taken about (rate samples: their mean; the phase of
-    ``y``: the line from its first point with the block's mean slope), u_a the phase of its samples
+    line ℓ_a + q·slopes[a] its samples are taken about (rate samples: their mean, ``slopes`` zero;
+    the phase of ``y``: the line from its first point with the block's mean slope), u_a the phase of its samples
     about that line within the block (u_a(0) = 0) and z_a(q) = Σ_{t>q} u_a(t):
         S[a] = Σ of the block's samples about the centre, level[a] = ℓ_a − centre,
         Q[a] = Σ u_a², U[a] = Σ u_a = z_a(0), T[a] = Σ_t t·u_a(t), R[a] = Σ_t t(t − 1)/2·u_a(t),
@@ -161,6 +161,8 @@ def _block_pass(y, block, centre, near, coef, lags, non_overlapping, starts, mea
     (`_short_window_sums`), where that running sum is small enough to keep their digits; and H takes
     the partner block's rate samples as they are:
     z_a · (x_b(q) − x_b(0) − q·slopes[b]) = Σ_r (y_{b,r} − mean − slopes[b])·Σ_{q>r} z_a(q).
+    Returns the near factors' overlapping and non-overlapping sums, and (S, Q, U, H, H's size, T, R,
+    level) for `_aligned_sums`.
     """
     of_phase = starts.shape[0] > 0
     n = y.shape[0] + 1 if of_phase else y.shape[0]  # samples
