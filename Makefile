@@ -5,12 +5,17 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install demo test lint bench fuzz clean firmware firmware-build mutation
+.PHONY: install upgrade demo test lint bench fuzz clean firmware firmware-build mutation
 
-$(STAMP): pyproject.toml
+# every install takes the versions of the committed lock (constraints.txt, made by `make upgrade`):
+# a fresh machine gets what CI passed with; the package's own build backend is locked there too
+LOCK   := constraints.txt
+PIP_LOCKED = -m pip install -q -c $(LOCK) --build-constraint $(LOCK)
+
+$(STAMP): pyproject.toml $(LOCK)
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test,bench,lint]'
+	$(BIN)/python -m pip install -q -c $(LOCK) --upgrade pip
+	$(BIN)/python $(PIP_LOCKED) -e '.[test,bench,lint]'
 	@# numba compiles its kernels once, here, not at a user's first command (cached in __pycache__)
 	@scratch=$$(mktemp -d) && $(BIN)/tfgyro demo --quick --out $$scratch/warm > /dev/null 2>&1; rm -rf $$scratch
 	@# and the Allan kernels for the read-only arrays a log file arrives as (scripts/warm_kernels.py)
@@ -35,6 +40,22 @@ $(TEST_TOOLS): $(STAMP) Makefile
 FIRMWARE_TOOLS = $(call debian,command -v arm-none-eabi-gcc && command -v qemu-system-arm && ls /usr/lib/arm-none-eabi/newlib,gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm,the firmware tests)
 
 install: $(STAMP)
+
+# the lock refreshed: today's newest versions that pyproject.toml allows, resolved in a scratch
+# environment, written to constraints.txt; then the project's environment is rebuilt from it and the
+# lint and the whole suite run on it. Commit constraints.txt only when both pass.
+UPGRADE_VENV := $(VENV)-upgrade
+upgrade:
+	rm -rf $(UPGRADE_VENV)
+	$(PYTHON) -m venv $(UPGRADE_VENV)
+	$(UPGRADE_VENV)/bin/python -m pip install -q --upgrade pip setuptools
+	$(UPGRADE_VENV)/bin/python -m pip install -q '.[test,bench,lint,mutation]'
+	{ echo "# The lock: every package of tfgyro's environment (all extras), pinned. Made by \`make upgrade\`"; \
+	  echo "# on $$(date -u +%Y-%m-%d) with $$($(UPGRADE_VENV)/bin/python --version), for pip's -c and --build-constraint."; \
+	  $(UPGRADE_VENV)/bin/python -m pip freeze --all --exclude tfgyro; } > $(LOCK).new
+	mv $(LOCK).new $(LOCK)
+	rm -rf $(UPGRADE_VENV) $(VENV)
+	$(MAKE) --no-print-directory lint test
 
 demo: $(STAMP)
 	$(BIN)/tfgyro demo --device default --out demo-out --force
@@ -82,7 +103,7 @@ bench: $(STAMP)
 # one at a time with MUTANTS, e.g. make mutation MUTANTS='tfgyro.errormodel.*'
 MUTANTS ?=
 mutation: $(STAMP)
-	$(BIN)/python -m pip install -q -e '.[mutation]'
+	$(BIN)/python $(PIP_LOCKED) -e '.[mutation]'
 	@# a named run keeps the other results but maps every test afresh: mutmut's own update of the map
 	@# drops older tests of a changed function (docs/testing.md, the pitfalls)
 	$(if $(MUTANTS),rm -f mutants/mutmut-stats.json,rm -rf mutants)

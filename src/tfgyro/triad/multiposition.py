@@ -71,7 +71,8 @@ def static_poses(acc: np.ndarray, fs: float, init_s: float, factor: float = 6.0,
                                  f"({n / fs:.1f} s long) or not longer than {2 * w / fs:g} s (two windows of "
                                  "its variance)")
     kernel = np.ones(w) / w
-    var = sum(np.convolve(acc[:, j] ** 2, kernel, "same") - np.convolve(acc[:, j], kernel, "same") ** 2 for j in range(3))
+    var: np.ndarray = np.sum([np.convolve(acc[:, j] ** 2, kernel, "same") - np.convolve(acc[:, j], kernel, "same") ** 2
+                              for j in range(3)], axis=0)
     threshold = factor * float(np.median(var[w:init - w]))
     if threshold <= 0:
         raise MultiPositionError("the initial period shows no accelerometer noise; is the log raw data?")
