@@ -30,8 +30,8 @@ N_MAIN = 100_000_000
 
 def warm_up() -> None:
     """Compile the kernels outside the timing, for writable and read-only (memory-mapped) arrays alike."""
-    from tfgyro.allan import allan_deviation
-    from tfgyro.allan_sums import NUMPY_SAMPLES
+    from tfgyro.allan.deviations import allan_deviation
+    from tfgyro.allan.sums import NUMPY_SAMPLES
 
     sample = np.random.default_rng(1).standard_normal(2 * NUMPY_SAMPLES)  # long enough for the compiled pass
     allan_deviation(sample, tau0=1.0)
@@ -47,7 +47,7 @@ def worker(which: str, n: int, path: str | None, repeats: int, kind: str) -> Non
         y = np.random.default_rng(0).standard_normal(n)
     times = []
     if which == "tfgyro":
-        from tfgyro.allan import allan_deviation
+        from tfgyro.allan.deviations import allan_deviation
 
         warm_up()
         for _ in range(repeats):

@@ -2,9 +2,10 @@
 
     .venv/bin/python benchmarks/bench_compensation.py      (or: make bench)
 
-1e8 samples with every term of the error model non-zero: `errormodel.invert` (numpy, vectorised
-Newton) against `calib.kernel.invert_kernel` (numba, both cores), each in its own process, with the
-largest difference of their results.
+1e8 samples with every term of the error model non-zero: a vectorised numpy Newton (`numpy_inverse`
+below, the peer: what the model costs written as array expressions) against `errormodel.invert_kernel`
+(numba, both cores, what every stage of tfgyro runs), each in its own process, with the largest
+difference of their results.
 """
 
 from __future__ import annotations
@@ -35,20 +36,35 @@ def inputs(n):
     return c, out, dT, fx, fz, np.zeros(n)
 
 
+def numpy_inverse(c, output, dT, fx, fz, dTdt, iterations=8):
+    """Newton on Ω·K(Ω) + B = Ω_out over whole arrays (the peer of the compiled kernel)."""
+    from tfgyro.errormodel import TERMS, evaluate
+
+    c = {name: c.get(name, 0.0) for name in TERMS}
+    base = 1.0 + c["sf_error"] + c["sf_temp"] * dT + c["sf_temp2"] * dT**2 + c["sf_fz"] * fz
+    bias = evaluate(c, 0.0, dT, fx, fz, dTdt)
+    rate = (output - bias) / base
+    for _ in range(iterations):
+        slope = base + 0.5 * c["sf_asym"] * np.sign(rate)
+        step = (rate * (slope + c["sf_rate2"] * rate**2) + bias - output) / (slope + 3.0 * c["sf_rate2"] * rate**2)
+        rate = rate - step
+        if np.all(np.abs(step) <= 4 * np.finfo(float).eps * (np.abs(rate) + 1e-300)):
+            break
+    return rate
+
+
 def worker(which):
     c, out, dT, fx, fz, dtdt = inputs(N)
     if which == "kernel":
-        from tfgyro.calib.kernel import coefficient_vector, invert_kernel
+        from tfgyro.errormodel import coefficient_vector, invert_kernel
 
         rate = np.empty(N)
         invert_kernel(coefficient_vector(c), out[:10], dT[:10], fx[:10], fz[:10], dtdt[:10], rate[:10])
         start = time.perf_counter()
         invert_kernel(coefficient_vector(c), out, dT, fx, fz, dtdt, rate)
     else:
-        from tfgyro.errormodel import invert
-
         start = time.perf_counter()
-        rate = invert(c, out, dT, fx, fz, dtdt)
+        rate = numpy_inverse(c, out, dT, fx, fz, dtdt)
     elapsed = time.perf_counter() - start
     np.save(f"/tmp/tfgyro_bench_comp_{which}.npy", rate[:: N // 1000])
     print(json.dumps({"seconds": elapsed, "peak": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}))

@@ -5,7 +5,8 @@
 
 from tfgyro.device import load_device
 from tfgyro.errormodel import TERMS
-from tfgyro.physics import DRIVE_MODES, predict
+from tfgyro.physics.model import DRIVE_MODES
+from tfgyro.physics.prediction import predict
 from tfgyro.units import from_si
 
 ROWS = ("sf_temp", "sf_temp2", "sf_fz", "sf_rate2", "bias", "bias_temp", "bias_fx", "bias_fz", "bias_fxfz")

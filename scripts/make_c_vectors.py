@@ -19,7 +19,7 @@ import numpy as np
 
 from tfgyro.device import load_device
 from tfgyro.errormodel import TERMS, evaluate, invert
-from tfgyro.physics import predict
+from tfgyro.physics.prediction import predict
 from tfgyro.triad.simulate import gyro_frames, truth
 from tfgyro.units import G, to_si
 

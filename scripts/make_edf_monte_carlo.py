@@ -7,14 +7,14 @@ phase points of white PM (α = 2), white FM (α = 0) and random-walk FM (α = �
 seeded Gaussian samples (white PM: the phase itself; white FM: its running sum; random-walk FM: the
 running sum twice), for the factors the published edf forms are fitted over. The standard error of
 each edf is from the sample kurtosis of the estimates: SE/edf = √((κ − 1)/R). tests/test_allan_family.py
-holds the edf forms of `tfgyro.allan_edf` against this table.
+holds the edf forms of `tfgyro.allan.edf` against this table.
 """
 
 from pathlib import Path
 
 import numpy as np
 
-from tfgyro.allan_total import extended_variance
+from tfgyro.allan.total import extended_variance
 
 POINTS = 1001
 RECORDS = 4000

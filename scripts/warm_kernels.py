@@ -15,10 +15,11 @@ here. The multi-position estimator's rotation kernel is compiled on its own type
 
 import numpy as np
 
-from tfgyro import allan_kernels, allan_sums
-from tfgyro.allan import allan_deviation
-from tfgyro.allan_kernels import BLOCK
-from tfgyro.allan_kinds import BLOCK_PASS, DEVIATIONS
+from tfgyro.allan import kernels as allan_kernels
+from tfgyro.allan import sums as allan_sums
+from tfgyro.allan.deviations import allan_deviation
+from tfgyro.allan.kernels import BLOCK
+from tfgyro.allan.kinds import BLOCK_PASS, DEVIATIONS
 from tfgyro.triad.multiposition import _rotate
 
 

@@ -8,10 +8,10 @@ from conftest import DATA, adis16405_log, stable32_level
 from scipy.optimize import brentq
 from scipy.special import chdtri
 
-from tfgyro import allan_sums
-from tfgyro.allan import AllanError, allan_deviation, tau_list, tau_rounding
-from tfgyro.allan_kernels import BLOCK
-from tfgyro.allan_kinds import BLOCK_PASS
+from tfgyro.allan import sums as allan_sums
+from tfgyro.allan.deviations import AllanError, allan_deviation, tau_list, tau_rounding
+from tfgyro.allan.kernels import BLOCK
+from tfgyro.allan.kinds import BLOCK_PASS
 
 NIST = DATA / "nist"
 NUMPY_LONGEST = allan_sums.NUMPY_SAMPLES  # the longest record numpy's sums take (read before a test moves it)
@@ -165,8 +165,8 @@ def reference_sums(y, n, noise, order, f):
 @pytest.mark.parametrize("order", [2, 3])
 @pytest.mark.parametrize("rest", ["phase array", "stream kernel"])
 def test_fused_sums_equal_the_exact_sums(n, noise, order, rest, monkeypatch):
-    from tfgyro import allan_kernels
-    from tfgyro.allan_kernels import difference_sums
+    from tfgyro.allan import kernels as allan_kernels
+    from tfgyro.allan.kernels import difference_sums
 
     if rest == "stream kernel":  # the other factors' path for records longer than PHASE_SUMS_LIMIT
         monkeypatch.setattr(allan_kernels, "PHASE_SUMS_LIMIT", 0)
@@ -187,7 +187,7 @@ def test_fused_sums_equal_the_exact_sums(n, noise, order, rest, monkeypatch):
 
 def aligned_sums_and_conditions(y, aligned, order, of_phase):
     """The aligned factors' sums and condition numbers, the block pass wired as difference_sums wires it."""
-    from tfgyro.allan_kernels import _aligned_sums, _block_pass, _block_slopes, _phase_starts, _segments
+    from tfgyro.allan.kernels import _aligned_sums, _block_pass, _block_slopes, _phase_starts, _segments
 
     coef = np.array([1.0, -2.0, 1.0]) if order == 2 else np.array([-1.0, 3.0, -3.0, 1.0])
     lags = np.unique(np.outer(aligned // BLOCK, np.arange(1, order + 1))).astype(np.int64)
@@ -239,7 +239,7 @@ def test_a_drifting_rate_keeps_its_aligned_factors_well_conditioned(statistic):
     # 2.6e4 (Allan), 1.1e7 (Hadamard, above CONDITION_LIMIT: the stream kernel) and, as MVAR's
     # phase, above it too (1.4e6 at 1e7 samples: the phase array); about each block's own level
     # (and, for MVAR's phase, its slope) they are 52, 2.4e4 and 1.3, and stay in the pass
-    from tfgyro.allan_kernels import CONDITION_LIMIT
+    from tfgyro.allan.kernels import CONDITION_LIMIT
 
     n = 1_000_000
     y = np.random.default_rng(12).standard_normal(n) + 100.0 * np.arange(n) / n
@@ -282,7 +282,7 @@ def test_total_deviation_equals_its_definition_on_the_reflected_phase(noise, sum
     # TOTVAR = Σ_{i=1}^{N−2} (x*_{i−m} − 2x*_i + x*_{i+m})² / (2 τ² (N − 2)), x* the phase reflected
     # about both end points, built here in full (NIST SP 1065 §5.2.11); with "short", the ends are
     # read in chunks, and the phase summed from stored points, that do not divide the record
-    from tfgyro import allan
+    from tfgyro.allan import deviations as allan
 
     if chunks == "short":
         monkeypatch.setattr(allan_sums, "SLICE_CHUNK", 4099)
@@ -303,7 +303,7 @@ def test_total_deviation_equals_its_definition_on_the_reflected_phase(noise, sum
 
 
 def test_phase_slices_are_the_phase_array(monkeypatch):
-    from tfgyro.allan_sums import PhaseSlices, drift_free_phase
+    from tfgyro.allan.sums import PhaseSlices, drift_free_phase
 
     monkeypatch.setattr(allan_sums, "SLICE_CHUNK", 1000)
     rate = 3.0 + np.random.default_rng(9).standard_normal(10_007)
@@ -337,7 +337,7 @@ def no_phase_array():
 @pytest.mark.parametrize("noise", ["white", "random walk", "ramp on an offset"])
 @pytest.mark.parametrize("taus", ["octave", "decade"])
 def test_modified_sums_from_the_rate_equal_the_exact_sums(n, noise, taus):
-    from tfgyro.allan_kernels import SMALL_FACTOR, SUB_BLOCK, difference_sums
+    from tfgyro.allan.kernels import SMALL_FACTOR, SUB_BLOCK, difference_sums
 
     y = fused_input(n, noise)
     f = np.unique(np.concatenate([tau_list(n + 1, 1.0, taus),
@@ -356,8 +356,8 @@ def test_modified_sums_from_the_rate_equal_the_exact_sums(n, noise, taus):
 def test_modified_sums_from_the_rate_hand_other_factors_to_the_phase_array(rest, monkeypatch):
     # a factor neither below nor a multiple of the block, and a phase that is a sine whose period
     # divides the block (the decomposition cancels): these are summed from the phase, asked for once
-    from tfgyro import allan_kernels
-    from tfgyro.allan_kernels import CONDITION_LIMIT, difference_sums
+    from tfgyro.allan import kernels as allan_kernels
+    from tfgyro.allan.kernels import CONDITION_LIMIT, difference_sums
 
     if rest == "stream kernel":
         monkeypatch.setattr(allan_kernels, "PHASE_SUMS_LIMIT", 0)
@@ -382,8 +382,8 @@ def test_modified_sums_from_the_rate_hand_other_factors_to_the_phase_array(rest,
 def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):
     # a sine of period 4096 with 1e-6 of noise: at m a multiple of the period the differences are
     # the noise, the blocks' phases are the sine, and the block decomposition cancels 1e15-fold
-    from tfgyro import allan_kernels
-    from tfgyro.allan_kernels import CONDITION_LIMIT, difference_sums
+    from tfgyro.allan import kernels as allan_kernels
+    from tfgyro.allan.kernels import CONDITION_LIMIT, difference_sums
 
     monkeypatch.setattr(allan_kernels, "PHASE_SUMS_LIMIT", 0)  # the stream kernel, as for a long record
     n, order = 200_000, 2
@@ -402,7 +402,7 @@ def test_ill_conditioned_factors_go_to_the_stream_kernel(monkeypatch):
 def test_fused_sums_are_the_same_bits_on_one_thread_and_two(samples):
     import numba
 
-    from tfgyro.allan_kernels import difference_sums
+    from tfgyro.allan.kernels import difference_sums
 
     y = np.random.default_rng(4).standard_normal(200_000)
     if samples == "rate":
@@ -483,15 +483,9 @@ def test_tau_choices():
 
 
 # --- noise identification, confidence intervals, the command line -----------------------------
-from tfgyro.allan import fit_noise, noise_in_field_units  # noqa: E402
-from tfgyro.allan_edf import (  # noqa: E402
-    confidence_interval,
-    edf_allan_simple,
-    edf_greenhall,
-    edf_totdev,
-    intervals,
-)
-from tfgyro.allan_noise_id import noise_types  # noqa: E402
+from tfgyro.allan.edf import confidence_interval, edf_allan_simple, edf_greenhall, edf_totdev, intervals  # noqa: E402
+from tfgyro.allan.noise_fit import fit_noise, noise_in_field_units  # noqa: E402
+from tfgyro.allan.noise_id import noise_types  # noqa: E402
 
 
 def fitted(result, data):
@@ -662,7 +656,7 @@ def test_edf_white_fm_overlapping_allan_tends_to_the_classic_approximation(m):
                                                   (2, True, (2, 1, 0, -1, -2))])
 def test_edf_beyond_the_exact_lags_equals_the_whole_sum(d, modified, alphas):
     """Past J_EXACT lags the edf comes from a smaller factor (or white PM's few lags): within 1e-6 of every lag."""
-    from tfgyro.allan_edf import J_EXACT
+    from tfgyro.allan.edf import J_EXACT
 
     for alpha in alphas:
         for m in (J_EXACT, 2**13 + 1, 2**15):
@@ -677,7 +671,7 @@ def test_the_log_structure_functions_are_t_power_times_log_and_zero_at_zero_with
     """Greenhall–Riley's sw(t) = t^(3−α)·ln|t| for α = 1, −1, −3, whose limit at t = 0 is 0."""
     import warnings
 
-    from tfgyro.allan_edf import _sw
+    from tfgyro.allan.edf import _sw
 
     t = np.array([-2.5, -1.0, 0.0, 0.5, 3.0])
     for alpha in (1, -1, -3):
@@ -732,7 +726,7 @@ def test_an_edf_with_no_terms_names_the_factor_and_the_points():
 
 def test_noise_types_from_cached_block_means_equal_those_from_the_samples():
     """A long log's factors share one pass (block means of block means): the same α as averaging each anew."""
-    from tfgyro.allan_noise_id import noise_type_lag1
+    from tfgyro.allan.noise_id import noise_type_lag1
 
     rng = np.random.default_rng(8)
     y = rng.standard_normal(2**21 + 77) + np.cumsum(rng.standard_normal(2**21 + 77)) * 0.02
@@ -865,7 +859,7 @@ def test_what_the_allan_command_used_to_leave_unsaid(tmp_path, capsys):
     """Issue 14.7: a log that is not static, a noise fit with fewer τ than terms, a deviation that gets
     no noise fit, and the deviation's unit are all said."""
     from tfgyro.cli import main
-    from tfgyro.io import write_log
+    from tfgyro.io.logfile import write_log
 
     rng = np.random.default_rng(3)
     t = np.arange(30_000) / 100.0

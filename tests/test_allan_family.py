@@ -14,19 +14,11 @@ import numpy as np
 import pytest
 from conftest import DATA
 
-from tfgyro.allan import AllanError, allan_deviation
-from tfgyro.allan_analysis import analyse
-from tfgyro.allan_edf import (
-    EDF_FORMULA_FROM,
-    edf_greenhall,
-    edf_htotdev,
-    edf_mtotdev,
-    edf_theo1,
-    edf_totdev,
-    intervals,
-)
-from tfgyro.allan_noise_id import noise_type_lag1, noise_types, noise_types_clamped
-from tfgyro.allan_total import bias
+from tfgyro.allan.analysis import analyse
+from tfgyro.allan.deviations import AllanError, allan_deviation
+from tfgyro.allan.edf import EDF_FORMULA_FROM, edf_greenhall, edf_htotdev, edf_mtotdev, edf_theo1, edf_totdev, intervals
+from tfgyro.allan.noise_id import noise_type_lag1, noise_types, noise_types_clamped
+from tfgyro.allan.total import bias
 
 TABLES = DATA / "nist" / "phasedat"
 ROW = re.compile(r"^#?\s*(\d+)\s+(\S+)\s+(\S+)\s+(.*)$")
@@ -184,7 +176,7 @@ def test_gradev_refuses_infinity_and_names_the_row():
 
 
 def test_a_tau_the_work_limit_cannot_afford_is_left_out_with_the_reason(monkeypatch):
-    import tfgyro.allan_total as allan_total
+    import tfgyro.allan.total as allan_total
 
     monkeypatch.setattr(allan_total, "WORK_LIMIT", 1e6)
     result = allan_deviation(np.random.default_rng(1).standard_normal(5000), tau0=1.0, kind="mtotdev", taus=[1, 2, 64])
@@ -433,7 +425,7 @@ def test_intervals_refuse_noise_types_or_terms_that_do_not_pair_with_the_factors
 
 
 def test_the_lag1_series_reuses_only_the_block_means_of_a_factor_it_is_a_multiple_of():
-    from tfgyro.allan_noise_id import _lag1_series
+    from tfgyro.allan.noise_id import _lag1_series
 
     rate = np.random.default_rng(3).standard_normal(1200)
     base: dict = {}
@@ -448,7 +440,7 @@ def test_the_lag1_series_reuses_only_the_block_means_of_a_factor_it_is_a_multipl
 def test_the_lag1_noise_type_of_edge_cases():
     """Three points are enough and two are not; a series without variance reads as uncorrelated
     (r1 = 0: white, α = 2 for phase, 0 for rate); the differencing stops at d_max."""
-    from tfgyro.allan_noise_id import noise_type_lag1
+    from tfgyro.allan.noise_id import noise_type_lag1
 
     assert noise_type_lag1(np.array([1.0, 3.0, 2.0]), 1, phase=True) in range(-4, 5)
     with pytest.raises(ValueError, match="^too few points to identify the noise type$"):
@@ -462,7 +454,7 @@ def test_the_lag1_noise_type_of_edge_cases():
 
 
 def test_noise_types_are_clipped_to_white_pm_flagged_only_below_the_floor_and_carried_from_white_fm():
-    from tfgyro.allan_noise_id import noise_types_clamped
+    from tfgyro.allan.noise_id import noise_types_clamped
 
     rng = np.random.default_rng(1)
     # differenced white noise as phase: r1 = −1/2, δ = −1, α = 4 before the clip to white PM's 2

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from conftest import DATA, stable32_level
 
-from tfgyro.allan import allan_deviation
-from tfgyro.allan_edf import confidence_interval, intervals
-from tfgyro.allan_noise_id import (
+from tfgyro.allan.deviations import allan_deviation
+from tfgyro.allan.edf import confidence_interval, intervals
+from tfgyro.allan.noise_id import (
     B1_MIN_AVERAGES,
     MIN_POINTS_LAG1,
     _averages,

@@ -236,11 +236,11 @@ def test_report_from_logs_with_arbitrary_names_gets_every_figure(cal, campaign, 
 
 
 def test_a_bug_shows_a_traceback_and_a_request_to_report(monkeypatch, capsys):
-    import tfgyro.physics
+    import tfgyro.physics.prediction
 
     def broken(*args, **kwargs):
         raise KeyError("coefficients_si")
-    monkeypatch.setattr(tfgyro.physics, "predict", broken)
+    monkeypatch.setattr(tfgyro.physics.prediction, "predict", broken)
     assert main(["predict"]) == 70
     err = capsys.readouterr().err
     assert "Traceback" in err and "KeyError" in err and "please report it" in err

@@ -103,20 +103,31 @@ def test_unknown_term():
         fit_error_model({"bias": np.ones(3)}, np.zeros(3), terms=["bias", "bias_fy"])
 
 
-def test_compiled_kernel_equals_the_numpy_inverse():
-    from tfgyro.calib.kernel import coefficient_vector, invert_kernel
+def test_the_inverse_agrees_with_a_root_bracketing_solver_sample_by_sample():
+    """`invert` (the compiled Newton every stage uses) against scipy's brentq on Ω·K(Ω) + B − Ω_out,
+    bracketed about the linear guess: an independent solver that shares only `evaluate`."""
+    from scipy.optimize import brentq
 
     rng = np.random.default_rng(2)
-    n = 10_000
+    n = 400
     rate = np.radians(rng.uniform(-400, 400, n))
     dT, fx, fz, dtdt = rng.uniform(-60, 60, n), rng.uniform(-3, 3, n) * G, rng.uniform(-3, 3, n) * G, rng.uniform(-0.1, 0.1, n)
     truth = dict(TRUE, bias_temp_rate=to_si(0.3, "deg/h/(degC/min)"), bias_temp2=to_si(1e-3, "deg/h/degC^2"))
     out = evaluate(truth, rate, dT, fx, fz, dtdt)
-    kernel = np.empty(n)
-    invert_kernel(coefficient_vector(truth), out, dT, fx, fz, dtdt, kernel)
-    reference = invert(truth, out, dT, fx, fz, dtdt)
-    assert np.allclose(kernel, reference, rtol=1e-14, atol=1e-18)
-    assert np.allclose(kernel, rate, rtol=1e-13, atol=1e-18)
+    compiled = invert(truth, out, dT, fx, fz, dtdt)
+    for i in range(n):
+        def f(w, i=i):
+            return float(evaluate(truth, w, dT[i], fx[i], fz[i], dtdt[i])) - out[i]
+        root = brentq(f, rate[i] - 0.1 - 0.1 * abs(rate[i]), rate[i] + 0.1 + 0.1 * abs(rate[i]), xtol=1e-300, rtol=1e-15)
+        assert compiled[i] == pytest.approx(root, rel=1e-14, abs=1e-18)
+    assert np.allclose(compiled, rate, rtol=1e-13, atol=1e-18)
+
+
+def test_the_inverse_gives_nan_outside_the_model_and_keeps_the_shape():
+    no_scale = {"sf_error": -1.5}          # K = −0.5: no positive scale factor anywhere
+    assert np.isnan(invert(no_scale, 0.1))
+    assert invert(TRUE, np.zeros((2, 3)), 1.0).shape == (2, 3)
+    assert invert(TRUE, 0.0).shape == ()
 
 
 def test_regressors_default_to_the_reference_conditions_and_compute_in_floats():
@@ -256,23 +267,20 @@ def test_the_forward_model_is_the_sum_of_its_terms_written_out():
     assert invert(c, big, big, big, big, big) == pytest.approx(invert(c, 4e9, 4e9, 4e9, 4e9, 4e9), rel=1e-15)
 
 
-def test_the_inverse_starts_from_the_linear_model_and_converges_as_newton_does():
+def test_the_inverse_is_exact_for_a_linear_model_and_for_a_strong_cubic_term():
     linear = {k: v for k, v in EVERY_TERM.items() if k not in ("sf_rate2", "sf_asym")}
     rate, dT, fx, fz, dTdt = np.radians(np.linspace(-400, 400, 9)), 40.0, 3.0, -9.0, 0.02
     out = evaluate(linear, rate, dT, fx, fz, dTdt)
-    # no iteration: the linear inverse (Ω_out − B)/K, exact for a model linear in Ω
+    # a model linear in Ω: the inverse is (Ω_out − B)/K
     bias, scale = evaluate(linear, 0.0, dT, fx, fz, dTdt), evaluate(linear, 1.0, dT, fx, fz, dTdt) - evaluate(
         linear, 0.0, dT, fx, fz, dTdt)
-    assert invert(linear, out, dT, fx, fz, dTdt, iterations=0) == pytest.approx((out - bias) / scale, rel=1e-15, abs=0)
-    assert invert(linear, out, dT, fx, fz, dTdt, iterations=0) == pytest.approx(rate, rel=1e-14, abs=0)
-    # a strong cubic term (the linear guess is 1 % off at 2 rad/s): Newton's quadratic convergence
-    # reaches rounding in three steps; a wrong derivative would still be 1e-8 off
+    assert invert(linear, out, dT, fx, fz, dTdt) == pytest.approx((out - bias) / scale, rel=1e-15, abs=0)
+    assert invert(linear, out, dT, fx, fz, dTdt) == pytest.approx(rate, rel=1e-14, abs=0)
+    # a strong cubic term (the linear guess is 1 % off at 2 rad/s): Newton reaches rounding
     strong = {**linear, "sf_rate2": 5e-3}
     rate = np.linspace(0.5, 2.0, 7)
     out = evaluate(strong, rate, dT, fx, fz, dTdt)
-    first = invert(strong, out, dT, fx, fz, dTdt, iterations=0)
-    assert np.max(np.abs(first / rate - 1)) > 5e-3
-    assert invert(strong, out, dT, fx, fz, dTdt, iterations=3) == pytest.approx(rate, rel=1e-14, abs=0)
+    assert np.max(np.abs((out - bias) / scale / rate - 1)) > 5e-3
     assert invert(strong, out, dT, fx, fz, dTdt) == pytest.approx(rate, rel=4e-16, abs=0)
     # the asymmetry enters with the sign of the rate: both signs invert
     both = {**strong, "sf_asym": 6e-3}

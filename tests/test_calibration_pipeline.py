@@ -8,7 +8,7 @@ import pytest
 
 from tfgyro import Calibration, CalibrationFileError
 from tfgyro.cli import main
-from tfgyro.io import read_table
+from tfgyro.io.readers import read_table
 
 FIT_LOGS = ("rate_table_-40C", "rate_table_+25C", "rate_table_+85C", "tumble", "thermal_ramp", "centrifuge")
 
@@ -64,7 +64,7 @@ def test_compensation_of_a_held_out_log(campaign, tmp_path):
 
 def test_tumble_without_45_degree_positions_says_bias_fxfz_is_not_identifiable(tmp_path, capsys):
     from tfgyro.device import load_device
-    from tfgyro.io import write_log
+    from tfgyro.io.logfile import write_log
     from tfgyro.sim import labtests, simulate
 
     run = simulate(load_device("default"), labtests.tumble(positions=4, dwell=4, settle=1), "envelope",

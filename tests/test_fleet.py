@@ -25,19 +25,11 @@ from scipy.stats import norm
 from tfgyro import predict
 from tfgyro.cli import main
 from tfgyro.errormodel import TERMS
-from tfgyro.fleet import (
-    SpecError,
-    ToleranceError,
-    design,
-    load_spec,
-    load_tolerances,
-    predict_lot,
-    shipped_file,
-)
+from tfgyro.fleet import SpecError, ToleranceError, design, load_spec, load_tolerances, predict_lot, shipped_file
 from tfgyro.fleet.line import run_line
 from tfgyro.fleet.report import fleet_report
-from tfgyro.fleet.spec import SI_UNITS
 from tfgyro.report.browser import dump_dom
+from tfgyro.report.spec import SI_UNITS
 from tfgyro.store import Store
 from tfgyro.units import from_si, parse_quantity, to_si
 
@@ -238,7 +230,7 @@ def test_design_json_and_the_command(tmp_path, capsys):
 def test_design_is_fast_enough_to_be_a_loop(default_device):
     """Not a timing test (benchmarks/bench_fleet.py times it): the lot is one vectorised evaluation,
     so 10⁵ devices are one call, with no Python loop over units."""
-    import tfgyro.physics as physics
+    import tfgyro.physics.prediction as physics  # where predict_lot reaches output_rate
 
     calls = []
     original = physics.output_rate
@@ -253,7 +245,7 @@ def test_design_is_fast_enough_to_be_a_loop(default_device):
         predict_lot(tol, tol.draw(100_000, 1))
     finally:
         physics.output_rate = original
-    assert len(calls) < 40
+    assert 0 < len(calls) < 40
 
 
 # --- the line -----------------------------------------------------------------------------------

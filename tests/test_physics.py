@@ -88,7 +88,7 @@ def test_predicted_coefficients_have_the_dimensions_of_their_units(default_devic
 
 def test_brownian_arw_dimension(default_device, monkeypatch):
     value = physics.brownian_arw(default_device, 300.0)
-    monkeypatch.setattr(physics, "BOLTZMANN", physics.BOLTZMANN * scale_of("J/K"))
+    monkeypatch.setattr(physics.model, "BOLTZMANN", physics.BOLTZMANN * scale_of("J/K"))
     scaled = physics.brownian_arw(rescaled(default_device), 300.0 * BASE["[temperature]"])
     assert scaled == pytest.approx(value * scale_of("1/s**0.5"), rel=1e-12)
 
@@ -338,9 +338,9 @@ def test_the_defaults_are_the_reference_state(default_device):
     assert physics.drive_state(d) == (omega, amp)
     assert physics.drive_control(d) == physics.drive_control(d, 0.0, "pll")
     assert physics.coriolis_gain(d, omega, amp) == physics.coriolis_gain(d, omega, amp, 0.0, False)
-    assert physics.anisodamping(d) == physics.anisodamping(d, 0.0)
-    assert physics.quadrature_stiffness(d) == physics.quadrature_stiffness(d, 0.0)
-    assert physics.demodulation_phase_error(d) == d.demodulation_phase_error
+    assert d.anisodamping() == d.anisodamping(0.0)
+    assert d.quadrature_stiffness() == d.quadrature_stiffness(0.0)
+    assert d.demodulation_phase_at() == d.demodulation_phase_error
     assert physics.disturbance_torque(d, 3.0, 5.0) == physics.disturbance_torque(d, 3.0, 5.0, 0.0)
     assert physics.torque_anisoelastic_paper(d, 3.0, 5.0) == physics.torque_anisoelastic_paper(d, 3.0, 5.0, 0.0)
     assert physics.lambda_rate_paper(d) == physics.lambda_rate_paper(d, 0.0)
@@ -578,7 +578,7 @@ def test_the_papers_values_follow_the_predictions_drive_and_their_own_steps(defa
     # eq. (12)'s torque 2 m f_x Δz at f_z = 0 is linear in f_x: the difference is the slope
     slope = -2 * m * d.com_offset_z / (k_theta * 4 * m * l0 * omega * amp * h)
     assert p.paper["bias_fx"] == pytest.approx(slope, rel=1e-6)
-    step = physics._temperature_steps(d, "open-loop")[0]
+    step = physics.prediction._temperature_steps(d, "open-loop")[0]
     assert step < 0.5
     s0 = physics.sensitivity_eq23_paper(d)
     hk = 1e-3
@@ -638,7 +638,7 @@ def test_an_overflow_a_division_by_zero_or_an_invalid_value_is_a_physics_error(d
 
 
 def test_predict_names_a_bad_drive_and_each_input_that_is_not_finite(default_device):
-    from tfgyro.errors import TfgyroError
+    from tfgyro.exceptions import TfgyroError
 
     with pytest.raises(TfgyroError) as refused:
         physics.predict(default_device, "bogus")

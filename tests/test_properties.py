@@ -16,10 +16,10 @@ from hypothesis import strategies as st
 
 from tfgyro import Calibration, TfgyroError
 from tfgyro.device import PARAMETERS, load_device
-from tfgyro.io import read_table
-from tfgyro.physics import predict
+from tfgyro.io.readers import read_table
+from tfgyro.io.timebase import check_time_base
+from tfgyro.physics.prediction import predict
 from tfgyro.sim import load_profile
-from tfgyro.timebase import check_time_base
 
 NUMBERS = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**30, 10**30),
                     st.sampled_from([0, -0.0, 1e308, -1e308, 5e-324, 1e-300]))
@@ -157,7 +157,7 @@ def test_a_time_base_accepted_is_strictly_increasing_and_regular(t):
 def test_the_chunked_clipping_scan_finds_the_first_longest_run(monkeypatch, values, chunk, value):
     import itertools
 
-    import tfgyro.clipping as clipping
+    import tfgyro.io.clipping as clipping
 
     monkeypatch.setattr(clipping, "CHUNK", chunk)
     best, index = (0, 0), 0

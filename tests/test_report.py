@@ -170,7 +170,7 @@ def test_held_out_numbers_agree_with_a_plain_average_of_the_compensated_logs(dem
 
 def test_a_term_dropped_by_bic_reads_so_and_only_verdicts_read_not_identified(demo, tmp_path):
     from tfgyro import calibrate, load_device
-    from tfgyro.log import read_log
+    from tfgyro.gyrolog import read_log
     from tfgyro.report.build import build_report
 
     logs = demo / "logs"
@@ -211,7 +211,7 @@ def test_noise_terms_below_two_sigma_are_given_as_no_value(demo):
 def test_the_f_surface_is_drawn_only_from_significant_terms(demo):
     from tfgyro.calib import Calibration
     from tfgyro.calib.logs import to_si, windows
-    from tfgyro.log import read_log
+    from tfgyro.gyrolog import read_log
     from tfgyro.report import figures
 
     cal = Calibration.from_file(demo / "calibration.json")
@@ -263,7 +263,7 @@ def test_a_certificate_from_a_users_own_logs_with_arbitrary_names(demo, tmp_path
                                                               "rate_table_+85C", "thermal_ramp")), []),
                  "--heldout", str(names["heldout"]), "--heldout", str(names["heldout_+0C"]),
                  "--static", str(names["static"]), "--device", "default",
-                 "--spec", str(Path(__file__).resolve().parents[1] / "src/tfgyro/fleet/unit_spec.toml"),
+                 "--spec", str(Path(__file__).resolve().parents[1] / "src/tfgyro/report/unit_spec.toml"),
                  "--serial", "SN-0042", "--pdf", str(pdf), "--out", str(tmp_path / "r")])
     assert code == 0, capsys.readouterr().err
     page = (tmp_path / "r" / "report.html").read_text()

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from tfgyro import analyse, load_device, simulate
+from tfgyro.io.timebase import TimeBaseError, check_time_base, sample_rate
 from tfgyro.sim import labtests
-from tfgyro.timebase import TimeBaseError, check_time_base, sample_rate
 
 
 @pytest.mark.parametrize("t, message", [

@@ -528,7 +528,7 @@ def test_each_ferraris_argument_has_its_domain_its_error_and_its_words(name, out
 @pytest.mark.parametrize("name, outside, edge, says", MULTI_POSITION_DOMAINS,
                          ids=[f"{d[0]}={d[1]}" for d in MULTI_POSITION_DOMAINS])
 def test_each_multi_position_argument_has_its_domain_its_error_and_its_words(name, outside, edge, says):
-    from tfgyro.errors import TfgyroError
+    from tfgyro.exceptions import TfgyroError
     from tfgyro.triad.multiposition import MultiPositionError, multi_position
 
     data, backwards = np.zeros((100, 3)), np.arange(100.0)[::-1]
@@ -1003,7 +1003,7 @@ def test_static_poses_take_the_noise_level_from_the_initial_period_alone():
 
 
 def test_a_clipped_last_rotation_is_refused_word_for_word():
-    from tfgyro.errors import TfgyroError
+    from tfgyro.exceptions import TfgyroError
     from tfgyro.triad.multiposition import multi_position
 
     t, acc, gyro = _xsens_samples()
@@ -1029,7 +1029,7 @@ def test_a_clipped_last_rotation_is_refused_word_for_word():
 
 
 def test_multi_positions_time_base_and_pose_count_are_said_word_for_word():
-    from tfgyro.errors import TfgyroError
+    from tfgyro.exceptions import TfgyroError
     from tfgyro.triad.multiposition import multi_position, static_poses
 
     t, acc, gyro = _xsens_samples()
@@ -1081,7 +1081,7 @@ def test_a_flat_stretch_is_clipping_only_outside_its_axis_rest_band():
     initial period. With the x gyro offset by 20000 counts (far from the other axes' levels), a flat
     stretch at x's extreme in the first rotation is accepted where x stays at rest (its samples there
     replaced by rest noise), and refused where x turns 13 standard deviations away."""
-    from tfgyro.errors import TfgyroError
+    from tfgyro.exceptions import TfgyroError
     from tfgyro.triad.multiposition import multi_position
 
     t, acc, gyro = _xsens_samples()

@@ -13,14 +13,15 @@ Examples
 True
 """
 
-__version__ = "0.7.6"
-
 import importlib
 from typing import TYPE_CHECKING
 
+from ._version import __version__
+
 if TYPE_CHECKING:
-    from .allan import AllanError, AllanResult, NoiseFit, allan_deviation, fit_noise
-    from .allan_analysis import AllanAnalysis, analyse
+    from .allan.analysis import AllanAnalysis, analyse
+    from .allan.deviations import AllanError, AllanResult, allan_deviation
+    from .allan.noise_fit import NoiseFit, fit_noise
     from .calib import (
         Calibration,
         CalibrationFileError,
@@ -32,25 +33,26 @@ if TYPE_CHECKING:
     )
     from .device import Device, DeviceError, load_device, shipped_devices
     from .errormodel import TERMS
-    from .errors import TfgyroError, TfgyroWarning
-    from .io import LogError
-    from .log import Log, read_log
-    from .physics import PhysicsError, Prediction, predict
+    from .exceptions import TfgyroError, TfgyroWarning
+    from .gyrolog import Log, read_log
+    from .io.formats import LogError
+    from .io.timebase import TimeBaseError
+    from .physics.conditions import PhysicsError
+    from .physics.prediction import Prediction, predict
     from .report.build import build_report
     from .sim import Profile, ProfileError, Segment, SimulationError, build_profile, labtests, load_profile, simulate
-    from .timebase import TimeBaseError
     from .triad import TriadCalibration, TriadError, ferraris, multi_position  # type: ignore[no-redef]
     from .units import UnitError
     from .workflows import Campaign, run_campaign, run_demo
 
 _EXPORTS = {
-    "AllanError": ".allan",
-    "AllanResult": ".allan",
-    "NoiseFit": ".allan",
-    "allan_deviation": ".allan",
-    "fit_noise": ".allan",
-    "AllanAnalysis": ".allan_analysis",
-    "analyse": ".allan_analysis",
+    "AllanError": ".allan.deviations",
+    "AllanResult": ".allan.deviations",
+    "NoiseFit": ".allan.noise_fit",
+    "allan_deviation": ".allan.deviations",
+    "fit_noise": ".allan.noise_fit",
+    "AllanAnalysis": ".allan.analysis",
+    "analyse": ".allan.analysis",
     "Calibration": ".calib",
     "CalibrationFileError": ".calib",
     "CalibrationLogError": ".calib",
@@ -63,14 +65,14 @@ _EXPORTS = {
     "load_device": ".device",
     "shipped_devices": ".device",
     "TERMS": ".errormodel",
-    "TfgyroError": ".errors",
-    "TfgyroWarning": ".errors",
-    "LogError": ".io",
-    "Log": ".log",
-    "read_log": ".log",
-    "PhysicsError": ".physics",
-    "Prediction": ".physics",
-    "predict": ".physics",
+    "TfgyroError": ".exceptions",
+    "TfgyroWarning": ".exceptions",
+    "LogError": ".io.formats",
+    "Log": ".gyrolog",
+    "read_log": ".gyrolog",
+    "PhysicsError": ".physics.conditions",
+    "Prediction": ".physics.prediction",
+    "predict": ".physics.prediction",
     "build_report": ".report.build",
     "Profile": ".sim",
     "ProfileError": ".sim",
@@ -80,7 +82,7 @@ _EXPORTS = {
     "labtests": ".sim",
     "load_profile": ".sim",
     "simulate": ".sim",
-    "TimeBaseError": ".timebase",
+    "TimeBaseError": ".io.timebase",
     "TriadCalibration": ".triad",
     "TriadError": ".triad",
     "ferraris": ".triad",

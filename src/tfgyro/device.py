@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import TfgyroError
+from .exceptions import TfgyroError
 from .units import UnitError, kelvin_to_celsius, parse_quantity
 
 
@@ -260,6 +260,20 @@ class Device:
         if not expands:
             return self.lever_arm + 0.0 * dT
         return self.lever_arm * self.temperature_factors(dT)[1]
+
+    def quadrature_stiffness(self, dT=0.0):
+        """k_xy, N·m per m of drive displacement: gives `quadrature_rate` at T_ref; a stiffness, so it follows (1 + αΔT)(1 + βΔT) like k_x (eq. 14)."""
+        a, b = self.temperature_factors(dT)
+        return 4.0 * self.proof_mass * self.lever_arm * self.drive_omega0 * self.quadrature_rate * a * b
+
+    def anisodamping(self, dT=0.0):
+        """D_xy, N·m per m/s of drive velocity: gives `anisodamping_rate` at T_ref (4 m l0 Ω_D)."""
+        return (4.0 * self.proof_mass * self.lever_arm * self.anisodamping_rate
+                * (1.0 + self.damping_temperature_coefficient * dT))
+
+    def demodulation_phase_at(self, dT=0.0):
+        """φ_d(T) = φ_d0 + (dφ_d/dT) ΔT, rad: the demodulator's phase error at ΔT."""
+        return self.demodulation_phase_error + self.demodulation_phase_drift * dT
 
     def delta_t(self, temperature_k):
         """ΔT = T - T_ref, K."""

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .errors import TfgyroError
+from .exceptions import TfgyroError
 from .units import EARTH_RATE
 
 __all__ = ["rotation", "tumble_orientations", "earth_rate_enu", "tumble_inputs"]

@@ -24,7 +24,7 @@ import math
 import re
 from functools import lru_cache
 
-from .errors import TfgyroError
+from .exceptions import TfgyroError
 
 __all__ = ["G", "EARTH_RATE", "ZERO_CELSIUS", "DEG", "HOUR", "PPM", "FIELD_UNITS", "RATE_UNITS", "UnitError",
            "to_si", "from_si", "celsius_to_kelvin", "kelvin_to_celsius", "parse_quantity"]

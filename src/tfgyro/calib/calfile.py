@@ -16,9 +16,9 @@ from datetime import UTC, datetime
 from importlib import resources
 from pathlib import Path
 
-from .. import __version__
+from .._version import __version__
 from ..errormodel import TERMS
-from ..errors import TfgyroError
+from ..exceptions import TfgyroError
 from ..units import from_si
 
 __all__ = ["FORMAT", "MODEL_VERSION", "CalibrationFileError", "schema", "calibration_schema", "write_schema",

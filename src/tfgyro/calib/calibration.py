@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errormodel import TERMS
-from ..io import atomic_path
-from ..log import Log
+from ..gyrolog import Log
+from ..io.files import atomic_path
 from ..units import to_si
 from .calfile import FORMAT, MODEL_VERSION, CalibrationFileError, check_document
 

@@ -18,12 +18,15 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from ..errors import TfgyroError
-from ..io import FileColumns, LogError, atomic_path, iter_batches, read_metadata
-from ..log import Log
-from ..timebase import TimeBaseChecker, check_time_base
+from ..errormodel import coefficient_vector, invert_kernel
+from ..exceptions import TfgyroError
+from ..gyrolog import Log
+from ..io.files import atomic_path
+from ..io.formats import LogError
+from ..io.logfile import read_metadata
+from ..io.readers import FileColumns, iter_batches
+from ..io.timebase import TimeBaseChecker, check_time_base
 from ..units import DEG, ZERO_CELSIUS, G
-from .kernel import coefficient_vector, invert_kernel
 
 __all__ = ["CompensationError", "CompensationReport", "compensated_rate", "count_outside", "compensate_file",
            "compensate_streamed",
@@ -103,7 +106,7 @@ def compensated_rate(cal, columns: Mapping, where=None, first_row: int = 0, time
     CompensationError
         A missing column, a non-finite sample (by row), a temperature column in kelvin, or no time
         column where dT/dt is needed.
-    tfgyro.timebase.TimeBaseError
+    tfgyro.io.timebase.TimeBaseError
         A time column that repeats, goes back or has gaps (by row).
     """
     si = cal.coefficients_si

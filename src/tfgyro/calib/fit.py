@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errormodel import TERMS
-from ..errors import TfgyroError
+from ..exceptions import TfgyroError
 from ..units import DEG, G
 
 

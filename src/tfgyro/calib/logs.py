@@ -2,10 +2,13 @@
 
 A log has the columns of the simulator (``time_s, gyro_dps, rate_true_dps, fx_g, fy_g, fz_g,
 temp_c``) or others mapped onto them (``mapping``: canonical name → the log's column). `to_si`
-checks it: required columns, finite values, the time base (`timebase.check_time_base`), clipping
-(`clipping.find_clipping`) and mixed units; each problem is a `CalibrationLogError` naming the file,
+checks it: required columns, finite values, the time base (`io.timebase.check_time_base`), clipping
+(`io.clipping.find_clipping`) and mixed units; each problem is a `CalibrationLogError` naming the file,
 the column or row, and the fix. `windows` averages a log over fixed windows, leaving out windows in
 which the true inputs change and a settle time after each change.
+
+Over 500 lines for now: the checks of a log and its windowing share one pass over the columns; the
+real-recordings work (issue 33) splits the windowing from the checks.
 """
 
 from __future__ import annotations
@@ -16,11 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..clipping import find_clipping
-from ..errors import TfgyroError, TfgyroWarning
+from ..exceptions import TfgyroError, TfgyroWarning
 from ..geometry import tumble_inputs, tumble_orientations
-from ..log import Log
-from ..timebase import check_time_base
+from ..gyrolog import Log
+from ..io.clipping import find_clipping
+from ..io.timebase import check_time_base
 from ..units import DEG, HOUR, RATE_UNITS, ZERO_CELSIUS, G, celsius_to_kelvin
 
 SIGMA_FLOOR = 1e-12
@@ -228,7 +231,7 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
         A missing, non-numeric or non-finite column, a sample beyond `LIMITS`, too few rows, a dead
         gyro, clipping, mixed units (gyro in rad/s or deg/h, temperature in kelvin, specific force in
         m/s²).
-    tfgyro.timebase.TimeBaseError
+    tfgyro.io.timebase.TimeBaseError
         A time column that repeats, goes back or has gaps.
     """
     for policy, name in ((nonfinite, "nonfinite"), (outliers, "outliers")):

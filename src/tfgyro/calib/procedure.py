@@ -16,9 +16,12 @@ from pathlib import Path
 import numpy as np
 
 from ..errormodel import regressors
-from ..errors import check_number
-from ..io import FileColumns, check_complete, read_metadata
-from ..log import Log, read_log
+from ..exceptions import check_number
+from ..gyrolog import Log, read_log
+from ..io.files import check_complete
+from ..io.formats import STREAMED_FORMATS
+from ..io.logfile import read_metadata
+from ..io.readers import FileColumns
 from ..units import ZERO_CELSIUS, G, celsius_to_kelvin, from_si, kelvin_to_celsius
 from .calfile import calibration_document
 from .calibration import Calibration
@@ -29,8 +32,6 @@ from .noise_model import whitener, window_covariance
 __all__ = ["calibrate", "resolve_logs"]
 
 LOG_SUFFIXES = (".parquet", ".csv")
-STREAMED = (".parquet", ".pq", ".csv", ".csv.gz", ".txt")
-"""Logs streamed into memory-mapped columns rather than read whole (`resolve_logs`)."""
 
 
 def resolve_logs(inputs, stream_folder=None) -> list[Log]:
@@ -56,7 +57,7 @@ def resolve_logs(inputs, stream_folder=None) -> list[Log]:
         A name that is neither a file nor a folder, or a folder without logs.
     """
     def read(path: Path) -> Log:
-        if stream_folder is not None and path.name.lower().endswith(STREAMED):
+        if stream_folder is not None and path.name.lower().endswith(STREAMED_FORMATS):
             return Log(FileColumns(path, stream_folder), read_metadata(path), path.name, str(path))
         return read_log(path)
 

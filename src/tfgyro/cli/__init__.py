@@ -16,8 +16,8 @@ import warnings
 
 import click
 
-from .. import __version__
-from ..errors import TfgyroError, TfgyroWarning
+from .._version import __version__
+from ..exceptions import TfgyroError, TfgyroWarning
 from .allan import allan
 from .calibrate import calibrate, campaign, compensate, export_c
 from .common import hint
@@ -111,7 +111,7 @@ def _terminate(signum, frame):
     It ends at once: an exception raised here could be swallowed by a C callback (numba's compiler
     has one) and the run would go on.
     """
-    from ..io import abandon_writes
+    from ..io.files import abandon_writes
 
     abandon_writes()
     sys.stderr.write("tfgyro: terminated; no unfinished output was left\n")

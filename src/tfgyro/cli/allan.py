@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from ..allan_kinds import DEVIATIONS
+from ..allan.kinds import DEVIATIONS
 from ..units import RATE_UNITS
 from .common import check_output, force_option
 
@@ -39,9 +39,11 @@ def _range(text: str) -> tuple[float, float]:
 @force_option
 def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, confidence, bias_removal, as_json, force):
     """Allan-family deviation of a gyro log, and its noise terms (IEEE Std 952 Annex C)."""
-    from ..allan_analysis import FIT_KINDS, analyse, rate_column, statistic_unit
-    from ..io import FileColumns, column_names, read_metadata
-    from ..log import Log, read_log
+    from ..allan.analysis import FIT_KINDS, analyse, rate_column, statistic_unit
+    from ..gyrolog import Log, read_log
+    from ..io.formats import STREAMED_FORMATS
+    from ..io.logfile import read_metadata
+    from ..io.readers import FileColumns, column_names
     from .common import floats
 
     tau_choice = taus if taus in ("octave", "decade", "all") else floats(taus, "--taus")
@@ -50,7 +52,7 @@ def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, confide
     check_output(plot_path, force, [log])
     name = rate_column(column_names(log), column, log)
     with tempfile.TemporaryDirectory(prefix="tfgyro-allan-") as folder:
-        if log.lower().endswith((".csv", ".csv.gz", ".txt", ".parquet", ".pq")):
+        if log.lower().endswith(STREAMED_FORMATS):
             # streamed into memory-mapped files, column by column as used: bounded memory for any length
             data = Log(FileColumns(log, folder), read_metadata(log), Path(log).name, log)
         else:

@@ -108,7 +108,7 @@ def calibrate(logs, terms, out_path, mapping, units, tumble_column, axis, latitu
 @click.option("--force", is_flag=True, help="write into a folder that is not empty")
 def campaign(device_name, seed, quick, noise, out_dir, force):
     """Simulate a complete lab campaign: logs plus truth.json (the coefficients they embody)."""
-    from ..io import writing_folder
+    from ..io.files import writing_folder
     from ..workflows import run_campaign
 
     dev = load_device(device_name)
@@ -169,7 +169,7 @@ def export_c(cal_path, out_dir, force):
     A single gyro's calibration gives tfgcomp_coefficients.h, a triad's tfgcomp_triad_coefficients.h.
     """
     from ..calib import Calibration
-    from ..io import atomic_path
+    from ..io.files import atomic_path
     from ..triad.model import from_document, is_triad_document
 
     doc = _json_document(cal_path)

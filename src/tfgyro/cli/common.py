@@ -11,7 +11,7 @@ from typing import Any
 import click
 
 from ..device import shipped_devices
-from ..errors import TfgyroError
+from ..exceptions import TfgyroError
 
 DEVICE_HELP = f"shipped device name ({', '.join(shipped_devices())}) or a device .toml file"
 
@@ -50,7 +50,7 @@ def floats(text: str, flag: str) -> tuple[float, ...]:
 
 def emit_json(doc: dict | str, out_path: str | None, as_json: bool) -> bool:
     """Write ``doc`` atomically to ``out_path`` (if given) and echo it when ``as_json``; True when echoed."""
-    from ..io import atomic_path
+    from ..io.files import atomic_path
 
     text = doc if isinstance(doc, str) else json.dumps(doc, indent=1, allow_nan=False)
     if out_path:
@@ -83,7 +83,7 @@ def check_output(path: str | Path | None, force: bool, inputs=()) -> None:
     inputs : iterable of str or pathlib.Path
         The command's input files and folders (a folder's files count as inputs).
     """
-    from ..io import READ_FORMATS
+    from ..io.formats import READ_FORMATS
 
     if path is None:
         return

@@ -62,7 +62,7 @@ def _coefficient_rows(prediction: dict) -> list[tuple[str, str, str, str, str]]:
 @click.option("--json", "as_json", is_flag=True, help="print JSON")
 def predict(device_name, drive, temperature, fx, fz, rate, lever_arm_expands, as_json):
     """Predict the error-model coefficients from the device's physics (PHYSICS §2–§6)."""
-    from ..physics import predict as run_predict
+    from ..physics.prediction import predict as run_predict
 
     dev = load_device(device_name)
     for flag, value in (("--temperature", temperature), ("--fx", fx), ("--fz", fz), ("--rate", rate)):

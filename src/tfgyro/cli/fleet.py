@@ -123,7 +123,7 @@ def fleet_calibrate(device_name, tol_path, units, seed, workers, scheduler, url,
 @force_option
 def fleet_report_command(url, lot, out_path, spec_path, design_path, as_json, force):
     """Write a lot's report: histograms against the spec, predicted against identified, yield, outliers."""
-    from ..errors import TfgyroError
+    from ..exceptions import TfgyroError
     from ..fleet.report import fleet_report
     from ..store import Store
 

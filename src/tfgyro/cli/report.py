@@ -51,10 +51,10 @@ def report(cal_path, logs, heldout_paths, device_name, truth_path, static_path, 
     """Build the calibration certificate, report.html (and --pdf), from any calibration and logs."""
     from ..calib import Calibration
     from ..calib.compensation import compensate_streamed
-    from ..fleet.spec import load_spec
-    from ..log import read_log
+    from ..gyrolog import read_log
     from ..report.browser import chromium
     from ..report.build import build_report
+    from ..report.spec import load_spec
 
     cal = Calibration.from_file(cal_path)
     truth = Calibration.from_file(truth_path) if truth_path else None

@@ -26,7 +26,7 @@ from .common import DEVICE_HELP, Progress, check_output, floats, force_option
 def simulate(device_name, profile_path, method, drive, output_rate, noise, seed, carrier_rate, out_path, quiet,
              force):
     """Simulate the gyro and its electronics over a profile; write the log."""
-    from ..io import log_format
+    from ..io.formats import log_format
     from ..sim import load_profile
     from ..sim import simulate as run_simulation
 

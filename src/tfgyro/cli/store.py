@@ -141,7 +141,7 @@ def store_outliers(lot, score, url, as_json):
 @force_option
 def store_export_c(serial, out_path, url, force):
     """Write a unit's latest calibration as the C header of libtfgcomp."""
-    from ..io import atomic_path
+    from ..io.files import atomic_path
 
     check_output(out_path, force)
     with _open(url) as db:

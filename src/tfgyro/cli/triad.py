@@ -9,7 +9,7 @@ import click
 import numpy as np
 
 from ..device import load_device
-from ..errors import TfgyroError
+from ..exceptions import TfgyroError
 from ..units import DEG, G, from_si
 from .common import DEVICE_HELP, check_output, emit_json, floats, force_option
 
@@ -60,7 +60,7 @@ def triad():
 def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns, latitude, bias_instability, out_path,
                    plot_path, as_json, force):
     """Six static faces and three rotations of a known angle (Ferraris et al. 1995)."""
-    from ..io import read_table
+    from ..io.readers import read_table
     from ..triad.ferraris import ferraris
     from ..triad.sections import sections_from_labels, sections_from_ranges
 
@@ -126,7 +126,7 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
 @force_option
 def triad_simulate(device_name, out_path, truth_path, fs, face_seconds, rate_dps, seed, noise, force):
     """Return a Ferraris session of three simulated TFGs at known misalignments (labels in column 'part')."""
-    from ..log import Log
+    from ..gyrolog import Log
     from ..triad.simulate import ferraris_session
 
     for target in (out_path, truth_path):

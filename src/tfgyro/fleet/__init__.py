@@ -1,21 +1,21 @@
 """Fleets: lots of gyros drawn from fabrication tolerances, designed, calibrated on a line, reported.
 
 - `load_tolerances`, `Tolerances`: a distribution per device parameter (`tolerances`);
-- `load_spec`, `Spec`: limits per coefficient (`spec`);
+- `load_spec`, `Spec`: limits per coefficient (`tfgyro.report.spec`, shared with a unit's certificate);
 - `design`: Monte Carlo of a lot's predicted coefficients, yield, Sobol indices (`design`);
 - `run_line`: every unit's simulated lab campaign and calibration on Dask, into the store (`line`);
 - `fleet_report`: a lot's report from the store (`report`).
 
 The shipped defaults beside this module are what `shipped_file` returns: ``tolerances.toml`` and
-``spec.toml`` (a lot's design spec) are the CLI's defaults; ``unit_spec.toml`` (a unit's acceptance
-spec, with residual limits) is the demo certificate's.
+``spec.toml`` (a lot's design spec) are the CLI's defaults; a unit's acceptance spec is
+`tfgyro.report.spec.unit_spec_file`.
 """
 
 from importlib import resources
 from pathlib import Path
 
+from ..report.spec import Limit, Spec, SpecError, load_spec
 from .design import Design, design, predict_lot
-from .spec import Limit, Spec, SpecError, load_spec
 from .tolerances import Tolerance, ToleranceError, Tolerances, load_tolerances
 
 __all__ = ["Design", "design", "predict_lot", "Limit", "Spec", "SpecError", "load_spec", "Tolerance", "Tolerances",
@@ -23,5 +23,5 @@ __all__ = ["Design", "design", "predict_lot", "Limit", "Spec", "SpecError", "loa
 
 
 def shipped_file(name: str) -> Path:
-    """Return the path of a shipped file: ``"tolerances.toml"``, ``"spec.toml"`` or ``"unit_spec.toml"``."""
+    """Return the path of a shipped file: ``"tolerances.toml"`` or ``"spec.toml"``."""
     return Path(str(resources.files("tfgyro") / "fleet" / name))

@@ -15,9 +15,9 @@ import numpy as np
 
 from .. import physics
 from ..errormodel import TERMS
-from ..errors import TfgyroError, TfgyroWarning
+from ..exceptions import TfgyroError, TfgyroWarning
+from ..report.spec import Spec
 from ..units import from_si
-from .spec import Spec
 from .tolerances import Tolerances
 
 __all__ = ["Design", "design", "predict_lot", "SOBOL_SAMPLES"]
@@ -200,7 +200,7 @@ def design(tolerances: Tolerances, spec: Spec | None = None, units: int = 10_000
     if sobol_samples and (sobol_samples < 2 or sobol_samples & (sobol_samples - 1)):
         raise TfgyroError(f"the Sobol base samples must be a power of two (got {sobol_samples}), e.g. 1024",
                           parameter="sobol_samples")
-    physics._check_drive(drive)
+    physics.check_drive(drive)
     coefficients = predict_lot(tolerances, tolerances.draw(int(units), seed), drive)
     sensitivity, notes = _sobol(tolerances, sobol_samples, seed, drive) if sobol_samples else ({}, [])
     if units < 100:

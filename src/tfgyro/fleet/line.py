@@ -17,7 +17,7 @@ import numpy as np
 
 from ..calib.calibration import Calibration
 from ..device import Device
-from ..errors import TfgyroError
+from ..exceptions import TfgyroError
 from ..units import from_si
 from .tolerances import Tolerances
 

@@ -11,12 +11,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..errormodel import TERMS
-from ..errors import TfgyroError
+from ..exceptions import TfgyroError
 from ..report.html import Report, figure_png, pyplot
+from ..report.spec import Spec
 from ..units import from_si, to_si
-from .spec import Spec
 
 __all__ = ["fleet_report", "lot_table"]
 

@@ -25,8 +25,8 @@ import numpy as np
 from scipy.special import ndtr
 
 from ..device import PARAMETERS, Device, DeviceError, validate
-from ..errors import TfgyroError
-from ..tomlfile import read_toml_file
+from ..exceptions import TfgyroError
+from ..io.tomlfile import read_toml_file
 from ..units import UnitError, parse_quantity
 
 __all__ = ["Tolerance", "Tolerances", "ToleranceError", "load_tolerances"]

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..allan import FLICKER_FLOOR, NOISE_TERMS, noise_model_columns
+from ..allan.noise_fit import FLICKER_FLOOR, NOISE_TERMS, noise_model_columns
 
 SLOPES = {"quantization": "−1", "angle_random_walk": "−1/2", "bias_instability": "0",
           "rate_random_walk": "+1/2", "rate_ramp": "+1"}
@@ -52,8 +52,8 @@ def draw_allan(ax, result, low, high, fit, field, unit: str = "deg/s", title: st
         if fit.values["bias_instability"] > 0:
             ax.axhline(FLICKER_FLOOR * fit.values["bias_instability"], color="0.6", lw=0.6, ls=":")
     ax.set_xlabel("averaging time τ (s)")
-    from ..allan_analysis import statistic_unit
-    from ..allan_kinds import NAMES
+    from ..allan.analysis import statistic_unit
+    from ..allan.kinds import NAMES
 
     ax.set_ylabel(f"{NAMES[result.kind]} ({statistic_unit(result.kind, unit)})")
     ax.grid(True, which="both", lw=0.3, alpha=0.6)

@@ -12,8 +12,8 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from ..errors import TfgyroError
-from ..io import atomic_path
+from ..exceptions import TfgyroError
+from ..io.files import atomic_path
 
 __all__ = ["BrowserError", "chromium", "dump_dom", "print_pdf"]
 

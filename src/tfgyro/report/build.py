@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__, physics
+from .. import physics
+from .._version import __version__
 from ..calib.logs import to_si, windows
 from . import figures
 from .certificate import SIGNIFICANCE, UNCERTAIN_Z, coefficient_entries, condition_rows, identity_rows, spec_check
@@ -92,7 +93,7 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
         known) for the noise section.
     paper_figure : bool
         Draw the paper comparison (needs ``device``; simulates 1.5 s at the carrier rate).
-    spec : tfgyro.fleet.spec.Spec, optional
+    spec : tfgyro.report.spec.Spec, optional
         The specification; its verdict stands at the top.
     serial : str, optional
         The unit's serial number.

@@ -15,7 +15,7 @@ from datetime import UTC, datetime
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..errormodel import TERMS
 from ..units import from_si
 
@@ -207,7 +207,7 @@ def spec_check(spec, entries: list[Entry], residuals: dict | None) -> SpecCheck:
 
     Parameters
     ----------
-    spec : tfgyro.fleet.spec.Spec
+    spec : tfgyro.report.spec.Spec
     entries : list of Entry
         From `coefficient_entries`.
     residuals : dict or None

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from .. import physics
-from ..allan_analysis import analyse
+from ..allan.analysis import analyse
 from ..calib.logs import windows
 from ..errormodel import TERMS, evaluate, invert
 from ..units import G, from_si, kelvin_to_celsius

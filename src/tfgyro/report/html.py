@@ -11,7 +11,7 @@ import html
 import io
 from pathlib import Path
 
-from ..io import atomic_path
+from ..io.files import atomic_path
 
 STYLE = """
 body { font-family: -apple-system, 'Segoe UI', Roboto, Helvetica, Arial, sans-serif; max-width: 1100px;

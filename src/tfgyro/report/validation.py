@@ -28,7 +28,7 @@ import numpy as np
 
 from ..calib.logs import to_si, windows
 from ..errormodel import invert
-from ..log import Log
+from ..gyrolog import Log
 from ..units import from_si, kelvin_to_celsius
 
 __all__ = ["Validation", "validate", "AT_REST_DPS", "BLOCK_WINDOWS", "STEP_K"]
@@ -96,7 +96,7 @@ def validate(logs, cal, full_scale_dps: float | None = None) -> Validation:
 
     Parameters
     ----------
-    logs : tfgyro.log.Log or sequence of Log
+    logs : tfgyro.gyrolog.Log or sequence of Log
         Logs with the true rate (``rate_true_dps``), specific force and temperature. A 100 s mean
         is taken within one log.
     cal : tfgyro.calib.Calibration

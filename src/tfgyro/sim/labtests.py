@@ -17,7 +17,7 @@ rest the specific force is +1 g up; Earth rate is 15.041 °/h about the local no
 
 from __future__ import annotations
 
-from ..errors import TfgyroError, check_number
+from ..exceptions import TfgyroError, check_number
 from ..geometry import earth_rate_enu, tumble_inputs, tumble_orientations
 from ..units import ZERO_CELSIUS
 from .profile import Profile, Segment, build_profile

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import TfgyroError, check_number
+from ..exceptions import TfgyroError, check_number
 from ..units import ZERO_CELSIUS, G, celsius_to_kelvin, kelvin_to_celsius
 
 KEYS = ("duration", "rate", "specific_force", "temperature", "ramp", "name")
@@ -182,7 +182,7 @@ class Profile:
         """
         import tomli_w
 
-        from ..io import atomic_path
+        from ..io.files import atomic_path
 
         path = Path(path)
         suffix = path.suffix.lower()
@@ -251,7 +251,7 @@ def build_profile(segments: list[Segment], reference_temperature_c: float = 25.0
     source : str
         Names the profile in messages.
     test : str
-        The lab test it is (one of `tfgyro.log.TEST_KINDS`), or '' for a user's profile.
+        The lab test it is (one of `tfgyro.gyrolog.TEST_KINDS`), or '' for a user's profile.
 
     Returns
     -------

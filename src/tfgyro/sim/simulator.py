@@ -37,11 +37,12 @@ import numpy as np
 from scipy.linalg import solve_sylvester
 from scipy.signal import butter
 
-from .. import __version__, physics
+from .. import physics
+from .._version import __version__
 from ..device import Device
-from ..errors import TfgyroError, check_number
-from ..log import Log
-from ..physics import check_conditions, overflow_as_error
+from ..exceptions import TfgyroError, check_number
+from ..gyrolog import Log
+from ..physics.conditions import check_conditions, overflow_as_error
 from ..units import G, kelvin_to_celsius
 from . import kernels as K
 from .noise import NoiseConfig, OutputNoise, electronic_arw
@@ -107,13 +108,13 @@ def block_inputs(device: Device, drive: str, rate, force, temperature, noise: No
         kx=device.drive_stiffness(dT), dx=device.drive_damping(dT),
         ktheta=device.sense_stiffness(dT), inertia=device.sense_inertia_at(dT, rate), dy=dy,
         # Coriolis 4 m l0 Ω ẋ (masses at ±(l0 + x): the x ẋ part is at 2ω and is left out) + D_xy ẋ
-        cv=4.0 * device.proof_mass * lever * rate + physics.anisodamping(device, dT),
+        cv=4.0 * device.proof_mass * lever * rate + device.anisodamping(dT),
         # k_xy x, and the specific force's torque on the tines at their displaced positions
-        cx=physics.quadrature_stiffness(device, dT) + per_drive,
+        cx=device.quadrature_stiffness(dT) + per_drive,
         md=static,
         gain=device.pickoff_gain_at(dT, fz),
         inv_l0=1.0 / (device.lever_arm * device.temperature_factors(dT)[1]),
-        ref_phase=physics.coriolis_phase(device) + physics.demodulation_phase_error(device, dT),
+        ref_phase=physics.coriolis_phase(device) + device.demodulation_phase_at(dT),
         torque_psd=brownian,
         # the drive voltage (∝ the force) across the coupling capacitance of the sense gap (∝ 1/gap)
         feed=physics.feedthrough_coupling(device) * amp * device.sense_gap / sense_gap(device, fz),

@@ -5,6 +5,9 @@ a file already stored for that serial (same SHA-256) is stored once. Writers wai
 (SQLite: ``BEGIN IMMEDIATE`` with a busy timeout; PostgreSQL: row locks and ``ON CONFLICT``). The
 schema is that of the Alembic migrations in ``migrations/versions``; a new store is created at the
 newest revision, an older one is refused until `Store.upgrade`.
+
+Just over 500 lines: one class whose queries share its session and locking; the schema and the
+migrations are apart (`schema`, ``migrations/``).
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ import sqlalchemy as sa
 
 from ..calib.calibration import Calibration
 from ..errormodel import TERMS
-from ..errors import TfgyroError
+from ..exceptions import TfgyroError
 from . import DEFAULT_URL
 from .schema import calibrations, coefficients, units
 

@@ -18,7 +18,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import TfgyroWarning, check_number
+from ..exceptions import TfgyroWarning, check_number
 from ..units import G
 from .model import EARTH_NOTE, TriadCalibration, TriadError, check_not_clipped, earth_rate_in_g
 

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
-from ..clipping import find_clipping
-from ..errors import TfgyroError
+from .._version import __version__
+from ..exceptions import TfgyroError
+from ..io.clipping import find_clipping
 from ..units import EARTH_RATE
 
 FORMAT = "tfgyro-triad-calibration"

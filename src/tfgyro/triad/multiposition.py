@@ -23,8 +23,8 @@ import math
 import numpy as np
 from numba import njit
 
-from ..errors import check_number
-from ..timebase import check_time_base
+from ..exceptions import check_number
+from ..io.timebase import check_time_base
 from ..units import EARTH_RATE, G
 from .model import EARTH_NOTE, TriadCalibration, TriadError, check_not_clipped, earth_rate_in_g
 

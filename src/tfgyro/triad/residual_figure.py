@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..io import atomic_path
+from ..io.files import atomic_path
 
 
 def residual_figure(residuals: dict, path: str | Path, title: str) -> None:

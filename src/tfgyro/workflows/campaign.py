@@ -20,7 +20,7 @@ from .. import physics
 from ..calib.calfile import calibration_document
 from ..calib.calibration import Calibration
 from ..device import Device
-from ..log import Log
+from ..gyrolog import Log
 from ..sim import labtests, simulate
 from ..sim.profile import Profile, concatenate
 

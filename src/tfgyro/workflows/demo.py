@@ -13,9 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..calib.procedure import calibrate
-from ..fleet import shipped_file
-from ..fleet.spec import load_spec
 from ..report.build import build_report
+from ..report.spec import load_spec, unit_spec_file
 from ..sim import labtests, simulate
 from .campaign import run_campaign
 
@@ -89,7 +88,7 @@ def run_demo(device, folder: str | Path, seed: int = 0, quick: bool = False, say
     report = folder / "report.html"
     pdf = folder / "report.pdf" if _can_print() else None
     shown = build_report(report, cal, campaign.fit_logs + campaign.heldout_logs, device, campaign.truth, static_comp,
-                         spec=load_spec(shipped_file("unit_spec.toml")), pdf=pdf)
+                         spec=load_spec(unit_spec_file()), pdf=pdf)
     if pdf is None:
         say("report.pdf not written: headless Chromium is needed to print it (Debian: apt-get install chromium)")
     return DemoResult(report, cal_path, logs_dir, shown, pdf)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import TfgyroError
+from ..exceptions import TfgyroError
 
 __all__ = ["TIME_COLUMNS", "GAP_FACTOR", "TimeBase", "TimeBaseChecker", "TimeBaseError", "time_column",
            "check_time_base",

@@ -1,6 +1,9 @@
 """The compiled sums of squared phase differences behind the block-pass deviations (numba, both cores).
 
-Records too short to repay loading numba take numpy's sums instead (`tfgyro.allan_sums`).
+Over 500 lines on purpose: the block pass and the helpers it inlines must be one numba compilation
+unit, and its derivation below is the only place that explains them.
+
+Records too short to repay loading numba take numpy's sums instead (`tfgyro.allan.sums`).
 
 Speed and memory. ``adev``, ``oadev``, ``hdev`` and ``ohdev`` for all τ come from one pass over the
 rate samples in blocks of 4096 (`_block_pass`, compiled, both cores). A factor m below the block size

@@ -7,8 +7,8 @@ BLOCK_PASS = ("oadev", "adev", "mdev", "tdev", "hdev", "ohdev", "totdev")
 
 DEVIATIONS = BLOCK_PASS + ("mtotdev", "ttotdev", "htotdev", "theo1", "gradev", "mtie", "tierms")
 """The statistics `tfgyro.allan.allan_deviation` computes: the block pass's, Howe's total
-deviations and Theo1 (`tfgyro.allan_total`), the gap-resistant Allan deviation
-(`tfgyro.allan_gaps`) and the time-interval errors (`tfgyro.time_error`)."""
+deviations and Theo1 (`tfgyro.allan.total`), the gap-resistant Allan deviation
+(`tfgyro.allan.gaps`) and the time-interval errors (`tfgyro.allan.time_error`)."""
 
 NO_INTERVALS = ("mtie", "tierms")
 """Statistics without a χ² interval: extremes and rms of angle changes, not variances of a noise model."""

@@ -2,7 +2,7 @@
 
 `analyse` runs the sequence a user wants from a static log: the Allan-family deviation
 (`allan.allan_deviation`), the noise type at each τ and the Greenhall–Riley confidence intervals
-(`allan_edf`), and for the Allan deviations the five-term noise fit (`allan.fit_noise`) in the
+(`edf`), and for the Allan deviations the five-term noise fit (`noise_fit.fit_noise`) in the
 field's units. `AllanAnalysis.to_document` is its JSON result. `rate_column` picks the gyro column
 of a log.
 """
@@ -15,23 +15,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .allan import (
-    NOISE_TERMS,
-    AllanError,
-    AllanResult,
-    NoiseFit,
-    allan_deviation,
-    allan_minimum,
-    fit_noise,
-    noise_in_field_units,
-)
-from .allan_edf import intervals
-from .allan_kinds import NO_INTERVALS
-from .allan_noise_id import noise_types_clamped
-from .errors import TfgyroWarning
-from .log import Log
-from .timebase import sample_rate
-from .units import DEG, RATE_UNITS
+from ..exceptions import TfgyroWarning
+from ..gyrolog import Log
+from ..io.timebase import sample_rate
+from ..units import DEG, RATE_UNITS
+from .deviations import AllanError, AllanResult, allan_deviation
+from .edf import intervals
+from .kinds import NO_INTERVALS
+from .noise_fit import NOISE_TERMS, NoiseFit, allan_minimum, fit_noise, noise_in_field_units
+from .noise_id import noise_types_clamped
 
 __all__ = ["AllanAnalysis", "analyse", "rate_column", "statistic_unit", "CONFIDENCE", "FIT_KINDS"]
 
@@ -242,7 +234,7 @@ def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", p
     ------
     tfgyro.allan.AllanError
         Too few samples, non-finite samples, a τ that does not fit, or a noise fit without enough τ.
-    tfgyro.timebase.TimeBaseError
+    tfgyro.io.timebase.TimeBaseError
         A time column that is not regular, or no sample rate.
 
     Examples

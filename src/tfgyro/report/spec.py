@@ -20,13 +20,14 @@ from __future__ import annotations
 import difflib
 import math
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from ..errormodel import TERMS
-from ..errors import TfgyroError
-from ..tomlfile import read_toml_file
+from ..exceptions import TfgyroError
+from ..io.tomlfile import read_toml_file
 from ..units import UnitError, from_si, parse_quantity
 
 __all__ = ["Limit", "RESIDUALS", "Spec", "SpecError", "load_spec"]
@@ -194,3 +195,8 @@ def load_spec(path: str | Path) -> Spec:
     if not limits and not residual_limits:
         raise SpecError(f"{where}: no limits; give at least one, e.g. bias_fz = {{max_abs = \"100 deg/h/g\"}}")
     return Spec(tuple(limits), where, tuple(residual_limits))
+
+
+def unit_spec_file() -> Path:
+    """Return the path of the shipped ``unit_spec.toml``: a unit's acceptance spec, with residual limits (the demo certificate's)."""
+    return Path(str(resources.files("tfgyro") / "report" / "unit_spec.toml"))

@@ -1,7 +1,7 @@
 """The sums of squared phase differences behind the block-pass deviations, and the drift-free phase.
 
 A record is summed by numpy when it is short (at most `NUMPY_SAMPLES` samples and `NUMPY_WORK`
-samples × factors), and by the compiled pass of `tfgyro.allan_kernels` otherwise. Loading numba and
+samples × factors), and by the compiled pass of `tfgyro.allan.kernels` otherwise. Loading numba and
 its cached kernels costs about 0.7 s, most of a short log's command; numpy sums such a record in
 milliseconds. Both give the same sums to within their rounding (tests/test_allan.py holds each to
 the definitions in extended precision and to Stable32's tables):
@@ -60,7 +60,7 @@ def difference_sums(y, factors, order, non_overlapping):
         A sum is not finite (a sample is not, or the squares overflow).
     """
     if _compiled(y.shape[0], factors):
-        from .allan_kernels import difference_sums as compiled
+        from .kernels import difference_sums as compiled
 
         sums = compiled(y, factors, order, non_overlapping)
         _finite(sums[0], sums[2])
@@ -100,7 +100,7 @@ def modified_sums(rate, tau0, factors):
         A sum is not finite.
     """
     if _compiled(rate.shape[0] + 1, factors):
-        from .allan_kernels import difference_sums as compiled
+        from .kernels import difference_sums as compiled
 
         # MVAR's inner sum of m second differences of x is the third difference of the running sum
         # of x: the Hadamard sums of the phase taken as samples, which the pass builds block by block
@@ -148,7 +148,7 @@ def drift_free_phase(rate: np.ndarray, tau0: float) -> np.ndarray:
 def _running_phase(src: np.ndarray, mean: float, out: np.ndarray, compiled: bool) -> None:
     """out[0] = 0 and out[t + 1] = out[t] + (src[t] − mean): compiled (four chains) for a long record."""
     if compiled:  # numba is loaded for such a record's sums anyway
-        from .allan_kernels import running_sum
+        from .kernels import running_sum
 
         running_sum(src, mean, out)
     else:
@@ -197,3 +197,10 @@ class PhaseSlices:
             values *= self.tau0
             values += self.stored[k]
         return values[a - start:]
+
+
+def reflected_edge_sum(*args):
+    """Return the compiled sum over the reflected ends of a total deviation (`kernels.reflected_edge_sum`); numba loads here."""
+    from .kernels import reflected_edge_sum as compiled
+
+    return compiled(*args)

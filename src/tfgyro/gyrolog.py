@@ -85,8 +85,8 @@ class Log:
 
     @property
     def fs(self) -> float:
-        """Sample rate, Hz, from the time column (checked: `timebase.check_time_base`)."""
-        from .timebase import sample_rate
+        """Sample rate, Hz, from the time column (checked: `io.timebase.check_time_base`)."""
+        from .io.timebase import sample_rate
 
         return sample_rate(self.columns, None, self.where or None)
 
@@ -115,10 +115,10 @@ class Log:
 
         Raises
         ------
-        tfgyro.io.LogError
+        tfgyro.io.formats.LogError
             Unknown format, or a missing folder.
         """
-        from .io import write_log
+        from .io.logfile import write_log
 
         write_log(path, self.columns, self.metadata)
 
@@ -176,7 +176,7 @@ def read_log(path: str | Path) -> Log:
 
     Raises
     ------
-    tfgyro.io.LogError
+    tfgyro.io.formats.LogError
         The file is missing or cannot be read; the message names it.
 
     Examples
@@ -185,7 +185,8 @@ def read_log(path: str | Path) -> Log:
     >>> log.test  # doctest: +SKIP
     'tumble'
     """
-    from .io import read_metadata, read_table
+    from .io.logfile import read_metadata
+    from .io.readers import read_table
 
     path = Path(path)
     return Log(read_table(path), read_metadata(path), path.name, str(path))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from .errors import TfgyroError
+from ..exceptions import TfgyroError
 
 __all__ = ["read_toml_file"]
 

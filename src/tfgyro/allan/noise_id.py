@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from .allan_sums import difference_sums, modified_sums
+from .sums import difference_sums, modified_sums
 
 MIN_POINTS_LAG1 = 30
 """Below this many decimated (or averaged) points the lag-1 estimate is unreliable, and the B1 ratio

@@ -25,8 +25,8 @@ import math
 
 import numpy as np
 
-from .allan_kinds import NO_INTERVALS
-from .allan_noise_id import noise_types
+from .kinds import NO_INTERVALS
+from .noise_id import noise_types
 
 
 def _sw(t, alpha: int):
@@ -225,7 +225,7 @@ def intervals(kind: str, factors, deviation, data, phase: bool, confidence: floa
               terms=None):
     """Noise type, edf and (low, high) bounds for an Allan-family result (NIST SP 1065 §5.3).
 
-    ``alphas`` overrides the identified noise types (`tfgyro.allan_noise_id`; e.g. to reproduce
+    ``alphas`` overrides the identified noise types (`tfgyro.allan.noise_id`; e.g. to reproduce
     another tool's intervals). ``terms`` are the statistic's term counts at each factor
     (`AllanResult.terms`): with them the noise is identified below 30 points by the B1 ratio, and
     gradev's edf counts its complete differences (all N − 2m without them).

@@ -120,7 +120,7 @@ def check_number(value, what: str, parameter: str | None = None, *, low: float =
     >>> check_number(float("nan"), "gravity", "gravity")
     Traceback (most recent call last):
     ...
-    tfgyro.errors.TfgyroError: gravity must be a finite number, not nan
+    tfgyro.exceptions.TfgyroError: gravity must be a finite number, not nan
     """
     suffix = f" {unit}" if unit else ""
     try:

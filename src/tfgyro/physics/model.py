@@ -1,0 +1,286 @@
+"""Analytic model of the comb-drive tuning-fork gyro (PHYSICS §2–§6; paper eqs. 1–23).
+
+Holds
+- the drive response for the three drive electronics (`drive_state`: open loop at fixed ω, PLL,
+  PLL with amplitude control), paper eq. (1);
+- the sense response, general mode-split (`sense_compliance`) and the matched-mode forms of eqs.
+  (3)-(4), corrected, beside the paper's printed (4) and (23) (`sensitivity_eq4_paper`,
+  `sensitivity_eq23_paper`);
+- the disturbance torques of eqs. (5), (8), (9);
+- `output_rate`: the steady-state demodulated output of the gyro, in rate units after the nominal
+  scale factor, for any rate, temperature and specific force;
+- `predict`: the error-model coefficients of PHYSICS §6 as local derivatives of `output_rate`, and
+  the paper's eq. (12)/(23) values beside them.
+
+Phasors. Every quantity at the drive frequency ω is a complex amplitude against the drive
+displacement x(t) = Re(X e^{iωt}), X > 0 (the demodulation reference is derived from the drive
+pick-off in every drive mode). Velocity phase is +i. The sense angle θ has the paper's sign: a
+positive rate gives a positive Coriolis torque M_G = 4 m l0 Ω ẋ (PHYSICS §1).
+
+How a torque reaches the output (PHYSICS §4, settled here; the simulator checks it):
+- torques at ω (Coriolis, quadrature k_xy x, anisodamping D_xy ẋ, and the drive-modulated lever
+  arm of the mass mismatch, −δm f_z x) pass the sense mode's compliance H(ω) and demodulation;
+- the quasi-static torque M_d of eq. (9) only tilts the damped sense mode by θ_s = M_d/k_θ. It
+  reaches the output because the pick-off reads the gap under each mass at its instantaneous
+  lever arm l0 + x(t) (k_c ∝ l0, eq. 20): the tilt appears at ω with amplitude θ_s X/l0, in
+  displacement phase. That is in phase with the Coriolis signal for matched modes and in
+  quadrature (seen only through φ_d) for split modes;
+- demodulation with reference phase arg(i H_ref) + φ_d(T), low-pass, division by S0.
+
+All inputs SI: rate Ω in rad/s, dT = T − T_ref in K, specific force in m/s². Arguments broadcast.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..device import Device
+from ..exceptions import TfgyroError
+
+BOLTZMANN = 1.380649e-23
+"""Boltzmann constant, J/K."""
+
+DRIVE_MODES = ("open-loop", "pll", "pll-agc")
+"""Drive electronics: open loop at the fixed frequency ω_x0 and force F0; phase-locked loop at the
+drive resonance with fixed F0; PLL with automatic gain control holding X constant."""
+
+
+def check_drive(drive: str) -> None:
+    """Refuse a drive mode that is not one of `DRIVE_MODES`."""
+    if drive not in DRIVE_MODES:
+        raise TfgyroError(f"unknown drive mode '{drive}'; choose one of {', '.join(DRIVE_MODES)}", parameter="drive")
+
+
+# --- drive mode, eq. (1) ------------------------------------------------------------------------
+def drive_control(device: Device, dT=0.0, drive: str = "pll"):
+    """Return the drive frequency and force amplitude the drive electronics set at ΔT.
+
+    open-loop: ω = ω_x0 and F0 fixed; pll: ω = sqrt(k_x(T)/m) tracks resonance, F0 fixed; pll-agc: ω
+    tracks resonance and the force is X0·D_x(T)·ω, the force that holds X0 at resonance (ideal
+    amplitude control). The one description of the drive loops: `drive_state` and the simulator use it.
+
+    Parameters
+    ----------
+    device : Device
+        The gyro.
+    dT : float or numpy.ndarray
+        T − T_ref, K.
+    drive : {"pll", "open-loop", "pll-agc"}
+        The drive electronics.
+
+    Returns
+    -------
+    omega : numpy.ndarray
+        Drive frequency ω, rad/s, shape of ``dT``.
+    force : numpy.ndarray
+        Drive force amplitude F, N, shape of ``dT``.
+    """
+    check_drive(drive)
+    dT = np.asarray(dT, dtype=float)
+    if drive == "open-loop":
+        return np.zeros_like(dT) + device.drive_omega0, np.zeros_like(dT) + device.drive_force
+    omega = np.sqrt(device.drive_stiffness(dT) / device.proof_mass)
+    if drive == "pll":
+        return omega, np.zeros_like(dT) + device.drive_force
+    return omega, device.drive_amplitude * device.drive_damping(dT) * omega
+
+
+def drive_state(device: Device, dT=0.0, drive: str = "pll"):
+    """Return the drive frequency ω (rad/s) and displacement amplitude X (m) at ΔT, paper eq. (1).
+
+    X = F/|k_x − m ω² + i D_x ω| with ω and F from `drive_control`: off resonance for an open loop as
+    k_x drifts; F0/(D_x ω) with a PLL; X0 with a PLL and amplitude control.
+
+    Parameters
+    ----------
+    device : Device
+        The gyro.
+    dT : float or numpy.ndarray
+        T − T_ref, K.
+    drive : {"pll", "open-loop", "pll-agc"}
+        The drive electronics.
+
+    Returns
+    -------
+    omega, amplitude : numpy.ndarray
+        rad/s and m, shape of ``dT``.
+    """
+    omega, force = drive_control(device, dT, drive)
+    k = device.drive_stiffness(dT)
+    damping = device.drive_damping(dT)
+    amplitude = force / np.abs(k - device.proof_mass * omega**2 + 1j * damping * omega)
+    return omega, amplitude
+
+
+# --- sense mode, eqs. (2)-(4) --------------------------------------------------------------------
+def sense_compliance(device: Device, omega, dT=0.0, rate=0.0):
+    """H(ω) = 1/(k_θ − J_θ ω² + i D_y ω), rad/(N·m): sense response to a torque at ω (eq. 2).
+
+    General mode-split form; at ω = ω_y it is −i Q_y/k_θ, the matched case of eq. (3). J_θ and k_θ
+    follow temperature (eqs. 17, 19) and J_θ the rate (eq. 22).
+    """
+    k = device.sense_stiffness(dT)
+    inertia = device.sense_inertia_at(dT, rate)
+    return 1.0 / (k - inertia * omega**2 + 1j * device.sense_damping(dT) * omega)
+
+
+def coriolis_gain(device: Device, omega, amplitude, dT=0.0, lever_arm_expands: bool = False):
+    """G_c = 4 m l0 ω X, N·m per rad/s: Coriolis torque amplitude per unit rate (PHYSICS §1)."""
+    return 4.0 * device.proof_mass * device.lever_arm_at(dT, lever_arm_expands) * omega * amplitude
+
+
+def mechanical_sensitivity(device: Device, dT=0.0, rate=0.0, drive: str = "pll",
+                           lever_arm_expands: bool = False):
+    """Sense-angle amplitude per unit input rate, G_c |H(ω)|, rad per rad/s (eq. 3, general)."""
+    omega, amplitude = drive_state(device, dT, drive)
+    return (coriolis_gain(device, omega, amplitude, dT, lever_arm_expands)
+            * np.abs(sense_compliance(device, omega, dT, rate)))
+
+
+def sensitivity(device: Device, dT=0.0, fz=0.0, rate=0.0, drive: str = "pll", lever_arm_expands: bool = False):
+    """Open-loop sensitivity S = Δu/Ω = k_c k_u G_c |H(ω)|, V per rad/s (eq. 4, general form)."""
+    return device.pickoff_gain_at(dT, fz) * mechanical_sensitivity(device, dT, rate, drive, lever_arm_expands)
+
+
+def sensitivity_eq4(device: Device) -> float:
+    """Matched-mode open-loop sensitivity at T_ref, eq. (4) corrected, V per rad/s.
+
+    S = 4 m^(3/2) ω l0 F0 sqrt(J_y) k_c k_u / (D_x D_y sqrt(k_x k_y)), with ω = ω_x, which is
+    4 m ω l0 F0 Q_x Q_y k_c k_u/(k_x k_y) (eq. 3 times k_c k_u) when ω = ω_x = ω_y.
+    """
+    d = device
+    return (4.0 * d.proof_mass**1.5 * d.drive_omega0 * d.lever_arm * d.drive_force * math.sqrt(d.sense_inertia)
+            * d.pickoff_gain / (d.drive_damping0 * d.sense_damping0 * math.sqrt(d.drive_stiffness0 * d.sense_stiffness0)))
+
+
+# --- disturbance torques, eqs. (5)-(9) -----------------------------------------------------------
+def torque_mass_imbalance(device: Device, fx, fz):
+    """M_dy1 = 2m f_x Δz − 2m f_z Δx, N·m (eq. 5): the resonator's centre-of-mass offset."""
+    return 2.0 * device.proof_mass * (fx * device.com_offset_z - fz * device.com_offset_x)
+
+
+def torque_anisoelastic(device: Device, fx, fz, dT=0.0):
+    """M_dy2 = f_x f_z (M_res²/k_z − (m_L² + m_R²)/k_x), N·m: eq. (8) corrected (docs/physics.md §3).
+
+    The resonator (mass M_res) deflects along Z by M_res f_z/k_z, the deflection of eq. (21); each
+    tine along X on its own drive springs by m_i f_x/k_x, k_x of eq. (1). The paper's 2m f/k for
+    both counts the pair on one tine's spring along X: its 1/k_x term is twice this one. With
+    M_res = 2m and δm = 0 the 1/k_z term is the paper's.
+    """
+    m, dm = device.proof_mass, device.mass_difference
+    tines = 2.0 * m**2 + dm**2 / 2.0
+    return fx * fz * (device.resonator_mass**2 / device.suspension_stiffness_z - tines / device.drive_stiffness(dT))
+
+
+def disturbance_torque(device: Device, fx, fz, dT=0.0):
+    """M_d = M_dy1 + M_dy2, N·m (eq. 9): the quasi-static specific-force torque on the sense mode."""
+    return torque_mass_imbalance(device, fx, fz) + torque_anisoelastic(device, fx, fz, dT)
+
+
+def feedthrough_coupling(device: Device) -> float:
+    """c_ft, V per N of drive force: the drive signal's coupling into the pick-off at rest (docs/physics.md §4).
+
+    Sized so that its amplitude at T_ref is that of the Coriolis signal of `drive_feedthrough_rate`.
+    """
+    omega, amplitude = device.drive_omega0, device.drive_amplitude
+    per_rate = abs(device.pickoff_gain * sense_compliance(device, omega) * coriolis_gain(device, omega, amplitude))
+    return device.drive_feedthrough_rate * per_rate / device.drive_force
+
+
+def feedthrough_gap_factor(device: Device, fz=0.0):
+    """z0/(z0 − M_res f_z/k_z): the coupling capacitance across the sense gap as f_z closes it (eq. 21's deflection)."""
+    return 1.0 / (1.0 - device.resonator_mass * np.asarray(fz, dtype=float)
+                  / (device.suspension_stiffness_z * device.sense_gap))
+
+
+# --- the steady-state output ---------------------------------------------------------------------
+@dataclass
+class SensePhasors:
+    """Pick-off voltage phasors at ω by source (V), and what the demodulator needs."""
+
+    coriolis: np.ndarray
+    quadrature: np.ndarray
+    anisodamping: np.ndarray
+    mass_mismatch: np.ndarray
+    static_tilt: np.ndarray
+    feedthrough: np.ndarray
+    reference_phase: np.ndarray
+
+    @property
+    def total(self):
+        """The pick-off voltage phasor of all sources together, V."""
+        return (self.coriolis + self.quadrature + self.anisodamping + self.mass_mismatch + self.static_tilt
+                + self.feedthrough)
+
+
+def sense_phasors(device: Device, rate, dT=0.0, fx=0.0, fz=0.0, drive: str = "pll",
+                  lever_arm_expands: bool = False) -> SensePhasors:
+    """Pick-off voltage phasor of each torque source at the drive frequency (PHYSICS §4)."""
+    rate, dT, fx, fz = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (rate, dT, fx, fz)))
+    omega, amplitude = drive_state(device, dT, drive)
+    compliance = sense_compliance(device, omega, dT, rate)
+    gain = device.pickoff_gain_at(dT, fz)
+    coriolis_torque = 1j * coriolis_gain(device, omega, amplitude, dT, lever_arm_expands) * rate
+    quadrature_torque = device.quadrature_stiffness(dT) * amplitude
+    anisodamping_torque = 1j * omega * device.anisodamping(dT) * amplitude
+    # f_z on masses at ±(l0 + x(t)) with m_R − m_L = δm: the part at ω is −δm f_z x(t).
+    mismatch_torque = -device.mass_difference * fz * amplitude
+    tilt = disturbance_torque(device, fx, fz, dT) / device.sense_stiffness(dT)
+    pickoff_lever = device.lever_arm * device.temperature_factors(dT)[1]
+    reference = coriolis_phase(device) + device.demodulation_phase_at(dT)
+    # the drive signal, in the phase of the drive force F = (k_x − m ω² + i D_x ω)·X (at resonance, ẋ's)
+    force = (device.drive_stiffness(dT) - device.proof_mass * omega**2
+             + 1j * device.drive_damping(dT) * omega) * amplitude
+    return SensePhasors(
+        coriolis=gain * compliance * coriolis_torque,
+        quadrature=gain * compliance * quadrature_torque,
+        anisodamping=gain * compliance * anisodamping_torque,
+        mass_mismatch=gain * compliance * mismatch_torque,
+        static_tilt=gain * tilt * amplitude / pickoff_lever,
+        feedthrough=feedthrough_coupling(device) * feedthrough_gap_factor(device, fz) * force,
+        reference_phase=reference,
+    )
+
+
+def coriolis_phase(device: Device) -> float:
+    """Phase of the Coriolis signal at T_ref, Ω → 0: where the electronics put the reference."""
+    return np.angle(1j * sense_compliance(device, device.drive_omega0))
+
+
+def demodulate(phasor, reference_phase):
+    """Return synchronous demodulation and low-pass: the in-phase amplitude Re(P e^{−iψ}), V."""
+    return np.real(phasor * np.exp(-1j * reference_phase))
+
+
+def nominal_scale_factor(device: Device) -> float:
+    """S0, V per rad/s: the demodulated output per unit rate at T_ref, f = 0, Ω → 0."""
+    omega, amplitude = device.drive_omega0, device.drive_amplitude
+    coriolis = (device.pickoff_gain * sense_compliance(device, omega) * 1j
+                * coriolis_gain(device, omega, amplitude))
+    return demodulate(coriolis, coriolis_phase(device) + device.demodulation_phase_error)
+
+
+def output_rate(device: Device, rate, dT=0.0, fx=0.0, fz=0.0, drive: str = "pll",
+                lever_arm_expands: bool = False, scale0=None):
+    """Steady-state gyro output in rate units, rad/s: demodulated pick-off divided by S0.
+
+    The deterministic part of Ω_out = Ω·K + B of PHYSICS §6, from the device's physics. ``scale0``
+    is `nominal_scale_factor` (computed when not given; a caller evaluating many points passes it).
+    """
+    p = sense_phasors(device, rate, dT, fx, fz, drive, lever_arm_expands)
+    return demodulate(p.total, p.reference_phase) / (nominal_scale_factor(device) if scale0 is None else scale0)
+
+
+def brownian_arw(device: Device, temperature_k: float, drive: str = "pll") -> float:
+    """Angle random walk from the sense mode's thermomechanical noise, rad/√s.
+
+    Torque noise of one-sided PSD 4 k_B T D_y near ω, demodulated against G_c: the rate noise has
+    one-sided PSD 2·4 k_B T D_y/G_c², so N = sqrt(4 k_B T D_y)/G_c (σ_A²(τ) = N²/τ).
+    """
+    dT = device.delta_t(temperature_k)
+    omega, amplitude = drive_state(device, dT, drive)
+    torque_psd = 4.0 * BOLTZMANN * temperature_k * device.sense_damping(dT)
+    return float(math.sqrt(torque_psd) / coriolis_gain(device, omega, amplitude, dT))

@@ -1,0 +1,62 @@
+"""The paper's equations as printed (eqs. 4, 8, 12, 23), beside the corrected model.
+
+Every prediction shows what the paper would give; docs/physics.md lists the errata.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..device import Device
+from .model import coriolis_gain, drive_state, sense_compliance, torque_mass_imbalance
+
+
+def sensitivity_eq4_paper(device: Device) -> float:
+    """Eq. (4) as the paper prints it (dimensionally inconsistent; for reproducing the paper only).
+
+    S = 4 m ω l0 F0 sqrt(m J_y k_c k_u) / sqrt(k_x k_y D_x D_y), SI numbers in, a number out.
+    """
+    d = device
+    return (4.0 * d.proof_mass * d.drive_omega0 * d.lever_arm * d.drive_force
+            * math.sqrt(d.proof_mass * d.sense_inertia * d.pickoff_gain)
+            / math.sqrt(d.drive_stiffness0 * d.sense_stiffness0 * d.drive_damping0 * d.sense_damping0))
+
+
+def lambda_rate_paper(device: Device, dT=0.0):
+    """λ_ω1 of eq. (22) as printed, with Σ m_i|x_i0| = m l0 (one half, as in eq. 18), kg·m²·s²."""
+    return 2.0 * device.proof_mass * device.lever_arm * device.proof_mass * device.lever_arm / device.drive_stiffness(dT)
+
+
+def sensitivity_eq23_paper(device: Device, dT=0.0, fz=0.0, rate=0.0):
+    """Eq. (23) as the paper prints it (for reproducing the paper; see docs/physics.md).
+
+    S = 4 m ω l0 F0 sqrt(m (J_θ0 + λ_ω1 Ω²) k_c0 k_u (1 + βΔT)(1 + λ_fz f_z))
+        / sqrt(k_x0 k_θ0 D_x D_y (1 + αΔT)),  with ω and F0 fixed by the drive signal.
+    """
+    d = device
+    a, b = d.temperature_factors(dT)
+    inertia = d.sense_inertia + lambda_rate_paper(d, dT) * rate**2
+    return (4.0 * d.proof_mass * d.drive_omega0 * d.lever_arm * d.drive_force
+            * np.sqrt(d.proof_mass * inertia * d.pickoff_gain * b * (1.0 + d.lambda_fz * fz))
+            / np.sqrt(d.drive_stiffness0 * d.sense_stiffness0 * d.drive_damping0 * d.sense_damping0 * a))
+
+
+def torque_anisoelastic_paper(device: Device, fx, fz, dT=0.0):
+    """M_dy2 = 4 m² f_x f_z (1/k_z − 1/k_x), N·m: eq. (8) as the paper prints it (for `paper_bias_eq12`)."""
+    m = device.proof_mass
+    return 4.0 * m**2 * fx * fz * (1.0 / device.suspension_stiffness_z - 1.0 / device.drive_stiffness(dT))
+
+
+def paper_bias_eq12(device: Device, fx, fz, dT=0.0, drive: str = "pll"):
+    """Additive error of eq. (12), read dimensionally consistently, rad/s.
+
+    The paper's step response M_d(1 − cos ωt)/k_θ (eq. 10, undamped) has a cos ωt term of amplitude
+    M_d/k_θ that it demodulates like the signal: Ω_error = −M_d/(k_θ G_c |H|); for matched modes
+    −M_d/(Q_y G_c). The simulator shows where this holds (docs/physics.md).
+    """
+    omega, amplitude = drive_state(device, dT, drive)
+    gain = coriolis_gain(device, omega, amplitude, dT) * np.abs(sense_compliance(device, omega, dT))
+    torque = torque_mass_imbalance(device, fx, fz) + torque_anisoelastic_paper(device, fx, fz, dT)
+    return -torque / (device.sense_stiffness(dT) * gain)
