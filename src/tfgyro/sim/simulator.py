@@ -122,49 +122,30 @@ def block_inputs(device: Device, drive: str, rate, force, temperature, noise: No
     )
 
 
-def _carrier_params(b: BlockInputs) -> np.ndarray:
-    p = np.empty((len(b.omega), K.N_PARAMS))
-    p[:, K.P_OMEGA] = b.omega
-    p[:, K.P_FORCE] = b.force / b.mass
-    p[:, K.P_KX] = b.kx / b.mass
-    p[:, K.P_DX] = b.dx / b.mass
-    p[:, K.P_KT] = b.ktheta / b.inertia
-    p[:, K.P_DT] = b.dy / b.inertia
-    p[:, K.P_CV] = b.cv / b.inertia
-    p[:, K.P_CX] = b.cx / b.inertia
-    p[:, K.P_MD] = b.md / b.inertia
-    p[:, K.P_GAIN] = b.gain
-    p[:, K.P_INV_L0] = b.inv_l0
-    p[:, K.P_REF_COS] = np.cos(b.ref_phase)
-    p[:, K.P_REF_SIN] = np.sin(b.ref_phase)
-    p[:, K.P_NOISE] = b.torque_psd / 2.0 / b.inertia**2
-    p[:, K.P_FEED] = b.feed
+def _shared_params(b: BlockInputs) -> dict:
+    """Return the inputs both integrators take, by their name in `kernels` (without its P_/E_ prefix)."""
+    return {"OMEGA": b.omega, "FORCE": b.force / b.mass, "KX": b.kx / b.mass, "DX": b.dx / b.mass,
+            "KT": b.ktheta / b.inertia, "DT": b.dy / b.inertia, "CV": b.cv / b.inertia, "CX": b.cx / b.inertia,
+            "GAIN": b.gain, "INV_L0": b.inv_l0, "REF_COS": np.cos(b.ref_phase), "REF_SIN": np.sin(b.ref_phase),
+            "FEED": b.feed}
+
+
+def _pack(b: BlockInputs, prefix: str, size: int, own: dict) -> np.ndarray:
+    p = np.empty((len(b.omega), size))
+    for name, value in {**_shared_params(b), **own}.items():
+        p[:, getattr(K, prefix + name)] = value
     return p
+
+
+def _carrier_params(b: BlockInputs) -> np.ndarray:
+    return _pack(b, "P_", K.N_PARAMS, {"MD": b.md / b.inertia, "NOISE": b.torque_psd / 2.0 / b.inertia**2})
 
 
 def _envelope_params(b: BlockInputs, fs_env: float) -> np.ndarray:
-    p = np.empty((len(b.omega), K.N_ENVELOPE_PARAMS))
-    m = b.mass
-    p[:, K.E_OMEGA] = b.omega
-    p[:, K.E_FORCE] = b.force / m
-    p[:, K.E_KX] = b.kx / m
-    p[:, K.E_DX] = b.dx / m
-    p[:, K.E_MASS] = m
-    p[:, K.E_KT] = b.ktheta / b.inertia
-    p[:, K.E_JT] = b.inertia
-    p[:, K.E_DT] = b.dy / b.inertia
-    p[:, K.E_CV] = b.cv / b.inertia
-    p[:, K.E_CX] = b.cx / b.inertia
-    p[:, K.E_TILT] = b.md / b.ktheta
-    p[:, K.E_GAIN] = b.gain
-    p[:, K.E_INV_L0] = b.inv_l0
-    p[:, K.E_REF_COS] = np.cos(b.ref_phase)
-    p[:, K.E_REF_SIN] = np.sin(b.ref_phase)
     # baseband I and Q of white noise of one-sided PSD S: each of variance S·fs per sample
-    p[:, K.E_TORQUE_SIGMA] = np.sqrt(b.torque_psd * fs_env) / b.inertia
-    p[:, K.E_VOLT_SIGMA] = 0.0
-    p[:, K.E_FEED] = b.feed
-    return p
+    return _pack(b, "E_", K.N_ENVELOPE_PARAMS, {"MASS": b.mass, "JT": b.inertia, "TILT": b.md / b.ktheta,
+                                                 "TORQUE_SIGMA": np.sqrt(b.torque_psd * fs_env) / b.inertia,
+                                                 "VOLT_SIGMA": 0.0})
 
 
 def _carrier_steady_state(p_row: np.ndarray, omega0: float, h: float) -> np.ndarray:
