@@ -16,6 +16,7 @@ if TYPE_CHECKING:
     from .fit import EXCITED_BY, Fit, FitError, Unidentifiable, fit_error_model, identifiability
     from .logs import CalibrationLogError
     from .procedure import calibrate, resolve_logs
+    from .static import calibrate_static
 
 _EXPORTS = {
     "CalibrationFileError": ".calfile",
@@ -26,9 +27,10 @@ _EXPORTS = {
     "identifiability": ".fit",
     "CalibrationLogError": ".logs",
     "calibrate": ".procedure", "resolve_logs": ".procedure",
+    "calibrate_static": ".static",
 }
 
-__all__ = ["calibrate", "resolve_logs", "Calibration", "Coefficient", "CalibrationFileError", "CalibrationLogError",
+__all__ = ["calibrate", "calibrate_static", "resolve_logs", "Calibration", "Coefficient", "CalibrationFileError", "CalibrationLogError",
            "CompensationError", "CompensationReport", "compensate_file", "compensate_triad_file", "fit_error_model",
            "identifiability", "Fit", "FitError", "Unidentifiable", "EXCITED_BY"]
 

@@ -23,7 +23,7 @@ from ..exceptions import TfgyroError, TfgyroWarning
 from ..geometry import tumble_inputs, tumble_orientations
 from ..gyrolog import Log
 from ..io.clipping import find_clipping
-from ..io.timebase import check_time_base
+from ..io.timebase import check_time_base, sample_rate
 from ..units import DEG, HOUR, RATE_UNITS, ZERO_CELSIUS, G, celsius_to_kelvin
 
 SIGMA_FLOOR = 1e-12
@@ -200,7 +200,7 @@ def tumble_truth(columns: Mapping, position_column: str, axis: str, latitude_deg
 
 
 def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumble: dict | None = None,
-          nonfinite: str = "refuse", outliers: str = "refuse") -> SILog:
+          nonfinite: str = "refuse", outliers: str = "refuse", fs: float | None = None) -> SILog:
     """Check a calibration log and return it in SI (see the module docstring).
 
     Parameters
@@ -219,6 +219,9 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
         `TfgyroWarning`). Non-finite times are always refused.
     outliers : {"refuse", "drop"}
         The policy `windows` applies to outliers.
+    fs : float, optional
+        The sample rate, Hz: the time base of a log without a time column (sample i at i/fs), checked
+        against the time column where there is one.
 
     Returns
     -------
@@ -252,12 +255,23 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
     rows = len(next(iter(table.values()))) if table else 0
     if rows < 2:
         raise CalibrationLogError(f"the log has {rows} rows; a calibration needs data", file=path)
+    if fs is not None:
+        source = mapping.get("time_s", "time_s")
+        if source in table:
+            sample_rate({"time_s": np.asarray(table[source], dtype=float)}, fs, path)
+        else:
+            sample_rate({}, fs, path)   # the same check of fs itself
+            table = dict(table, time_s=np.arange(rows) / fs)
+            mapping["time_s"] = "time_s"
     columns = {}
     for name in REQUIRED:
         source = mapping.get(name, name)
         if source not in table:
+            fix = (" or give the sample rate (--fs HZ)" if name == "time_s" else
+                   " or give the programme that drove the test (a tumble's --tumble, a static log's --static)"
+                   if name == "rate_true_dps" else "")
             raise CalibrationLogError(f"missing column '{source}' ({name}); the log has {', '.join(table)}; map "
-                                      f"{name} onto one of them", file=path, column=source, parameter="mapping",
+                                      f"{name} onto one of them{fix}", file=path, column=source, parameter="mapping",
                                       suggestion=f"{name}=COLUMN")
         values = table[source]
         if not np.issubdtype(np.asarray(values[:1]).dtype, np.number):

@@ -137,7 +137,8 @@ def _block_whitener(parts, window_seconds, n_arw, b_instability, k_rrw):
 
 def calibrate(logs, terms="all", mapping=None, units=None, reference_temperature_c=None,
               window_seconds: float = 1.0, device: str | None = None, noise_figures=None,
-              tumble: dict | None = None, nonfinite: str = "refuse", outliers: str = "refuse") -> Calibration:
+              tumble: dict | None = None, nonfinite: str = "refuse", outliers: str = "refuse",
+              fs: float | None = None) -> Calibration:
     """Identify the error model from lab logs, with uncertainties and an identifiability verdict.
 
     Parameters
@@ -166,6 +167,8 @@ def calibrate(logs, terms="all", mapping=None, units=None, reference_temperature
         NaN or infinite samples: refuse (naming the row) or leave their windows out (`logs.to_si`).
     outliers : {"refuse", "drop"}
         Outliers in a steady window: refuse (naming the rows) or leave their windows out (`logs.windows`).
+    fs : float, optional
+        Sample rate, Hz, of logs without a time column; checked against the time column of the others.
 
     Returns
     -------
@@ -197,17 +200,17 @@ def calibrate(logs, terms="all", mapping=None, units=None, reference_temperature
         check_number(tumble["heading_deg"], "the heading", "heading", unit="deg", error=CalibrationLogError)
     with tempfile.TemporaryDirectory(prefix="tfgyro-calibrate-") as folder:
         return _calibrate(resolve_logs(logs, folder), terms, mapping, units, reference_temperature_c, window_seconds,
-                          device, noise_figures, tumble, nonfinite, outliers)
+                          device, noise_figures, tumble, nonfinite, outliers, fs)
 
 
 def _calibrate(logs, terms, mapping, units, reference_temperature_c, window_seconds, device, noise_figures, tumble,
-               nonfinite, outliers) -> Calibration:
+               nonfinite, outliers, fs=None) -> Calibration:
     if not logs:
         raise CalibrationLogError("no logs given (or the folders hold no .parquet/.csv logs)", parameter="logs")
     t_ref = _reference_temperature(logs) if reference_temperature_c is None else reference_temperature_c
     parts = []
     for log in logs:
-        si = to_si(log, mapping, units, tumble, nonfinite, outliers)
+        si = to_si(log, mapping, units, tumble, nonfinite, outliers, fs)
         parts.append(windows(si, window_seconds))
         if parts[-1].output.size == 0:
             raise CalibrationLogError(f"the log gives no steady window of {window_seconds:g} s ({len(si)} rows over "

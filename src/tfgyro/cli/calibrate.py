@@ -13,11 +13,13 @@ from ..units import to_si
 from .common import DEVICE_HELP, Progress, check_output, emit_json, floats, force_option
 
 
-def _mapping(text: str | None) -> dict:
-    if not text:
+def _mapping(texts) -> dict:
+    if not texts:
         return {}
+    if isinstance(texts, str):
+        texts = [texts]
     out = {}
-    for item in text.split(","):
+    for item in (part for text in texts for part in text.split(",")):
         if "=" not in item:
             raise click.BadParameter(f"'{item}' is not NAME=COLUMN", param_hint="--map")
         key, value = item.split("=", 1)
@@ -37,14 +39,22 @@ def _json_document(path) -> dict | None:
 @click.argument("logs", nargs=-1, required=True)
 @click.option("--terms", default="all", show_default=True, help="all | auto (BIC selection) | comma list of terms")
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="calibration file (.json)")
-@click.option("--map", "mapping", default=None, help="NAME=COLUMN,… for logs with other column names")
+@click.option("--map", "mapping", multiple=True, help="NAME=COLUMN,… for logs with other column names (repeatable)")
+@click.option("--fs", type=float, default=None, help="sample rate, Hz, of logs without a time column")
+@click.option("--static", "static", is_flag=True,
+              help="one log at rest: the bias against the Earth rate (with --latitude, [--heading], [--input-axis])")
+@click.option("--input-axis", type=click.Choice(["x", "y", "z"]), default=None,
+              help="--static: the accelerometer axis the gyro's input axis is along [the gyro column's last letter, "
+                   "else y]")
 @click.option("--units", "units", default=None,
               help="the log's units: gyro=deg/s|rad/s|deg/h|counts:SCALE (counts per deg/s),f=g|m/s2 [deg/s, g]")
 @click.option("--tumble", "tumble_column", default=None,
               help="a tumble log without truth: the column of position angles (deg); with --axis, --latitude, --heading")
 @click.option("--axis", default="y", show_default=True, help="--tumble: the gyro axis it turns about")
-@click.option("--latitude", type=float, default=None, help="--tumble: latitude, deg (Earth rate)")
-@click.option("--heading", type=float, default=0.0, show_default=True, help="--tumble: heading of Y at 0°, deg")
+@click.option("--latitude", type=float, default=None, help="--tumble, --static: latitude, deg (Earth rate)")
+@click.option("--heading", type=float, default=None,
+              help="--tumble: heading of Y at 0°, deg [0]; --static: heading of the input axis, deg clockwise from "
+                   "north [unknown: its Earth rate is in the bias's sigma]")
 @click.option("--reference-temperature", type=float, default=None, help="°C that ΔT is counted from [from the logs]")
 @click.option("--noise", "noise_text", default=None,
               help="gyro noise N,B,K in deg/sqrt(h), deg/h, deg/h/sqrt(h) (from `tfgyro allan` on a static log) "
@@ -55,12 +65,16 @@ def _json_document(path) -> dict | None:
               help="a sample far outside its window's spread: refuse the log (naming the rows) or leave its window out")
 @click.option("--json", "as_json", is_flag=True, help="print the calibration file")
 @force_option
-def calibrate(logs, terms, out_path, mapping, units, tumble_column, axis, latitude, heading, reference_temperature,
-              noise_text, drop_nonfinite, outliers, as_json, force):
+def calibrate(logs, terms, out_path, mapping, fs, static, input_axis, units, tumble_column, axis, latitude, heading,
+              reference_temperature, noise_text, drop_nonfinite, outliers, as_json, force):
     """Identify the error model from lab logs (files or folders), with uncertainties and a verdict."""
     from ..calib import calibrate as run_calibration
 
     check_output(out_path, force, logs)
+    if static:
+        _calibrate_static(logs, out_path, _mapping(mapping), fs, input_axis, units, latitude, heading,
+                          reference_temperature, as_json)
+        return
 
     term_choice = terms if terms in ("all", "auto") else [t.strip() for t in terms.split(",")]
     noise = None
@@ -73,9 +87,10 @@ def calibrate(logs, terms, out_path, mapping, units, tumble_column, axis, latitu
     if tumble_column:
         if latitude is None:
             raise click.UsageError("--tumble needs --latitude (the Earth rate seen in each position)")
-        tumble = {"column": tumble_column, "axis": axis, "latitude_deg": latitude, "heading_deg": heading}
+        tumble = {"column": tumble_column, "axis": axis, "latitude_deg": latitude,
+                  "heading_deg": 0.0 if heading is None else heading}
     cal = run_calibration(logs, term_choice, _mapping(mapping), units, reference_temperature, noise_figures=noise,
-                          tumble=tumble, nonfinite="drop" if drop_nonfinite else "refuse", outliers=outliers)
+                          tumble=tumble, nonfinite="drop" if drop_nonfinite else "refuse", outliers=outliers, fs=fs)
     doc, fit = cal.to_document(), cal.fit
     if emit_json(cal.to_json(), out_path, as_json):
         return
@@ -96,6 +111,39 @@ def calibrate(logs, terms, out_path, mapping, units, tumble_column, axis, latitu
         click.echo(f"  not identifiable: {line}")
     if fit.dropped:
         click.echo(f"  left out by {fit.selection}: {', '.join(fit.dropped)}")
+    click.echo(f"wrote {out_path}", err=True)
+
+
+def _calibrate_static(logs, out_path, mapping, fs, input_axis, units, latitude, heading, reference_temperature,
+                      as_json) -> None:
+    from ..calib import calibrate_static
+    from ..gyrolog import read_log
+
+    if latitude is None:
+        raise click.UsageError("--static needs --latitude (the Earth rate the gyro sees at rest)")
+    if len(logs) != 1:
+        raise click.UsageError(f"--static takes one log at rest, not {len(logs)}")
+    cal = calibrate_static(read_log(logs[0]), latitude, heading, mapping, units, fs, input_axis,
+                           reference_temperature_c=reference_temperature)
+    if emit_json(cal.to_json(), out_path, as_json):
+        return
+    doc = cal.to_document()
+    fit = doc["fit"]
+    click.echo(f"static calibration of {doc['device']} from {logs[0]}: {fit['duration_s']:g} s at "
+               f"{fit['sample_rate_hz']:g} Hz, input axis along the accelerometers' {fit['input_axis']} "
+               f"(cos to up {fit['input_axis_vertical_cosine']:+.4f})")
+    click.echo(f"  Earth rate on the input axis {fit['earth_rate_deg_h']:+.3f} deg/h at {fit['latitude_deg']:g}° latitude"
+               + (f", ±{fit['heading_ambiguity_deg_h']:.3g} deg/h unknown without --heading"
+                  if fit["heading_ambiguity_deg_h"] else ""))
+    for name, entry in doc["coefficients"].items():
+        click.echo(f"  {name:10s} {entry['value']:12.5g} ± {entry['sigma']:.3g} {entry['unit']}")
+    check = fit["stretch_check"]
+    click.echo(f"  sigma: the log's Allan noise model at tau = {fit['duration_s']:g} s (the standard error of the mean "
+               f"would say {fit['standard_error_of_mean_deg_h']:.3g} deg/h); {check['stretches']} disjoint stretches of "
+               f"{check['stretch_s']:g} s scatter by {check['observed_sigma_deg_h']:.3g} deg/h, the model says "
+               f"{check['predicted_sigma_deg_h']:.3g}")
+    for line in doc.get("not_identifiable", []):
+        click.echo(f"  not identifiable: {line}")
     click.echo(f"wrote {out_path}", err=True)
 
 

@@ -1,0 +1,163 @@
+"""Static calibration (`tfgyro calibrate --static`): the bias of a log at rest against the Earth rate."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from conftest import adis16405_log
+from scipy.stats import chi2
+
+from tfgyro import Log
+from tfgyro.calib import CalibrationLogError, calibrate_static
+from tfgyro.cli import main
+
+EARTH_DEG_H = 360.0 * 3600.0 / 86164.0905 / 3600.0 * 3600.0   # deg/h: one turn per sidereal day
+ADIS_MAP = ["--map", "fx_g=acc_x", "--map", "fy_g=acc_y", "--map", "fz_g=acc_z"]
+
+
+def synthetic(n=360_000, fs=100.0, bias_dph=50.0, up=(0.0, 0.0, 1.0), latitude=45.0, white_dps=0.01, seed=1,
+              heading=None):
+    """A gyro at rest whose input axis is the accelerometers' z, with a known bias and white noise."""
+    rng = np.random.default_rng(seed)
+    up = np.asarray(up, dtype=float) / np.linalg.norm(up)
+    vertical = up[2]
+    earth = EARTH_DEG_H * math.sin(math.radians(latitude)) * vertical
+    if heading is not None:
+        earth += EARTH_DEG_H * math.cos(math.radians(latitude)) * math.sqrt(1 - vertical**2) * math.cos(
+            math.radians(heading))
+    gyro = (bias_dph + earth) / 3600.0 + rng.normal(0, white_dps, n)
+    acc = up[None, :] + rng.normal(0, 2e-3, (n, 3))
+    return Log({"gyro_z": gyro, "acc_x": acc[:, 0], "acc_y": acc[:, 1], "acc_z": acc[:, 2]}, {}, "static.csv",
+               "static.csv")
+
+
+MAPPING = {"gyro_dps": "gyro_z", "fx_g": "acc_x", "fy_g": "acc_y", "fz_g": "acc_z"}
+
+
+def test_a_vertical_axis_recovers_its_bias_with_the_white_noise_sigma():
+    """White noise N: the bias's σ is N/√T (the Allan model at τ = T), and the bias lies within it."""
+    white = 0.01
+    cal = calibrate_static(synthetic(white_dps=white), 45.0, mapping=MAPPING, fs=100.0)
+    bias = cal.coefficients["bias"]
+    expected_sigma = white * 3600.0 / math.sqrt(100.0) / math.sqrt(3600.0)   # N = σ/√fs in deg/h/√Hz, over T
+    assert bias.sigma == pytest.approx(expected_sigma, rel=0.25)
+    assert abs(bias.value - 50.0) < 4 * bias.sigma
+    fit = cal.to_document()["fit"]
+    assert fit["input_axis"] == "z" and fit["heading_ambiguity_deg_h"] == pytest.approx(0.0, abs=0.05)
+    assert fit["earth_rate_deg_h"] == pytest.approx(EARTH_DEG_H * math.sin(math.radians(45.0)), rel=1e-4)
+    assert any(line.startswith("sf_error:") for line in cal.not_identifiable)
+
+
+def test_a_horizontal_axis_without_heading_carries_the_horizontal_earth_rate_in_its_sigma():
+    log = synthetic(up=(1.0, 0.0, 0.0), latitude=51.0, heading=30.0)
+    blind = calibrate_static(log, 51.0, mapping=MAPPING, fs=100.0)
+    told = calibrate_static(log, 51.0, heading_deg=30.0, mapping=MAPPING, fs=100.0)
+    horizontal = EARTH_DEG_H * math.cos(math.radians(51.0))   # about 9.47 deg/h
+    fit = blind.to_document()["fit"]
+    assert fit["heading_ambiguity_deg_h"] == pytest.approx(horizontal, rel=1e-3)
+    assert blind.coefficients["bias"].sigma >= horizontal / math.sqrt(3) * 0.999
+    assert "heading is unknown" in blind.not_identifiable[0]
+    # with the heading the Earth rate is known: the bias comes out at its truth, within the noise σ
+    assert abs(told.coefficients["bias"].value - 50.0) < 4 * told.coefficients["bias"].sigma
+    assert told.coefficients["bias"].sigma < 0.2 * blind.coefficients["bias"].sigma
+
+
+def test_a_log_that_turns_is_refused_naming_the_second():
+    log = synthetic()
+    acc_x = np.asarray(log.columns["acc_x"]).copy()
+    acc_x[200_000:] += 0.5                     # the unit tipped by about 27° at 2000 s
+    log = Log(dict(log.columns, acc_x=acc_x), {}, "static.csv", "static.csv")
+    with pytest.raises(CalibrationLogError, match=r"not a static log: its specific force turns .* at 2000 s"):
+        calibrate_static(log, 45.0, mapping=MAPPING, fs=100.0)
+
+
+@pytest.mark.parametrize("latitude", [95.0, -91.0, math.nan])
+def test_a_latitude_out_of_range_is_refused(latitude):
+    with pytest.raises(CalibrationLogError, match="latitude must be between -90 and 90"):
+        calibrate_static(synthetic(n=2000), latitude, mapping=MAPPING, fs=100.0)
+
+
+def test_the_cli_refuses_bad_static_input_in_one_line(tmp_path, capsys):
+    path = tmp_path / "rest.csv"
+    log = synthetic(n=20_000)
+    t = np.arange(20_000) / 100.0
+    path.write_text("time_s,gyro_z,acc_x,acc_y,acc_z\n" + "\n".join(
+        f"{a},{b},{c},{d},{e}" for a, b, c, d, e in zip(t, *(log.columns[k] for k in ("gyro_z", "acc_x", "acc_y",
+                                                                                      "acc_z")), strict=True)))
+    base = ["calibrate", str(path), "--static", "--map", "gyro_dps=gyro_z", *ADIS_MAP, "--out", str(tmp_path / "c.json")]
+    assert main(base) == 2                                   # no latitude
+    assert "--static needs --latitude" in capsys.readouterr().err
+    assert main([*base, "--latitude", "45", "--fs", "50"]) == 2     # contradicts the time column
+    err = capsys.readouterr().err
+    assert "50 Hz disagrees with the timestamps" in err and "Traceback" not in err
+    assert not (tmp_path / "c.json").exists()
+    assert main([*base, "--latitude", "45", "--fs", "100"]) == 0
+    assert json.loads((tmp_path / "c.json").read_text())["coefficients"]["bias"]["unit"] == "deg/h"
+
+
+# --- the real ADIS16405 log (2.8 h at rest, 100 Hz, no time or temperature column) ------------------
+@pytest.fixture(scope="module")
+def adis():
+    from tfgyro import read_log
+
+    return read_log(adis16405_log())
+
+
+@pytest.mark.parametrize("axis", ["x", "y", "z"])
+def test_adis16405_bias_sigma_holds_against_the_spread_of_disjoint_stretches(adis, axis):
+    """The noise model's σ at a stretch's length against the spread of 8 disjoint stretch means: within
+    the χ² bounds of 7 degrees of freedom (99.9 %); the σ of the whole log's bias is far above the
+    standard error of the mean (its noise is correlated), and never below what the stretches show."""
+    cal = calibrate_static(adis, 51.08, mapping={**MAPPING, "gyro_dps": f"gyro_{axis}"}, fs=100.0)
+    fit = cal.to_document()["fit"]
+    check = fit["stretch_check"]
+    low, high = (math.sqrt(chi2.ppf(q, 7) / 7) for q in (0.0005, 0.9995))
+    assert low < check["ratio"] < high, check
+    sigma = cal.coefficients["bias"].sigma
+    assert sigma > 10 * fit["standard_error_of_mean_deg_h"]
+    assert sigma >= check["observed_sigma_deg_h"] / math.sqrt(check["stretches"])
+
+
+def test_adis16405_z_axis_sees_the_vertical_earth_rate_and_its_halves_agree(adis):
+    """The z axis points down (acc_z ≈ −1 g): it sees −Ω_E sin φ. The biases of the two halves of the log,
+    each calibrated alone, differ by no more than their own σ allow."""
+    cal = calibrate_static(adis, 51.08, mapping={**MAPPING, "gyro_dps": "gyro_z"}, fs=100.0)
+    fit = cal.to_document()["fit"]
+    assert fit["input_axis_vertical_cosine"] < -0.999
+    assert fit["earth_rate_vertical_deg_h"] == pytest.approx(-EARTH_DEG_H * math.sin(math.radians(51.08)), rel=1e-4)
+    half = len(adis) // 2
+    parts = [Log({k: np.asarray(v)[s] for k, v in adis.columns.items()}, {}, f"half{i}", f"half{i}")
+             for i, s in enumerate((slice(0, half), slice(half, None)))]
+    first, second = (calibrate_static(p, 51.08, mapping={**MAPPING, "gyro_dps": "gyro_z"}, fs=100.0).coefficients["bias"]
+                     for p in parts)
+    assert abs(first.value - second.value) < 3 * math.hypot(first.sigma, second.sigma)
+
+
+def test_adis16405_done_when_command(adis, tmp_path, capsys):
+    out = tmp_path / "cal.json"
+    code = main(["calibrate", str(adis16405_log()), "--static", "--fs", "100", "--latitude", "51.08", "--map",
+                 "gyro_dps=gyro_z", *ADIS_MAP, "--out", str(out)])
+    printed = capsys.readouterr().out
+    assert code == 0
+    doc = json.loads(out.read_text())
+    assert set(doc["coefficients"]) == {"bias"}
+    assert "bias_temp: the log has no temperature column" in printed
+    assert len(doc["not_identifiable"]) == 13      # the heading note and the 12 other terms
+
+
+def test_fs_gives_a_log_without_time_column_its_time_base_and_is_checked_against_one():
+    from tfgyro.calib.logs import to_si
+    from tfgyro.io.timebase import TimeBaseError
+
+    n = 500
+    columns = {"gyro_dps": np.linspace(0, 1, n), "rate_true_dps": np.linspace(0, 1, n), "fx_g": np.zeros(n),
+               "fz_g": np.ones(n), "temp_c": np.full(n, 25.0)}
+    si = to_si(Log(columns, {}, "a.csv", "a.csv"), fs=50.0)
+    assert np.array_equal(si.time, np.arange(n) / 50.0)
+    with_time = Log(dict(columns, time_s=np.arange(n) / 50.0), {}, "b.csv", "b.csv")
+    assert np.array_equal(to_si(with_time, fs=50.0).time, np.arange(n) / 50.0)
+    with pytest.raises(TimeBaseError, match="25 Hz disagrees with the timestamps"):
+        to_si(with_time, fs=25.0)
+    with pytest.raises(CalibrationLogError, match=r"missing column 'time_s'.*give the sample rate \(--fs HZ\)"):
+        to_si(Log(columns, {}, "a.csv", "a.csv"))
