@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/bench_compensation.py      (or: make bench)
 
 1e8 samples with every term of the error model non-zero: a vectorised numpy Newton (`numpy_inverse`
-below, the peer: what the model costs written as array expressions) against `errormodel.invert_kernel`
+below, the peer: what the model costs written as array expressions) against `errormodel.kernel.invert_kernel`
 (numba, both cores, what every stage of tfgyro runs), each in its own process, with the largest
 difference of their results.
 """
@@ -56,7 +56,8 @@ def numpy_inverse(c, output, dT, fx, fz, dTdt, iterations=8):
 def worker(which):
     c, out, dT, fx, fz, dtdt = inputs(N)
     if which == "kernel":
-        from tfgyro.errormodel import coefficient_vector, invert_kernel
+        from tfgyro.errormodel import coefficient_vector
+        from tfgyro.errormodel.kernel import invert_kernel
 
         rate = np.empty(N)
         invert_kernel(coefficient_vector(c), out[:10], dT[:10], fx[:10], fz[:10], dtdt[:10], rate[:10])

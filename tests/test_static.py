@@ -159,5 +159,5 @@ def test_fs_gives_a_log_without_time_column_its_time_base_and_is_checked_against
     assert np.array_equal(to_si(with_time, fs=50.0).time, np.arange(n) / 50.0)
     with pytest.raises(TimeBaseError, match="25 Hz disagrees with the timestamps"):
         to_si(with_time, fs=25.0)
-    with pytest.raises(CalibrationLogError, match=r"missing column 'time_s'.*give the sample rate \(--fs HZ\)"):
+    with pytest.raises(CalibrationLogError, match=r"missing column 'time_s'.*or give the log's sample rate"):
         to_si(Log(columns, {}, "a.csv", "a.csv"))

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from ..errormodel import coefficient_vector, invert_kernel
+from ..errormodel import coefficient_vector
+from ..errormodel.kernel import invert_kernel
 from ..exceptions import TfgyroError
 from ..gyrolog import Log
 from ..io.files import atomic_path

@@ -267,8 +267,8 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
     for name in REQUIRED:
         source = mapping.get(name, name)
         if source not in table:
-            fix = (" or give the sample rate (--fs HZ)" if name == "time_s" else
-                   " or give the programme that drove the test (a tumble's --tumble, a static log's --static)"
+            fix = (" or give the log's sample rate" if name == "time_s" else
+                   " or give the test's programme (a tumble's position column, or calibrate a log at rest as static)"
                    if name == "rate_true_dps" else "")
             raise CalibrationLogError(f"missing column '{source}' ({name}); the log has {', '.join(table)}; map "
                                       f"{name} onto one of them{fix}", file=path, column=source, parameter="mapping",

@@ -8,7 +8,7 @@
 
 Holds `TERMS`, the name, field unit and IEEE Std 1431-2004 meaning of every coefficient (the same
 names everywhere in tfgyro: predict, calibrate, calibration files, reports); `regressors`, the column
-of each term in a linear fit; `evaluate`, the forward model; `invert`, its exact inverse (compiled: `invert_kernel`). All SI. Ω, B in rad/s; ΔT in K; f in m/s²; dT/dt in K/s; coefficients in SI
+of each term in a linear fit; `evaluate`, the forward model; `invert`, its exact inverse (compiled: `kernel.invert_kernel`). All SI. Ω, B in rad/s; ΔT in K; f in m/s²; dT/dt in K/s; coefficients in SI
 (`units.to_si` turns a field-unit value into SI).
 """
 
@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
 
 
 @dataclass(frozen=True)
@@ -96,7 +95,7 @@ def regressors(rate, dT=0.0, fx=0.0, fz=0.0, dTdt=0.0) -> dict:
 
 
 def coefficient_vector(coefficients: dict) -> np.ndarray:
-    """{term: SI value} to the vector `invert_kernel` takes, in the order of `TERMS` (absent terms 0)."""
+    """{term: SI value} to the vector `kernel.invert_kernel` takes, in the order of `TERMS` (absent terms 0)."""
     return np.array([coefficients.get(name, 0.0) for name in TERMS], dtype=np.float64)
 
 
@@ -104,7 +103,7 @@ def invert(coefficients: dict, output, dT=0.0, fx=0.0, fz=0.0, dTdt=0.0) -> np.n
     """Return true rate from gyro output, rad/s: the exact inverse of `evaluate`, the one every stage uses.
 
     Ω solves Ω·K(Ω) + B = Ω_out; K depends on Ω only through sf_rate2·Ω² and sf_asym·sign(Ω), both
-    small, so Newton from (Ω_out − B)/K0 converges to rounding in two or three steps (`invert_kernel`,
+    small, so Newton from (Ω_out − B)/K0 converges to rounding in two or three steps (`kernel.invert_kernel`,
     compiled, both cores). A sample outside the model's domain (no positive scale factor at its
     temperature and f_z, or an output past the turning point of a negative sf_rate2) gets NaN, as in
     libtfgcomp.
@@ -126,48 +125,9 @@ def invert(coefficients: dict, output, dT=0.0, fx=0.0, fz=0.0, dTdt=0.0) -> np.n
     """
     arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (output, dT, fx, fz, dTdt)))
     shape = arrays[0].shape
+    from .kernel import invert_kernel  # numba loads here, not for a command that only reads TERMS
+
     out, t, x, z, tr = (np.ascontiguousarray(a).reshape(-1) for a in arrays)
     rate = np.empty(out.size)
     invert_kernel(coefficient_vector(coefficients), out, t, x, z, tr, rate)
     return rate.reshape(shape)[()]
-
-
-@njit(cache=True, parallel=True)
-def invert_kernel(c, output, dT, fx, fz, dtdt, rate):
-    """rate[i] = the true rate of sample i (rad/s); inputs SI, as in `invert`.
-
-    A sample outside the model's domain (as libtfgcomp's: no positive scale factor at its
-    temperature and f_z, or an output past the turning point of a negative sf_rate2) gets NaN.
-    """
-    bias, b_t, b_t2, b_tr, b_fx, b_fz, b_fxfz, s_err, s_t, s_t2, s_fz, s_r2, s_asym = (
-        c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12])
-    eps = 4.0 * 2.220446049250313e-16
-    for i in prange(output.shape[0]):
-        t, x, z = dT[i], fx[i], fz[i]
-        base = 1.0 + s_err + s_t * t + s_t2 * t * t + s_fz * z
-        b = bias + b_t * t + b_t2 * t * t + b_tr * dtdt[i] + b_fx * x + b_fz * z + b_fxfz * x * z
-        if not base - 0.5 * abs(s_asym) > 0.0:
-            rate[i] = np.nan
-            continue
-        w = (output[i] - b) / base
-        rising, converged = True, False
-        for _ in range(8):
-            slope = base + (0.5 * s_asym if w > 0 else (-0.5 * s_asym if w < 0 else 0.0))
-            derivative = slope + 3.0 * s_r2 * w * w
-            if not derivative > 0.0:
-                rising = False
-                break
-            step = (w * (slope + s_r2 * w * w) + b - output[i]) / derivative
-            w -= step
-            if abs(step) <= eps * abs(w):
-                converged = True
-                break
-        slope = base + (0.5 * s_asym if w > 0 else (-0.5 * s_asym if w < 0 else 0.0))
-        if rising and not (converged and 6.0 * abs(s_r2) * w * w <= slope):
-            # the rare cases: no convergence in 8 steps, or a cubic term as large as the linear one (where
-            # a small step need not mean a small residual): solved only if on the rising branch, with f(w)
-            # equal to the output to rounding. Otherwise a converged step on a near-linear f says both.
-            residual = w * (slope + s_r2 * w * w) + b - output[i]
-            scale = abs(output[i]) + abs(b) + abs(w) * abs(slope) + 1e-300
-            rising = slope + 3.0 * s_r2 * w * w > 0.0 and abs(residual) <= 16.0 * eps * scale
-        rate[i] = w if rising else np.nan
