@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(tfgcomp VERSION 1.2.0 LANGUAGES C)
+project(tfgcomp VERSION 1.3.0 LANGUAGES C)
 
 set(CMAKE_C_STANDARD 99)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -13,6 +13,7 @@ endif()
 
 set(VECTORS ${CMAKE_CURRENT_SOURCE_DIR}/../tests/vectors/compensation.txt)
 set(TRIAD_VECTORS ${CMAKE_CURRENT_SOURCE_DIR}/../tests/vectors/triad.txt)
+set(DTDT_VECTORS ${CMAKE_CURRENT_SOURCE_DIR}/../tests/vectors/temperature_rate.txt)
 enable_testing()
 
 # one library, both precisions side by side (tfg_comp_*_f32, tfg_comp_*_f64, tfg_triad_*)
@@ -27,7 +28,7 @@ if(CMAKE_CROSSCOMPILING)
   set_source_files_properties(target/startup.c PROPERTIES COMPILE_OPTIONS -Wno-pedantic)
 endif()
 
-foreach(test test_vectors test_status test_fast test_triad)
+foreach(test test_vectors test_status test_fast test_triad test_dtdt)
   add_executable(${test} tests/${test}.c tests/support.c ${STARTUP})
   target_link_libraries(${test} PRIVATE tfgcomp m)
   target_compile_options(${test} PRIVATE ${WARNINGS} ${SANITIZE})
@@ -38,6 +39,7 @@ add_test(NAME vectors COMMAND test_vectors ${VECTORS} 1e-12 1e-6)
 add_test(NAME status COMMAND test_status)
 add_test(NAME fast COMMAND test_fast ${VECTORS})
 add_test(NAME triad COMMAND test_triad ${TRIAD_VECTORS} 1e-12 1e-6)
+add_test(NAME dtdt COMMAND test_dtdt ${DTDT_VECTORS} 1e-12 1e-6)
 
 if(CMAKE_CROSSCOMPILING)
   # instructions executed per sample, counted on the emulated core (target/count_instructions.py)

@@ -1,4 +1,4 @@
-"""Write tests/vectors/compensation.txt and triad.txt: shared test vectors of the C library from the Python model.
+"""Write tests/vectors/compensation.txt, triad.txt and temperature_rate.txt: shared test vectors of the C library from the Python model.
 
     .venv/bin/python scripts/make_c_vectors.py
 
@@ -11,6 +11,10 @@ triad.txt, line 1: the simulated triad of three default devices (`triad.simulate
 100 per deg/s and 102 per m/s²): gyro_scale (9, row-major), gyro_bias (3), g_sensitivity (9),
 acc_scale (9), acc_bias (3). Then 1000 rows "acc_raw(3) gyro_raw(3) expected_rate(3)" with the
 expected rate, rad/s, from `TriadCalibration.rate`; |ω| from 1 to 400 deg/s, |f| up to 6 g per axis.
+
+temperature_rate.txt, line 1: the sample interval and time constant (s). Then 20000 rows "temp_c
+expected_dtdt": a chamber's 2 °C/min ramp read by a 0.0625 °C sensor with noise, at 100 Hz, and its
+rate by `errormodel.temperature_rate` (K/s).
 """
 
 from pathlib import Path
@@ -19,6 +23,7 @@ import numpy as np
 
 from tfgyro.device import load_device
 from tfgyro.errormodel import TERMS, evaluate, invert
+from tfgyro.errormodel.temperature_rate import TIME_CONSTANT_S, temperature_rate
 from tfgyro.physics.prediction import predict
 from tfgyro.triad.simulate import gyro_frames, truth
 from tfgyro.units import G, to_si
@@ -26,6 +31,7 @@ from tfgyro.units import G, to_si
 FOLDER = Path(__file__).resolve().parents[1] / "tests" / "vectors"
 OUT = FOLDER / "compensation.txt"
 TRIAD_OUT = FOLDER / "triad.txt"
+DTDT_OUT = FOLDER / "temperature_rate.txt"
 
 
 def vectors():
@@ -62,6 +68,15 @@ def triad_vectors():
     return cal, np.column_stack([acc_raw, gyro_raw, cal.rate(gyro_raw, acc_raw)])
 
 
+def temperature_rate_vectors():
+    dt = 0.01
+    rng = np.random.default_rng(1433)
+    t = np.arange(20000) * dt
+    ramp = 25.0 + np.where(t > 30.0, (t - 30.0) * 2.0 / 60.0, 0.0)
+    sensed = np.round((ramp + rng.normal(0.0, 0.02, t.size)) / 0.0625) * 0.0625
+    return [dt, TIME_CONSTANT_S], np.column_stack([sensed, temperature_rate(sensed, dt)])
+
+
 def write(path: Path, header, rows) -> None:
     lines = [" ".join(repr(float(v)) for v in header)] + [" ".join(repr(float(v)) for v in row) for row in rows]
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -74,3 +89,4 @@ if __name__ == "__main__":
     write(OUT, [25.0] + [c.get(name, 0.0) for name in TERMS], rows)
     cal, triad_rows = triad_vectors()
     write(TRIAD_OUT, triad_header(cal), triad_rows)
+    write(DTDT_OUT, *temperature_rate_vectors())

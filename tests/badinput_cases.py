@@ -479,6 +479,81 @@ def _(inputs, folder):
     return ["simulate", "--profile", str(folder / "p.json"), "--out", str(folder / "s.parquet")]
 
 
+# a lab's log without truth columns, calibrated against the programme its table ran (--profile)
+def _lab_log(inputs, folder, name="rate_table_+25C", pad=0):
+    """A campaign log as a lab records it: the gyro column alone, no time, in a CSV."""
+    gyro = table(inputs.campaign / f"{name}.parquet")["gyro_dps"]
+    gyro = np.concatenate([np.full(pad, gyro[0]), gyro])
+    path = folder / f"{name}.csv"
+    path.write_text("gyro_dps\n" + "\n".join(repr(float(v)) for v in gyro) + "\n", encoding="utf-8")
+    return path
+
+
+def _edited_profile(inputs, folder, edit, name="rate_table_+25C"):
+    import tomllib
+
+    import tomli_w
+
+    raw = tomllib.loads((inputs.campaign / f"{name}.profile.toml").read_text(encoding="utf-8"))
+    raw["segment"] = edit(raw["segment"])
+    path = folder / "programme.toml"
+    path.write_text(tomli_w.dumps(raw), encoding="utf-8")
+    return path
+
+
+for label, edit, says in (
+        ("a step missing from the log", lambda s: s[:5] + s[7:], ("rate_table_+25C.csv", "programme.toml", "segment")),
+        ("two steps in the wrong order", lambda s: s[:3] + s[5:7] + s[3:5] + s[7:],
+         ("rate_table_+25C.csv", "segment 4", "+20 deg/s")),
+        ("a profile longer than the log", lambda s: s + s[-2:], ("rate_table_+25C.csv", "segment 51", "misses"))):
+    @case(f"calibrate --profile: {label}", "4 domain", says=says,
+          check=lambda folder, err: not (folder / "out.json").exists())
+    def _(inputs, folder, edit=edit):
+        folder.mkdir(parents=True, exist_ok=True)
+        return ["calibrate", str(_lab_log(inputs, folder)), "--profile", str(_edited_profile(inputs, folder, edit)),
+                "--fs", "100", "--out", str(folder / "out.json")]
+
+
+@case("calibrate --profile: a tumble's start that nothing in a gyro-only log shows", "4 domain",
+      says=("tumble.csv", "tumble.profile.toml", "start"))
+def _(inputs, folder):
+    folder.mkdir(parents=True, exist_ok=True)
+    return ["calibrate", str(_lab_log(inputs, folder, "tumble", pad=300)), "--profile",
+            str(inputs.campaign / "tumble.profile.toml"), "--fs", "100", "--out", str(folder / "out.json")]
+
+
+@case("calibrate --profile: a start that puts the profile past the log's end", "4 domain",
+      says=("rate_table_+25C.csv", "misses"))
+def _(inputs, folder):
+    folder.mkdir(parents=True, exist_ok=True)
+    return ["calibrate", str(_lab_log(inputs, folder)), "--profile", str(inputs.campaign / "rate_table_+25C.profile.toml"),
+            "--profile-start", "3", "--fs", "100", "--out", str(folder / "out.json")]
+
+
+@case("calibrate --profile: one profile for two logs", "4 domain", says=("1 profile for 2 logs", "rate_table_+25C.csv"))
+def _(inputs, folder):
+    folder.mkdir(parents=True, exist_ok=True)
+    return ["calibrate", str(_lab_log(inputs, folder)), str(_lab_log(inputs, folder, "tumble")), "--profile",
+            str(inputs.campaign / "rate_table_+25C.profile.toml"), "--fs", "100", "--out", str(folder / "out.json")]
+
+
+def _start_found_at(seconds):
+    def check(folder, err):
+        if not finite_json(folder / "out.json"):
+            return False
+        placed = json.loads((folder / "out.json").read_text())["fit"]["programmes"][0]
+        return abs(placed["start_s"] - seconds) <= 0.02 and placed["start_from"] == "found from gyro_dps"
+    return check
+
+
+@case("calibrate --profile: a log padded before its programme, the start found", "4 domain", expect="ok",
+      check=_start_found_at(5.37))
+def _(inputs, folder):
+    folder.mkdir(parents=True, exist_ok=True)
+    return ["calibrate", str(_lab_log(inputs, folder, pad=537)), "--profile",
+            str(inputs.campaign / "rate_table_+25C.profile.toml"), "--fs", "100", "--out", str(folder / "out.json")]
+
+
 # 5. mixed units
 @case("calibrate: specific force in m/s² labelled g", "5 units", says=("centrifuge", "fx_g", "m/s"))
 def _(inputs, folder):

@@ -3,6 +3,7 @@
 import ast
 import inspect
 import json
+import math
 import re
 import shutil
 import subprocess
@@ -170,7 +171,7 @@ def test_compensate_in_memory_equals_the_streamed_file_with_the_temperature_rate
     assert report.rows == len(ramp)
     assert np.allclose(memory["gyro_comp_dps"], streamed["gyro_comp_dps"], rtol=0, atol=1e-12)
     plain = cal.compensate(ramp)["gyro_comp_dps"]
-    dtdt = np.gradient(ramp["temp_c"], ramp["time_s"])
+    dtdt = _alpha_beta_slope(ramp["temp_c"], 1.0 / ramp.fs, with_rate.temperature_rate_time_constant_s)
     # the forward model with dT/dt gives back the measured rate from the compensated one
     w = with_rate.coefficients_si
     dT, fx, fz = ramp["temp_c"] - cal.reference_temperature_c, ramp["fx_g"] * G, ramp["fz_g"] * G
@@ -178,6 +179,19 @@ def test_compensate_in_memory_equals_the_streamed_file_with_the_temperature_rate
     assert np.max(np.abs(dtdt)) > 0.1     # the ramp's 20 °C/min
     assert np.allclose(forward, np.radians(ramp["gyro_dps"]), rtol=0, atol=1e-14)
     assert np.max(np.abs(memory["gyro_comp_dps"] - plain)) > 0.1   # deg/s: the term was applied
+
+
+def _alpha_beta_slope(temperature, dt, tau):
+    """dT/dt by the recursion errormodel.temperature_rate states, written out sample by sample."""
+    theta = math.exp(-dt / tau)
+    alpha, beta = 1.0 - theta ** 2, (1.0 - theta) ** 2
+    level, slope, out = float(temperature[0]), 0.0, np.empty(len(temperature))
+    for i, value in enumerate(temperature):
+        predicted = level + dt * slope
+        residual = value - predicted
+        level, slope = predicted + alpha * residual, slope + beta / dt * residual
+        out[i] = slope
+    return out
 
 
 def test_c_header_refuses_another_order(cal, tmp_path):

@@ -32,3 +32,16 @@ def test_triad_vectors_match_the_python_model():
     rows = np.array([[float(v) for v in line.split()] for line in lines[1:] if line.strip()])
     acc_raw, gyro_raw, expected = rows[:, :3], rows[:, 3:6], rows[:, 6:]
     assert np.array_equal(cal.rate(gyro_raw, acc_raw), expected)
+
+
+DTDT_VECTORS = Path(__file__).parent / "vectors" / "temperature_rate.txt"
+
+
+def test_temperature_rate_vectors_match_the_python_definition():
+    from tfgyro.errormodel.temperature_rate import TIME_CONSTANT_S, temperature_rate
+
+    lines = DTDT_VECTORS.read_text().split("\n")
+    dt, tau = (float(v) for v in lines[0].split())
+    assert tau == TIME_CONSTANT_S
+    rows = np.array([[float(v) for v in line.split()] for line in lines[1:] if line.strip()])
+    assert np.array_equal(temperature_rate(rows[:, 0], dt, tau), rows[:, 1])

@@ -210,7 +210,8 @@ def test_noise_terms_below_two_sigma_are_given_as_no_value(demo):
 
 def test_the_f_surface_is_drawn_only_from_significant_terms(demo):
     from tfgyro.calib import Calibration
-    from tfgyro.calib.logs import to_si, windows
+    from tfgyro.calib.logs import to_si
+    from tfgyro.calib.windows import windows
     from tfgyro.gyrolog import read_log
     from tfgyro.report import figures
 

@@ -284,8 +284,8 @@ def test_metadata_records_the_run(default_device):
 
 def test_profiles_take_either_spelling_in_either_format(tmp_path):
     """Issue 14.10: 'segment' and 'segments' in TOML and JSON alike; both at once is refused."""
+    from tfgyro.profile import ProfileError
     from tfgyro.sim import load_profile
-    from tfgyro.sim.profile import ProfileError
 
     (tmp_path / "a.toml").write_text('[[segments]]\nduration = 2.0\nrate = 10.0\n')
     (tmp_path / "b.json").write_text('{"segment": [{"duration": 2.0, "rate": 10.0}]}')

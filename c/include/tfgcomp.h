@@ -26,9 +26,9 @@ extern "C" {
 
 /** Library version, major.minor.patch; the major number changes with the API or the coefficient order. */
 #define TFGCOMP_VERSION_MAJOR 1
-#define TFGCOMP_VERSION_MINOR 2
+#define TFGCOMP_VERSION_MINOR 3
 #define TFGCOMP_VERSION_PATCH 0
-#define TFGCOMP_VERSION "1.2.0"
+#define TFGCOMP_VERSION "1.3.0"
 
 /**
  * Order of the coefficient vector (that of tfgyro.errormodel.TERMS). Units: SI, i.e. rad/s for
@@ -170,6 +170,61 @@ tfg_status tfg_comp_update_f64(const tfg_comp_instance_f64 *s, double temp_c, do
 tfg_status tfg_comp_fast_f32(const tfg_comp_state_f32 *state, const float *gyro, float *rate, size_t n);
 /** @copydoc tfg_comp_fast_f32 */
 tfg_status tfg_comp_fast_f64(const tfg_comp_state_f64 *state, const double *gyro, double *rate, size_t n);
+
+/**
+ * @par Temperature rate
+ * The model's dT/dt is the slope of a fading-memory polynomial filter of degree 1 (the critically damped
+ * alpha-beta tracker) over the temperature samples, the definition tfgyro calibrates with
+ * (tfgyro.errormodel.temperature_rate): with u = 1 − exp(−Δ/τ), α = u·(2 − u), β = u²,
+ *   level_p = level + Δ·slope;  r = T − level_p;  level = level_p + α·r;  slope = slope + (β/Δ)·r,
+ * started at rest at the first sample. A one-count step h of a quantised sensor reads at most h/(e·τ); a
+ * steady ramp is followed without bias. τ is the calibration's (TFG_DTDT_TIME_CONSTANT_S in
+ * tfgcomp_coefficients.h), Δ the interval at which the caller feeds temperatures; feed every sample the
+ * calibration's host compensation would see, in order.
+ */
+
+/** The temperature-rate filter's state, for float32 samples (the state itself is double: see tfgcomp_dtdt_impl.h). */
+typedef struct {
+    double alpha, beta_per_s, dt, level, slope;
+    int started;
+} tfg_dtdt_f32;
+
+/** The temperature-rate filter's state, float64. */
+typedef struct {
+    double alpha, beta_per_s, dt, level, slope;
+    int started;
+} tfg_dtdt_f64;
+
+/**
+ * @brief Make a temperature-rate filter, at rest until its first sample.
+ * @param[out] f      the filter
+ * @param[in]  dt_s   the interval between the temperatures fed, s
+ * @param[in]  tau_s  the time constant, s (TFG_DTDT_TIME_CONSTANT_S)
+ * @return TFG_OK; TFG_ERROR_NULL; TFG_ERROR_NONFINITE; TFG_ERROR_DOMAIN if dt_s ≤ 0 or tau_s < dt_s
+ */
+tfg_status tfg_dtdt_init_f32(tfg_dtdt_f32 *f, float dt_s, float tau_s);
+/** @copydoc tfg_dtdt_init_f32 */
+tfg_status tfg_dtdt_init_f64(tfg_dtdt_f64 *f, double dt_s, double tau_s);
+
+/**
+ * @brief Feed one temperature; returns the temperature rate after it.
+ * @param[in,out] f       a filter made by tfg_dtdt_init_f32
+ * @param[in]     temp_c  temperature, °C (or K: the rate is the same)
+ * @param[out]    dtdt    temperature rate, K/s, for tfg_comp_process_* and tfg_comp_update_*
+ * @return TFG_OK; TFG_ERROR_NULL; TFG_ERROR_NONFINITE if temp_c is not finite (the state is kept)
+ */
+tfg_status tfg_dtdt_update_f32(tfg_dtdt_f32 *f, float temp_c, float *dtdt);
+/** @copydoc tfg_dtdt_update_f32 */
+tfg_status tfg_dtdt_update_f64(tfg_dtdt_f64 *f, double temp_c, double *dtdt);
+
+/**
+ * @brief Feed n temperatures in order (tfg_dtdt_update_* on each).
+ * @return TFG_OK; TFG_ERROR_NULL; TFG_ERROR_SIZE if n = 0; TFG_ERROR_NONFINITE at the first non-finite
+ *         sample (the samples after it are not fed)
+ */
+tfg_status tfg_dtdt_process_f32(tfg_dtdt_f32 *f, const float *temp_c, float *dtdt, size_t n);
+/** @copydoc tfg_dtdt_process_f32 */
+tfg_status tfg_dtdt_process_f64(tfg_dtdt_f64 *f, const double *temp_c, double *dtdt, size_t n);
 
 #ifdef __cplusplus
 }

@@ -1,5 +1,5 @@
 /* libtfgcomp: see tfgcomp.h. The algorithms are written once (tfgcomp_impl.h: the exact inverse;
- * tfgcomp_fast_impl.h: the slow and fast paths; tfgcomp_triad_impl.h: the triad path), instantiated per
+ * tfgcomp_fast_impl.h: the slow and fast paths; tfgcomp_dtdt_impl.h: the temperature rate; tfgcomp_triad_impl.h: the triad path), instantiated per
  * precision. */
 #include "tfgcomp.h"
 #include "tfgcomp_triad.h"
@@ -15,6 +15,7 @@
 #define TFG_SERIES_LIMIT 1.5e-3f /* 12·ε³ = 4.1e-8 < FLT_EPSILON/2 */
 #include "tfgcomp_impl.h"
 #include "tfgcomp_fast_impl.h"
+#include "tfgcomp_dtdt_impl.h"
 #include "tfgcomp_triad_impl.h"
 #undef TFG_SERIES_LIMIT
 #undef TFG_T
@@ -31,6 +32,7 @@
 #define TFG_SERIES_LIMIT 1.5e-6 /* 12·ε³ = 4.1e-17 < DBL_EPSILON/2 */
 #include "tfgcomp_impl.h"
 #include "tfgcomp_fast_impl.h"
+#include "tfgcomp_dtdt_impl.h"
 #include "tfgcomp_triad_impl.h"
 #undef TFG_SERIES_LIMIT
 #undef TFG_T

@@ -27,6 +27,8 @@ THERMAL_SPAN_C = 5.0
 """A log whose temperature spans more than this (°C) is a thermal test."""
 CENTRIFUGE_G = 1.5
 """Specific force above this (g) needs a centrifuge."""
+SAMPLE_RATE_KEY = "sample_rate_hz"
+"""The metadata key of a log's sample rate where it has no time column (`Log.with_sample_rate`)."""
 
 
 @dataclass(eq=False)
@@ -85,10 +87,37 @@ class Log:
 
     @property
     def fs(self) -> float:
-        """Sample rate, Hz, from the time column (checked: `io.timebase.check_time_base`)."""
+        """Sample rate, Hz: from the time column (checked: `io.timebase.check_time_base`), else as given.
+
+        A log without a time column has the rate `with_sample_rate` gave it (``sample_rate_hz`` in its
+        metadata).
+        """
         from .io.timebase import sample_rate
 
-        return sample_rate(self.columns, None, self.where or None)
+        return sample_rate(self.columns, self.metadata.get(SAMPLE_RATE_KEY), self.where or None)
+
+    def with_sample_rate(self, fs: float) -> Log:
+        """Return the log with its sample rate given: for a log without a time column, checked against one.
+
+        Parameters
+        ----------
+        fs : float
+            Hz.
+
+        Returns
+        -------
+        Log
+            The same columns; ``sample_rate_hz`` in the metadata (a copy).
+
+        Raises
+        ------
+        tfgyro.io.timebase.TimeBaseError
+            ``fs`` not a positive number, or disagreeing with the time column.
+        """
+        from .io.timebase import sample_rate
+
+        rate = sample_rate(self.columns, fs, self.where or None)
+        return Log(self.columns, {**self.metadata, SAMPLE_RATE_KEY: rate}, self.name, self.source)
 
     def with_columns(self, **columns) -> Log:
         """Return a copy with columns added or replaced (the metadata are shared).

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from .._version import __version__
 from ..errormodel import TERMS
+from ..errormodel.temperature_rate import TIME_CONSTANT_S
 from ..exceptions import TfgyroError
 from ..units import from_si
 
@@ -90,6 +91,13 @@ def calibration_schema() -> dict:
                 "properties": {key: {"$ref": "#/$defs/range"} for key in ("temperature_c", "rate_dps", "fx_g", "fz_g")},
             },
             "fit": {"type": "object"},
+            "temperature_rate": {
+                "type": "object", "additionalProperties": False, "required": ["time_constant_s"],
+                "description": "dT/dt of the bias_temp_rate term: the slope of a fading-memory filter of degree 1 "
+                               "with this time constant (tfgyro.errormodel.temperature_rate)",
+                "properties": {"time_constant_s": {"type": "number", "exclusiveMinimum": 0},
+                               "definition": {"type": "string"}},
+            },
         },
         "$defs": {"range": {"type": "array", "items": number, "minItems": 2, "maxItems": 2}},
     }
@@ -199,4 +207,7 @@ def calibration_document(device: str, coefficients: dict, ranges: dict | None, d
         doc["valid_ranges"] = ranges
     if fit:
         doc["fit"] = fit
+    doc["temperature_rate"] = {"time_constant_s": TIME_CONSTANT_S,
+                               "definition": "slope of a fading-memory polynomial filter of degree 1 (critically "
+                                             "damped alpha-beta) of the temperature samples, started at rest"}
     return doc

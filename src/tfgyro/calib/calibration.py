@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errormodel import TERMS
-from ..gyrolog import Log
+from ..errormodel.temperature_rate import TIME_CONSTANT_S
+from ..gyrolog import SAMPLE_RATE_KEY, Log
 from ..io.files import atomic_path
 from ..units import to_si
 from .calfile import FORMAT, MODEL_VERSION, CalibrationFileError, check_document
@@ -201,6 +202,11 @@ class Calibration:
         return float(self._doc["reference_temperature_c"])
 
     @property
+    def temperature_rate_time_constant_s(self) -> float:
+        """The time constant of the dT/dt filter (`errormodel.temperature_rate`) it was fitted with, s."""
+        return float(self._doc.get("temperature_rate", {}).get("time_constant_s", TIME_CONSTANT_S))
+
+    @property
     def coefficients(self) -> dict[str, Coefficient]:
         """{term: `Coefficient`} of the identified terms, in `TERMS` order."""
         doc = self._doc["coefficients"]
@@ -272,7 +278,7 @@ class Calibration:
         """
         from .compensation import compensated_rate, count_outside
 
-        rate = compensated_rate(self, log.columns, log.where)
+        rate = compensated_rate(self, log.columns, log.where, fs=log.metadata.get(SAMPLE_RATE_KEY))
         metadata = dict(log.metadata, compensated_with=self.sha256,
                         outside_valid_ranges=count_outside(self, log.columns))
         return Log({**log.columns, "gyro_comp_dps": rate}, metadata, log.name, log.source)

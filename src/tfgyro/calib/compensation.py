@@ -1,8 +1,9 @@
 """Compensation: remove a calibrated error model from a log, every row kept in order.
 
 `compensated_rate` is the one transform: `errormodel.invert` of ``gyro_dps`` with the log's
-temperature, specific force and (where the calibration has bias_temp_rate) dT/dt from its own time
-and temperature, through the compiled kernel. `Calibration.compensate` applies it to a `Log` in
+temperature, specific force and (where the calibration has bias_temp_rate) dT/dt of its temperature
+by the model's one definition (`errormodel.temperature_rate`, at the log's sample interval), through
+the compiled kernel. `Calibration.compensate` applies it to a `Log` in
 memory; `compensate_file` streams a file of any length (Parquet row groups, CSV blocks) and writes
 the result under a temporary name, renamed only when complete. Rows in = rows out, checked. Samples
 outside the calibration's valid ranges are counted or, on request, refused. `compensate_triad_file`
@@ -20,16 +21,18 @@ import pyarrow as pa
 
 from ..errormodel import coefficient_vector
 from ..errormodel.kernel import invert_kernel
+from ..errormodel.temperature_rate import TemperatureRate
 from ..exceptions import TfgyroError
 from ..gyrolog import Log
 from ..io.files import atomic_path
 from ..io.formats import LogError
 from ..io.logfile import read_metadata
 from ..io.readers import FileColumns, iter_batches
-from ..io.timebase import TimeBaseChecker, check_time_base
+from ..io.timebase import TimeBaseChecker, check_time_base, sample_rate
 from ..units import DEG, ZERO_CELSIUS, G
 
 __all__ = ["CompensationError", "CompensationReport", "compensated_rate", "count_outside", "compensate_file",
+           "temperature_rate_filter",
            "compensate_streamed",
            "compensate_triad_file", "NEEDED"]
 
@@ -79,7 +82,43 @@ def _finite_columns(columns: Mapping, names, where, first_row: int = 0) -> dict:
     return out
 
 
-def compensated_rate(cal, columns: Mapping, where=None, first_row: int = 0, time_checked: bool = False) -> np.ndarray:
+def temperature_rate_filter(cal, columns: Mapping, where=None, fs: float | None = None) -> TemperatureRate:
+    """Return the dT/dt filter (`errormodel.temperature_rate`) for a log compensated with ``cal``.
+
+    Parameters
+    ----------
+    cal : tfgyro.calib.calibration.Calibration
+        The calibration; its time constant.
+    columns : dict
+        The log's (first) columns: ``time_s`` gives the sample interval where ``fs`` does not.
+    where : str, optional
+        The log, for messages.
+    fs : float, optional
+        The sample rate, Hz; checked against ``time_s`` where both are given.
+
+    Returns
+    -------
+    TemperatureRate
+        The filter, at rest, to feed the log's temperatures in order.
+
+    Raises
+    ------
+    CompensationError
+        Neither a time column of two rows or more nor a sample rate.
+    """
+    if fs is not None:
+        sample_rate({"time_s": np.asarray(columns["time_s"], dtype=float)} if "time_s" in columns else {}, fs, where)
+        return TemperatureRate(1.0 / fs, cal.temperature_rate_time_constant_s)
+    if "time_s" not in columns or len(columns["time_s"]) < 2:
+        raise CompensationError("the calibration has bias_temp_rate, which needs dT/dt: add the time_s column or "
+                                "give the log's sample rate, or recalibrate without that term", file=where,
+                                column="time_s", term="bias_temp_rate", parameter="fs")
+    time = _finite_columns(columns, ("time_s",), where)["time_s"]
+    return TemperatureRate(float(np.median(np.diff(time))), cal.temperature_rate_time_constant_s)
+
+
+def compensated_rate(cal, columns: Mapping, where=None, first_row: int = 0, time_checked: bool = False,
+                     rate_filter: TemperatureRate | None = None, fs: float | None = None) -> np.ndarray:
     """Return the true rate of log columns under a calibration.
 
     Parameters
@@ -96,6 +135,11 @@ def compensated_rate(cal, columns: Mapping, where=None, first_row: int = 0, time
     time_checked : bool
         The caller has checked ``time_s`` (`timebase.TimeBaseChecker`, a streamed file); otherwise a
         ``time_s`` column is checked here.
+    rate_filter : tfgyro.errormodel.temperature_rate.TemperatureRate, optional
+        The dT/dt filter carried over the batches of one streamed log (`temperature_rate_filter`);
+        a new one for these columns alone when None.
+    fs : float, optional
+        The sample rate, Hz, of a log without a time column.
 
     Returns
     -------
@@ -118,12 +162,9 @@ def compensated_rate(cal, columns: Mapping, where=None, first_row: int = 0, time
     _check_kelvin(cal, col["temp_c"], where, first_row)
     dtdt = np.zeros(n)
     if si.get("bias_temp_rate", 0.0):
-        if "time_s" not in columns:
-            raise CompensationError("the calibration has bias_temp_rate, which needs dT/dt: add the time_s column "
-                                    "or recalibrate without that term", file=where, column="time_s", term="bias_temp_rate")
-        if n > 1:
-            time = _finite_columns(columns, ("time_s",), where, first_row)["time_s"]
-            dtdt = np.gradient(col["temp_c"], time)
+        if rate_filter is None:
+            rate_filter = temperature_rate_filter(cal, columns, where, fs)
+        dtdt = rate_filter.update(col["temp_c"])
     rate = np.empty(n)
     invert_kernel(coefficient_vector(si), col["gyro_dps"] * DEG, col["temp_c"] - cal.reference_temperature_c,
                   col["fx_g"] * G, col["fz_g"] * G, dtdt, rate)
@@ -228,7 +269,7 @@ def rewrite_log(log, out, transform) -> int:
     return rows_out
 
 
-def compensate_file(log, cal, out, refuse_out_of_range: bool = False) -> CompensationReport:
+def compensate_file(log, cal, out, refuse_out_of_range: bool = False, fs: float | None = None) -> CompensationReport:
     """Write ``out`` = ``log`` plus ``gyro_comp_dps``, streaming (bounded memory).
 
     Parameters
@@ -241,6 +282,9 @@ def compensate_file(log, cal, out, refuse_out_of_range: bool = False) -> Compens
         The compensated log (.parquet or .csv), written atomically.
     refuse_out_of_range : bool
         Refuse samples outside the calibrated ranges instead of counting them.
+    fs : float, optional
+        The sample rate, Hz, of a log without a time column (dT/dt needs it where the calibration has
+        bias_temp_rate); checked against the time column where there is one.
 
     Returns
     -------
@@ -262,10 +306,15 @@ def compensate_file(log, cal, out, refuse_out_of_range: bool = False) -> Compens
     totals = {key: 0 for key, _ in RANGE_COLUMNS if key in cal.valid_ranges}
 
     clock = TimeBaseChecker(log, "time_s")
+    carried: dict = {}
 
     def transform(columns, first_row):
         if "time_s" in columns:
             clock.feed(np.asarray(columns["time_s"], dtype=float))
+        if first_row == 0 and fs is not None:
+            sample_rate({"time_s": np.asarray(columns["time_s"], dtype=float)} if "time_s" in columns else {}, fs, log)
+        if "filter" not in carried and cal.coefficients_si.get("bias_temp_rate", 0.0):
+            carried["filter"] = temperature_rate_filter(cal, columns, log, fs)
         for key, count in count_outside(cal, columns).items():
             if count and refuse_out_of_range:
                 low, high = cal.valid_ranges[key]
@@ -273,13 +322,14 @@ def compensate_file(log, cal, out, refuse_out_of_range: bool = False) -> Compens
                                         f"(near row {first_row + 1}); calibrate over that range", file=log,
                                         row=first_row + 1)
             totals[key] += count
-        return {"gyro_comp_dps": compensated_rate(cal, columns, log, first_row, time_checked=True)}
+        return {"gyro_comp_dps": compensated_rate(cal, columns, log, first_row, time_checked=True,
+                                                  rate_filter=carried.get("filter"))}
 
     rows = rewrite_log(log, out, transform)
     return CompensationReport(rows, {k: v for k, v in totals.items() if v})
 
 
-def compensate_streamed(log, cal, folder) -> tuple[Log, CompensationReport]:
+def compensate_streamed(log, cal, folder, fs: float | None = None) -> tuple[Log, CompensationReport]:
     """Return a log file compensated, its columns memory-mapped: bounded memory for a log of any length.
 
     Parameters
@@ -290,6 +340,9 @@ def compensate_streamed(log, cal, folder) -> tuple[Log, CompensationReport]:
         The calibration.
     folder : str or pathlib.Path
         A temporary folder that outlives the returned log's use.
+    fs : float, optional
+        The sample rate, Hz, of a log without a time column (`compensate_file`); the returned log
+        carries it (`Log.with_sample_rate`).
 
     Returns
     -------
@@ -300,8 +353,9 @@ def compensate_streamed(log, cal, folder) -> tuple[Log, CompensationReport]:
     """
     log = Path(log)
     out = Path(folder) / "compensated.parquet"
-    report = compensate_file(log, cal, out)
-    return Log(FileColumns(out, folder), read_metadata(log), log.name, str(log)), report
+    report = compensate_file(log, cal, out, fs=fs)
+    streamed = Log(FileColumns(out, folder), read_metadata(log), log.name, str(log))
+    return (streamed.with_sample_rate(fs) if fs is not None else streamed), report
 
 
 def compensate_triad_file(log, cal, out, acc_columns=None, gyro_columns=None) -> CompensationReport:

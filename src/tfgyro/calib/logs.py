@@ -4,11 +4,10 @@ A log has the columns of the simulator (``time_s, gyro_dps, rate_true_dps, fx_g,
 temp_c``) or others mapped onto them (``mapping``: canonical name → the log's column). `to_si`
 checks it: required columns, finite values, the time base (`io.timebase.check_time_base`), clipping
 (`io.clipping.find_clipping`) and mixed units; each problem is a `CalibrationLogError` naming the file,
-the column or row, and the fix. `windows` averages a log over fixed windows, leaving out windows in
-which the true inputs change and a settle time after each change.
+the column or row, and the fix. A log's truth comes from its columns, a tumble's position column
+(`tumble_truth`) or the programme the table ran (a profile, `programme.place_profile`).
 
-Over 500 lines for now: the checks of a log and its windowing share one pass over the columns; the
-real-recordings work (issue 33) splits the windowing from the checks.
+The windows the fit takes are averaged from it in `windows`.
 """
 
 from __future__ import annotations
@@ -21,15 +20,16 @@ import numpy as np
 
 from ..exceptions import TfgyroError, TfgyroWarning
 from ..geometry import tumble_inputs, tumble_orientations
-from ..gyrolog import Log
+from ..gyrolog import SAMPLE_RATE_KEY, Log
 from ..io.clipping import find_clipping
 from ..io.timebase import check_time_base, sample_rate
+from ..profile import Profile
 from ..units import DEG, HOUR, RATE_UNITS, ZERO_CELSIUS, G, celsius_to_kelvin
+from .programme import Programme, check_follows, place_profile
 
-SIGMA_FLOOR = 1e-12
-"""rad/s (2e-7 deg/h): the least standard error a window is given, so that the windows of a noise-free
-log, whose scatter is rounding (1e-16), still weigh alike instead of over 20 decades."""
 REQUIRED = ("time_s", "gyro_dps", "rate_true_dps", "fx_g", "fz_g", "temp_c")
+PROGRAMMED = ("rate_true_dps", "fx_g", "fz_g", "temp_c")
+"""The columns a programme (a profile) gives where the log has none."""
 POLICIES = ("refuse", "drop")
 """What to do with non-finite samples and outliers: refuse the log (naming rows), or leave their windows out."""
 
@@ -40,13 +40,6 @@ TEMPERATURE_MAX_C = 500.0
 BIAS_PLAUSIBLE_DPS = 30.0
 """deg/s: a static log whose gyro sits further than this from the true rate has its units wrong (a
 bias of 300 deg/h read as deg/s is 300 deg/s); it is warned, since the ratio of rates cannot tell."""
-OUTLIER_Z = 10.0
-"""A sample more than this many robust standard deviations (1.4826·MAD) from its window's median is an
-outlier: for Gaussian noise one in 1e23 samples."""
-OUTLIER_FLOOR = 1e-4 * DEG
-"""rad/s (1e-4 deg/s, 0.36 deg/h): the least robust sigma of a window. A real gyro's sample noise is far
-above it (0.3 deg/√h at 1 kHz is 0.1 deg/s); a noise-free simulated log's deterministic wiggles are not
-outliers."""
 
 
 class CalibrationLogError(TfgyroError):
@@ -75,19 +68,41 @@ class SILog:
     force_factor: float
     valid: np.ndarray | None = None
     outliers: str = "refuse"
+    programme: Programme | None = None
 
     def __len__(self) -> int:
         """Return the number of rows."""
         return int(self.time.size)
 
     def block(self, start: int, stop: int) -> dict:
-        """Return rows ``start:stop`` in SI: ``output``, ``rate`` (rad/s), ``fx``, ``fz`` (m/s²), ``temperature`` (K)."""
+        """Return rows ``start:stop`` in SI: ``output``, ``rate`` (rad/s), ``fx``, ``fz`` (m/s²), ``temperature`` (K).
+
+        Also ``steady_keys``, the inputs whose changes end a steady stretch (the programme's rate and
+        specific force where the log has a programme, else the true rate and force columns), and
+        ``inside`` (bool), False for rows outside the programme.
+        """
         c = self.columns
-        return {"output": np.asarray(c["gyro_dps"][start:stop], dtype=float) * self.gyro_factor,
-                "rate": np.asarray(c["rate_true_dps"][start:stop], dtype=float) * DEG,
-                "fx": np.asarray(c["fx_g"][start:stop], dtype=float) * self.force_factor,
-                "fz": np.asarray(c["fz_g"][start:stop], dtype=float) * self.force_factor,
-                "temperature": celsius_to_kelvin(np.asarray(c["temp_c"][start:stop], dtype=float))}
+        out = {"output": np.asarray(c["gyro_dps"][start:stop], dtype=float) * self.gyro_factor}
+        measured = {"rate": ("rate_true_dps", DEG), "fx": ("fx_g", self.force_factor), "fz": ("fz_g", self.force_factor)}
+        for key, (name, factor) in measured.items():
+            if name in c:
+                out[key] = np.asarray(c[name][start:stop], dtype=float) * factor
+        if "temp_c" in c:
+            out["temperature"] = celsius_to_kelvin(np.asarray(c["temp_c"][start:stop], dtype=float))
+        if self.programme is None:
+            out["steady_keys"] = [out["rate"], out["fx"], out["fz"]]
+            out["inside"] = None
+            return out
+        elapsed = self.time[start:stop] - self.time[0]
+        rate, force, temperature, inside = self.programme.at(elapsed)
+        for key, value in (("rate", rate), ("fx", force[:, 0]), ("fz", force[:, 2]), ("temperature", temperature)):
+            out.setdefault(key, value)
+        ahead, ahead_force, _, _ = self.programme.at(elapsed + self.programme.guard)
+        # NaN outside the programme: its start and end are changes too, with their settle time
+        keys = [np.where(inside, x, np.nan) for x in (rate, *force.T, ahead, *ahead_force.T)]
+        out["steady_keys"] = keys
+        out["inside"] = inside
+        return out
 
     def _whole(self, key: str) -> np.ndarray:
         return self.block(0, len(self))[key]
@@ -200,7 +215,8 @@ def tumble_truth(columns: Mapping, position_column: str, axis: str, latitude_deg
 
 
 def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumble: dict | None = None,
-          nonfinite: str = "refuse", outliers: str = "refuse", fs: float | None = None) -> SILog:
+          nonfinite: str = "refuse", outliers: str = "refuse", fs: float | None = None,
+          profile: Profile | None = None, profile_start: float | None = None) -> SILog:
     """Check a calibration log and return it in SI (see the module docstring).
 
     Parameters
@@ -221,7 +237,13 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
         The policy `windows` applies to outliers.
     fs : float, optional
         The sample rate, Hz: the time base of a log without a time column (sample i at i/fs), checked
-        against the time column where there is one.
+        against the time column where there is one; by default the log's own (`Log.with_sample_rate`).
+    profile : tfgyro.profile.Profile, optional
+        The programme the table and chamber ran: the true rate, specific force and set temperature of
+        the rows, where the log has no column for them; its windows are steady by the programme, not
+        by the measured columns. Placed in the log by `programme.place_profile`.
+    profile_start : float, optional
+        s after the log's first sample at which the profile starts; found from the data when None.
 
     Returns
     -------
@@ -236,12 +258,16 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
         m/s²).
     tfgyro.io.timebase.TimeBaseError
         A time column that repeats, goes back or has gaps.
+    tfgyro.calib.programme.ProgrammeError
+        A profile that does not fit the log (`programme.place_profile`).
     """
     for policy, name in ((nonfinite, "nonfinite"), (outliers, "outliers")):
         if policy not in POLICIES:
             raise CalibrationLogError(f"{name} must be one of {', '.join(POLICIES)}, not {policy!r}", parameter=name)
     path = log.where
     table = log.columns
+    if fs is None:
+        fs = log.metadata.get(SAMPLE_RATE_KEY)
     if tumble:
         if tumble["column"] not in table:
             raise CalibrationLogError(f"no position column '{tumble['column']}'; the log has {', '.join(table)}",
@@ -250,6 +276,12 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
                                             tumble["heading_deg"]))
     k, force_unit, gyro_unit = parse_units(units)
     mapping = dict(mapping or {})
+    from_programme: tuple = ()
+    if profile is not None:
+        if tumble:
+            raise CalibrationLogError("a tumble's truth comes from its position column or from its profile, not both",
+                                      file=path, parameter="profile")
+        from_programme = tuple(n for n in PROGRAMMED if mapping.get(n, n) not in table)
     if hasattr(table, "prefetch"):  # a file's columns streamed on use (io.FileColumns): read them in one pass
         table.prefetch([mapping.get(n, n) for n in (*REQUIRED, "fy_g")])
     rows = len(next(iter(table.values()))) if table else 0
@@ -265,6 +297,8 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
             mapping["time_s"] = "time_s"
     columns = {}
     for name in REQUIRED:
+        if name in from_programme:
+            continue
         source = mapping.get(name, name)
         if source not in table:
             fix = (" or give the log's sample rate" if name == "time_s" else
@@ -297,8 +331,27 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
         raise CalibrationLogError(f"column 'gyro_dps' is clipped at {clip.value:g} from row {first + 1} "
                                   f"({clip.length} samples): the gyro's range was exceeded; remove those segments or "
                                   "lower the test's rate", file=path, column="gyro_dps", row=first + 1)
-    _check_units(path, columns["gyro_dps"], columns["rate_true_dps"], gyro_unit, k)
-    return SILog(path, time, columns, k, force_unit, None if valid.all() else valid, outliers)
+    programme = None
+    if profile is None:
+        _check_units(path, columns["gyro_dps"], columns["rate_true_dps"], gyro_unit, k)
+    else:
+        programme = place_profile(profile, time - time[0], _measured_channels(columns, from_programme, k, force_unit),
+                                  path, profile_start)
+        stride = max(1, rows // CHUNK)
+        truth = (columns["rate_true_dps"][::stride] if "rate_true_dps" in columns
+                 else programme.at(time[::stride] - time[0])[0] / DEG)
+        _check_units(path, np.asarray(columns["gyro_dps"][::stride]), truth, gyro_unit, k)
+        check_follows(programme, time - time[0], _measured_channels(columns, from_programme, k, force_unit), path)
+    return SILog(path, time, columns, k, force_unit, None if valid.all() else valid, outliers, programme)
+
+
+def _measured_channels(columns: dict, from_programme: tuple, gyro_factor: float, force_factor: float) -> dict:
+    """{column: (values, factor to SI)} of the gyro and of the accelerometer columns the log has."""
+    out = {"gyro_dps": (columns["gyro_dps"], gyro_factor)}
+    for name in ("fx_g", "fy_g", "fz_g"):
+        if name in columns and name not in from_programme:
+            out[name] = (columns[name], force_factor)
+    return out
 
 
 def _chunks(n: int):
@@ -316,7 +369,7 @@ def _extremes(values, valid: np.ndarray) -> tuple[float, float]:
     return low, high
 
 
-def _rows(rows: np.ndarray) -> str:
+def row_list(rows: np.ndarray) -> str:
     """Rows (0-based indices) as a message names them: 1-based, the first few and how many."""
     shown = ", ".join(str(int(r) + 1) for r in rows[:3])
     return f"row {shown}" + (f" and {rows.size - 3} more" if rows.size > 3 else "") if rows.size else ""
@@ -327,6 +380,8 @@ def _finite_rows(columns: dict, mapping: dict, path: str, policy: str) -> np.nda
     n = len(columns["time_s"])
     valid = np.ones(n, dtype=bool)
     for name in REQUIRED[1:]:
+        if name not in columns:
+            continue
         for start, stop in _chunks(n):
             values = np.asarray(columns[name][start:stop], dtype=float)
             bad = np.flatnonzero(~np.isfinite(values))
@@ -340,7 +395,7 @@ def _finite_rows(columns: dict, mapping: dict, path: str, policy: str) -> np.nda
     dropped = np.flatnonzero(~valid)
     if dropped.size:
         warnings.warn(TfgyroWarning(f"{path}: {dropped.size} row{'s' * (dropped.size > 1)} with a NaN or infinite "
-                                    f"sample ({_rows(dropped)}) left out with their windows"), stacklevel=3)
+                                    f"sample ({row_list(dropped)}) left out with their windows"), stacklevel=3)
     return valid
 
 
@@ -357,9 +412,11 @@ def _check_plausible(columns: dict, mapping: dict, path: str, valid: np.ndarray,
             if bad.size:
                 source = mapping.get(name, name)
                 unit = "deg/s" if name.endswith("dps") else "g"
-                raise CalibrationLogError(f"column '{source}' {_rows(start + bad)} is {values[bad[0]]:.4g} {unit}, "
+                raise CalibrationLogError(f"column '{source}' {row_list(start + bad)} is {values[bad[0]]:.4g} {unit}, "
                                           f"beyond {limit:g} {unit}: not a measurement; remove the row", file=path,
                                           column=source, row=start + int(bad[0]) + 1)
+    if "temp_c" not in columns:
+        return
     source = mapping.get("temp_c", "temp_c")
     low, high = _extremes(columns["temp_c"], valid)
     if low > 150.0 and low - ZERO_CELSIUS > -80.0 and high - ZERO_CELSIUS < 200.0:
@@ -369,7 +426,7 @@ def _check_plausible(columns: dict, mapping: dict, path: str, valid: np.ndarray,
         temp = np.asarray(columns["temp_c"][start:stop], dtype=float)
         bad = np.flatnonzero(((temp < -ZERO_CELSIUS) | (temp > TEMPERATURE_MAX_C)) & valid[start:stop])
         if bad.size:
-            raise CalibrationLogError(f"column '{source}' {_rows(start + bad)} is {temp[bad[0]]:.4g} °C, outside "
+            raise CalibrationLogError(f"column '{source}' {row_list(start + bad)} is {temp[bad[0]]:.4g} °C, outside "
                                       f"[{-ZERO_CELSIUS:g}, {TEMPERATURE_MAX_C:g}] °C: not a temperature; remove the "
                                       "row", file=path, column=source, row=start + int(bad[0]) + 1)
 
@@ -394,171 +451,6 @@ def _check_force_unit(columns: dict, mapping: dict, path: str, factor: float, va
     if smallest > 0.9 * G:
         warnings.warn(TfgyroWarning(f"{path}: the specific force is {smallest:.4g} g or more throughout; if it is in "
                                     "m/s², declare f=m/s2"), stacklevel=3)
-
-
-@dataclass
-class Windows:
-    """Window means of a log (SI), the standard error of each window's mean output, and dT/dt (K/s)."""
-
-    output: np.ndarray
-    rate: np.ndarray
-    fx: np.ndarray
-    fz: np.ndarray
-    temperature: np.ndarray
-    dtdt: np.ndarray
-    sigma: np.ndarray
-    source: list
-    time: np.ndarray
-    duration: float
-
-
-def windows(log: SILog, seconds: float = 1.0, settle: float = 1.0) -> Windows:
-    """Average a log over windows, leaving out those in which the inputs change or just changed.
-
-    Parameters
-    ----------
-    log : SILog
-        The log in SI.
-    seconds : float
-        Window length, s.
-    settle : float
-        Windows starting within this many seconds of a change of true rate or specific force are
-        left out (the sense mode rings).
-
-    Returns
-    -------
-    Windows
-        The steady windows' means (SI), standard errors and times.
-
-    Raises
-    ------
-    CalibrationLogError
-        An outlier in a steady window (``log.outliers == "refuse"``): a sample more than `OUTLIER_Z`
-        robust standard deviations from its window's median, named by row. With ``"drop"`` the
-        windows holding outliers are left out, and a `TfgyroWarning` names the rows.
-    """
-    n = len(log)
-    dt = float(np.median(np.diff(log.time[: CHUNK + 1])))
-    per = max(2, int(round(seconds / dt)))
-    count = n // per
-    group = max(1, CHUNK // per)
-    temperature = np.empty(count)
-    keep: list = []
-    output: list = []
-    sigma: list = []
-    rate: list = []
-    fx: list = []
-    fz: list = []
-    mid: list = []
-    last_change = -np.inf
-    previous = None
-    found: list = []   # outliers: (global sample rows, first value, its window's median, scale)
-    for w0 in range(0, count, group):
-        w1 = min(count, w0 + group)
-        r0, r1 = w0 * per, w1 * per
-        b = log.block(r0, r1)
-        shape = (w1 - w0, per)
-        time = np.asarray(log.time[r0:r1], dtype=float)
-        inputs = [b["rate"], b["fx"], b["fz"]]
-        steady = ((np.ptp(b["rate"].reshape(shape), axis=1) <= 1e-12) & (np.ptp(b["fx"].reshape(shape), axis=1) <= 1e-9)
-                  & (np.ptp(b["fz"].reshape(shape), axis=1) <= 1e-9))
-        joined = [np.concatenate([[p], x]) if previous is not None else x for p, x in zip(previous or [0, 0, 0],
-                                                                                            inputs, strict=True)]
-        changed = np.zeros(time.size - (previous is None), dtype=bool)
-        for x in joined:
-            changed |= np.diff(x) != 0
-        change_times = time[(previous is None):][changed]
-        starts = time[::per]
-        if change_times.size or np.isfinite(last_change):
-            before = np.concatenate([[last_change], change_times])
-            steady &= starts - before[np.searchsorted(change_times, starts, side="right")] >= settle
-        if change_times.size:
-            last_change = float(change_times[-1])
-        previous = [x[-1] for x in inputs]
-        valid = None if log.valid is None else log.valid[r0:r1].reshape(shape)
-        if valid is not None:
-            steady &= valid.all(axis=1)
-            temperature[w0:w1] = _window_means(b["temperature"].reshape(shape), valid)
-        else:
-            temperature[w0:w1] = b["temperature"].reshape(shape).mean(axis=1)
-        out = b["output"].reshape(shape)
-        steady &= ~_outliers(out, steady, r0, found)
-        rows = np.flatnonzero(steady)
-        keep.append(w0 + rows)
-        output.append(out[rows].mean(axis=1))
-        sigma.append(out[rows].std(axis=1, ddof=1) / np.sqrt(per))
-        for values, into in ((b["rate"], rate), (b["fx"], fx), (b["fz"], fz), (time, mid)):
-            into.append(values.reshape(shape)[rows].mean(axis=1))
-    _report_outliers(found, log)
-    missing = np.isnan(temperature)
-    if missing.any() and not missing.all():
-        index = np.arange(count)
-        temperature[missing] = np.interp(index[missing], index[~missing], temperature[~missing])
-    dtdt = np.gradient(temperature, per * dt) if count > 1 else np.zeros(count)
-    kept = np.concatenate(keep) if keep else np.zeros(0, dtype=int)
-
-    def cat(parts):
-        return np.concatenate(parts) if parts else np.zeros(0)
-    return Windows(cat(output), cat(rate), cat(fx), cat(fz), temperature[kept], dtdt[kept],
-                   np.maximum(cat(sigma), SIGMA_FLOOR), [log.name] * kept.size, cat(mid) - float(log.time[0]),
-                   float(log.time[-1] - log.time[0]))
-
-
-def _window_means(values: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """Window means of the valid samples; NaN for a window with none (interpolated by the caller)."""
-    counts = valid.sum(axis=1)
-    sums = np.where(valid, values, 0.0).sum(axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
-
-
-def _outliers(out: np.ndarray, steady: np.ndarray, first_row: int, found: list) -> np.ndarray:
-    """Flag the steady windows of ``out`` (windows × samples) that hold an outlier; add them to ``found``.
-
-    The scale is the robust standard deviation 1.4826·MAD, but never below the data's resolution (the
-    smallest step between distinct values of the window) nor `OUTLIER_FLOOR`, so that quantised data
-    whose MAD is 0 keep their one-count flicker.
-    """
-    per = out.shape[1]
-    flagged = np.zeros(out.shape[0], dtype=bool)
-    rows = np.flatnonzero(steady)
-    if not rows.size:
-        return flagged
-    block = out[rows]
-    ordered = np.sort(block, axis=1)
-    median = np.median(ordered, axis=1)
-    deviation = np.abs(block - median[:, None])
-    mad = np.median(deviation, axis=1)
-    steps = np.diff(ordered, axis=1)
-    resolution = np.where(steps > 0, steps, np.inf).min(axis=1)
-    resolution[~np.isfinite(resolution)] = 0.0
-    scale = np.maximum(np.maximum(1.4826 * mad, resolution), OUTLIER_FLOOR)
-    far = deviation > OUTLIER_Z * scale[:, None]
-    hits = np.flatnonzero(far.any(axis=1))
-    if hits.size:
-        samples = np.concatenate([first_row + rows[h] * per + np.flatnonzero(far[h]) for h in hits])
-        first = int(np.flatnonzero(far[hits[0]])[0])
-        found.append((samples, float(block[hits[0], first]), float(median[hits[0]]), float(scale[hits[0]]),
-                      hits.size))
-        flagged[rows[hits]] = True
-    return flagged
-
-
-def _report_outliers(found: list, log: SILog) -> None:
-    """Refuse the log or warn, per ``log.outliers``, naming the outliers' rows."""
-    if not found:
-        return
-    samples = np.concatenate([f[0] for f in found])
-    _, value, median, scale, _ = found[0]
-    windows_out = sum(f[4] for f in found)
-    what = (f"{samples.size} outlier{'s' * (samples.size > 1)} in the gyro output ({_rows(samples)}: "
-            f"{value / DEG:.6g} deg/s against a window median of {median / DEG:.6g} deg/s, "
-            f"{abs(value - median) / scale:.3g} robust sigmas)")
-    if log.outliers == "refuse":
-        raise CalibrationLogError(f"{what}; remove the rows, or leave their windows out (drop)", file=log.name,
-                                  column="gyro_dps", row=int(samples[0]) + 1, parameter="outliers", suggestion="drop")
-    warnings.warn(TfgyroWarning(f"{log.name}: {what}: {windows_out} window{'s' * (windows_out > 1)} left out"),
-                  stacklevel=3)
 
 
 def _check_units(path: str, gyro: np.ndarray, truth: np.ndarray, gyro_unit: str, factor: float) -> None:

@@ -15,19 +15,21 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errormodel import regressors
+from ..errormodel import evaluate, regressors
 from ..exceptions import check_number
 from ..gyrolog import Log, read_log
 from ..io.files import check_complete
 from ..io.formats import STREAMED_FORMATS
 from ..io.logfile import read_metadata
 from ..io.readers import FileColumns
+from ..profile import load_profile
 from ..units import ZERO_CELSIUS, G, celsius_to_kelvin, from_si, kelvin_to_celsius
 from .calfile import calibration_document
 from .calibration import Calibration
 from .fit import fit_error_model
-from .logs import CalibrationLogError, to_si, windows
+from .logs import CalibrationLogError, to_si
 from .noise_model import whitener, window_covariance
+from .windows import MEASURED, windows
 
 __all__ = ["calibrate", "resolve_logs"]
 
@@ -119,11 +121,14 @@ def _window_noise(noise, window_seconds: float, sigma: np.ndarray) -> dict:
             "window_noise_from": "the windows' standard errors (a lower bound when the samples are correlated)"}
 
 
-def _block_whitener(parts, window_seconds, n_arw, b_instability, k_rrw):
-    """Whitening by each log's window covariance (block diagonal over logs)."""
-    blocks = []
+def _block_whitener(parts, window_seconds, n_arw, b_instability, k_rrw, extra=None):
+    """Whitening by each log's window covariance (block diagonal over logs), plus ``extra`` on its diagonal."""
+    blocks, start = [], 0
     for w in parts:
         cov = window_covariance(w.time, window_seconds, n_arw, b_instability, k_rrw, w.duration)
+        if extra is not None:
+            cov[np.diag_indices_from(cov)] += extra[start:start + w.output.size]
+        start += w.output.size
         blocks.append((w.output.size, whitener(cov)))
 
     def apply(z):
@@ -138,7 +143,7 @@ def _block_whitener(parts, window_seconds, n_arw, b_instability, k_rrw):
 def calibrate(logs, terms="all", mapping=None, units=None, reference_temperature_c=None,
               window_seconds: float = 1.0, device: str | None = None, noise_figures=None,
               tumble: dict | None = None, nonfinite: str = "refuse", outliers: str = "refuse",
-              fs: float | None = None) -> Calibration:
+              fs: float | None = None, profiles=None, profile_starts=None) -> Calibration:
     """Identify the error model from lab logs, with uncertainties and an identifiability verdict.
 
     Parameters
@@ -166,9 +171,15 @@ def calibrate(logs, terms="all", mapping=None, units=None, reference_temperature
     nonfinite : {"refuse", "drop"}
         NaN or infinite samples: refuse (naming the row) or leave their windows out (`logs.to_si`).
     outliers : {"refuse", "drop"}
-        Outliers in a steady window: refuse (naming the rows) or leave their windows out (`logs.windows`).
+        Outliers in a steady window: refuse (naming the rows) or leave their windows out (`windows.windows`).
     fs : float, optional
         Sample rate, Hz, of logs without a time column; checked against the time column of the others.
+    profiles : sequence of (Profile, str, pathlib.Path or None), optional
+        The programme each log's table and chamber ran (`tfgyro.profile`; files read with
+        `tfgyro.profile.load_profile`), one per log in order, None for a log with truth columns: the truth
+        of the columns the log lacks, and what makes its windows steady (`logs.to_si`).
+    profile_starts : sequence of (float or None), optional
+        s after each log's first sample at which its profile starts; found from the data where None.
 
     Returns
     -------
@@ -199,23 +210,89 @@ def calibrate(logs, terms="all", mapping=None, units=None, reference_temperature
                      error=CalibrationLogError)
         check_number(tumble["heading_deg"], "the heading", "heading", unit="deg", error=CalibrationLogError)
     with tempfile.TemporaryDirectory(prefix="tfgyro-calibrate-") as folder:
-        return _calibrate(resolve_logs(logs, folder), terms, mapping, units, reference_temperature_c, window_seconds,
-                          device, noise_figures, tumble, nonfinite, outliers, fs)
+        resolved = resolve_logs(logs, folder)
+        programmes = _programmes(resolved, profiles, profile_starts, reference_temperature_c)
+        return _calibrate(resolved, terms, mapping, units, reference_temperature_c, window_seconds,
+                          device, noise_figures, tumble, nonfinite, outliers, fs, programmes)
+
+
+def _programmes(logs: list, profiles, starts, reference_temperature_c) -> list:
+    """[(Profile or None, start or None)] per log; profile files read here."""
+    if profiles is None:
+        if starts is not None and any(s is not None for s in starts):
+            raise CalibrationLogError("a profile's start is given without the profile", parameter="profile_start")
+        return [(None, None)] * len(logs)
+    profiles = list(profiles)
+    starts = [None] * len(profiles) if starts is None else list(starts)
+    if len(profiles) != len(logs):
+        raise CalibrationLogError(f"{len(profiles)} profile{'s' * (len(profiles) != 1)} for {len(logs)} "
+                                  f"log{'s' * (len(logs) != 1)} ({', '.join(log.where for log in logs)}): give one "
+                                  "profile per log, in the logs' order", parameter="profile")
+    if len(starts) != len(profiles):
+        raise CalibrationLogError(f"{len(starts)} profile starts for {len(profiles)} profiles: give one start per "
+                                  "profile, or none", parameter="profile_start")
+    t_ref = 25.0 if reference_temperature_c is None else reference_temperature_c
+    return [(load_profile(p, t_ref) if isinstance(p, (str, Path)) else p, s)
+            for p, s in zip(profiles, starts, strict=True)]
+
+
+def _steady_hint(si) -> str:
+    """Why no window is steady, where the specific force columns are measured (noisy) rather than true."""
+    if si.programme is not None or "fx_g" not in si.columns:
+        return ""
+    head = np.asarray(si.columns["fx_g"][:1000], dtype=float)
+    if np.unique(head).size > 10:
+        return ("; its specific force columns vary from sample to sample, as a measuring accelerometer's do, so no "
+                "window has steady inputs: give the programme the table ran (a profile), which says when the inputs "
+                "are steady")
+    return ""
+
+
+def _regressor_variance(values: dict, cat: dict, dT: np.ndarray, spread: dict) -> np.ndarray:
+    """Return each window's variance of the model's output from its measured regressors' noise, (rad/s)².
+
+    (∂output/∂x)²·σ_x² summed over f_x, f_z and the temperature, the slopes by central differences of
+    `errormodel.evaluate` at the fitted coefficients.
+    """
+    total = np.zeros(cat["output"].size)
+    base = {"rate": cat["rate"], "dT": dT, "fx": cat["fx"], "fz": cat["fz"], "dTdt": cat["dtdt"]}
+    for key, argument, step in (("fx", "fx", 1e-3 * G), ("fz", "fz", 1e-3 * G), ("temperature", "dT", 1e-3)):
+        sigma = spread[key]
+        if not np.any(sigma > 0):
+            continue
+        up, down = dict(base), dict(base)
+        up[argument] = base[argument] + step
+        down[argument] = base[argument] - step
+        slope = (evaluate(values, **up) - evaluate(values, **down)) / (2 * step)
+        total += (slope * sigma) ** 2
+    return total
+
+
+def _regressor_summary(extra: np.ndarray, sigma: np.ndarray) -> dict:
+    """Return what the calibration file says of the regressors' noise: its share of the windows' variance."""
+    if not np.any(extra > 0):
+        return {"propagated": False, "why": "the regressors are exact (truth columns or the programme's values)"}
+    return {"propagated": True, "rms_deg_h": float(from_si(np.sqrt(np.mean(extra)), "deg/h")),
+            "share_of_window_variance": float(np.mean(extra / (extra + sigma ** 2))),
+            "how": "first order: (d output / d regressor)^2 times the variance of the window's mean of the measured "
+                   "column, added to each window's variance, then refitted"}
 
 
 def _calibrate(logs, terms, mapping, units, reference_temperature_c, window_seconds, device, noise_figures, tumble,
-               nonfinite, outliers, fs=None) -> Calibration:
+               nonfinite, outliers, fs=None, programmes=None) -> Calibration:
     if not logs:
         raise CalibrationLogError("no logs given (or the folders hold no .parquet/.csv logs)", parameter="logs")
     t_ref = _reference_temperature(logs) if reference_temperature_c is None else reference_temperature_c
-    parts = []
-    for log in logs:
-        si = to_si(log, mapping, units, tumble, nonfinite, outliers, fs)
+    parts, placed = [], []
+    for log, (profile, start) in zip(logs, programmes or [(None, None)] * len(logs), strict=True):
+        si = to_si(log, mapping, units, tumble, nonfinite, outliers, fs, profile, start)
+        if si.programme is not None:
+            placed.append({"log": log.where, **si.programme.summary()})
         parts.append(windows(si, window_seconds))
         if parts[-1].output.size == 0:
             raise CalibrationLogError(f"the log gives no steady window of {window_seconds:g} s ({len(si)} rows over "
                                       f"{parts[-1].duration:g} s): it would contribute nothing; leave it out or record "
-                                      "longer dwells", file=log.where)
+                                      f"longer dwells{_steady_hint(si)}", file=log.where)
     cat = {k: np.concatenate([getattr(w, k) for w in parts]) for k in ("output", "rate", "fx", "fz", "temperature",
                                                                        "dtdt", "sigma")}
     if cat["output"].size == 0:
@@ -227,6 +304,13 @@ def _calibrate(logs, terms, mapping, units, reference_temperature_c, window_seco
     if noise is not None:
         whiten = _block_whitener(parts, window_seconds, *noise)
     fit = fit_error_model(cols, cat["output"] - cat["rate"], 1.0 / cat["sigma"], terms, whiten=whiten)
+    spread = {k: np.concatenate([w.regressor_sigma[k] for w in parts]) for k in MEASURED}
+    extra = _regressor_variance(fit.values, cat, dT, spread)
+    if np.any(extra > 0):   # errors in the regressors, to first order: refit with them in each window's variance
+        if noise is not None:
+            whiten = _block_whitener(parts, window_seconds, noise[0], noise[1], noise[2], extra)
+        fit = fit_error_model(cols, cat["output"] - cat["rate"], 1.0 / np.sqrt(cat["sigma"] ** 2 + extra), terms,
+                              whiten=whiten)
     ranges = {"temperature_c": [float(kelvin_to_celsius(cat["temperature"].min())),
                                 float(kelvin_to_celsius(cat["temperature"].max()))],
               "rate_dps": [float(np.degrees(cat["rate"].min())), float(np.degrees(cat["rate"].max()))],
@@ -243,6 +327,8 @@ def _calibrate(logs, terms, mapping, units, reference_temperature_c, window_seco
              "method": "generalised least squares with the noise covariance (N, B, K)" if whiten else
                        "weighted least squares (white noise between windows: sigmas are lower bounds)",
              "p_values": fit.p_values, "tests": [log.test for log in logs],
+             "regressor_noise": _regressor_summary(extra, cat["sigma"]),
+             **({"programmes": placed} if placed else {}),
              "correlation": {a: {b: float(fit.correlation[i, j]) for j, b in enumerate(fit.names)}
                              for i, a in enumerate(fit.names)}})
     return Calibration(doc, fit=fit, source=f"calibration of {device}")

@@ -41,6 +41,11 @@ def _json_document(path) -> dict | None:
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="calibration file (.json)")
 @click.option("--map", "mapping", multiple=True, help="NAME=COLUMN,… for logs with other column names (repeatable)")
 @click.option("--fs", type=float, default=None, help="sample rate, Hz, of logs without a time column")
+@click.option("--profile", "profiles", multiple=True, type=click.Path(dir_okay=False),
+              help="the programme the rate table and chamber ran (the profile file `tfgyro simulate` runs), one per "
+                   "log in order: the truth of the columns the log lacks")
+@click.option("--profile-start", "profile_starts", multiple=True, type=float,
+              help="s after the log's first sample at which its profile starts, one per --profile [found from the data]")
 @click.option("--static", "static", is_flag=True,
               help="one log at rest: the bias against the Earth rate (with --latitude, [--heading], [--input-axis])")
 @click.option("--input-axis", type=click.Choice(["x", "y", "z"]), default=None,
@@ -65,12 +70,18 @@ def _json_document(path) -> dict | None:
               help="a sample far outside its window's spread: refuse the log (naming the rows) or leave its window out")
 @click.option("--json", "as_json", is_flag=True, help="print the calibration file")
 @force_option
-def calibrate(logs, terms, out_path, mapping, fs, static, input_axis, units, tumble_column, axis, latitude, heading,
-              reference_temperature, noise_text, drop_nonfinite, outliers, as_json, force):
+def calibrate(logs, terms, out_path, mapping, fs, profiles, profile_starts, static, input_axis, units, tumble_column,
+              axis, latitude, heading, reference_temperature, noise_text, drop_nonfinite, outliers, as_json, force):
     """Identify the error model from lab logs (files or folders), with uncertainties and a verdict."""
     from ..calib import calibrate as run_calibration
 
-    check_output(out_path, force, logs)
+    check_output(out_path, force, [*logs, *profiles])
+    if profile_starts and len(profile_starts) != len(profiles):
+        raise click.UsageError(f"{len(profile_starts)} --profile-start for {len(profiles)} --profile: give one start "
+                               "per profile, or none")
+    if static and profiles:
+        raise click.UsageError("--static calibrates a log at rest against the Earth rate; a log with a programme "
+                               "takes --profile without --static")
     if static:
         _calibrate_static(logs, out_path, _mapping(mapping), fs, input_axis, units, latitude, heading,
                           reference_temperature, as_json)
@@ -90,13 +101,18 @@ def calibrate(logs, terms, out_path, mapping, fs, static, input_axis, units, tum
         tumble = {"column": tumble_column, "axis": axis, "latitude_deg": latitude,
                   "heading_deg": 0.0 if heading is None else heading}
     cal = run_calibration(logs, term_choice, _mapping(mapping), units, reference_temperature, noise_figures=noise,
-                          tumble=tumble, nonfinite="drop" if drop_nonfinite else "refuse", outliers=outliers, fs=fs)
+                          tumble=tumble, nonfinite="drop" if drop_nonfinite else "refuse", outliers=outliers, fs=fs,
+                          profiles=list(profiles) or None, profile_starts=list(profile_starts) or None)
     doc, fit = cal.to_document(), cal.fit
     if emit_json(cal.to_json(), out_path, as_json):
         return
     summary = doc["fit"]
     click.echo(f"calibration of {doc['device']} from {len(doc['data'])} logs, {summary['windows']} windows of "
                f"{summary['window_s']:g} s; {summary['method']}")
+    for placed in summary.get("programmes", []):
+        how = placed["start_from"] + (f" (correlation {placed['correlation']:.4f})" if "correlation" in placed else "")
+        click.echo(f"  {placed['log']}: the profile {placed['profile']} ({placed['duration_s']:g} s) starts "
+                   f"{placed['start_s']:.3f} s into the log, {how}")
     click.echo(f"  residual {summary['residual_rms_deg_h']:.3g} deg/h rms over the windows; the noise alone gives "
                f"{summary['window_noise_rms_deg_h']:.3g} deg/h ({summary['window_noise_from']}): a residual near it is "
                "the noise, one well above it a model the data do not follow")
@@ -179,10 +195,12 @@ def campaign(device_name, seed, quick, noise, out_dir, force):
               help="calibration file: a single gyro's (tfgyro calibrate) or a triad's (tfgyro triad …)")
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="output log (.csv/.parquet)")
 @click.option("--refuse-out-of-range", is_flag=True, help="fail if a sample lies outside the calibrated ranges")
+@click.option("--fs", type=float, default=None,
+              help="sample rate, Hz, of a log without a time column (dT/dt needs it) [the time column]")
 @click.option("--acc-columns", default=None, help="triad: raw accelerometer columns [those of the calibration]")
 @click.option("--gyro-columns", default=None, help="triad: raw gyro columns [those of the calibration]")
 @force_option
-def compensate(log, cal_path, out_path, refuse_out_of_range, acc_columns, gyro_columns, force):
+def compensate(log, cal_path, out_path, refuse_out_of_range, fs, acc_columns, gyro_columns, force):
     """Remove the calibrated error model from a log, every row kept in order.
 
     A single gyro's calibration adds gyro_comp_dps; a triad's adds gyro_comp_x_dps … (deg/s) and
@@ -199,7 +217,7 @@ def compensate(log, cal_path, out_path, refuse_out_of_range, acc_columns, gyro_c
         report = compensate_triad_file(log, from_document(doc, cal_path), out_path, split(acc_columns),
                                        split(gyro_columns))
     else:
-        report = compensate_file(log, Calibration.from_file(cal_path), out_path, refuse_out_of_range)
+        report = compensate_file(log, Calibration.from_file(cal_path), out_path, refuse_out_of_range, fs=fs)
     if report.outside:
         detail = ", ".join(f"{k}: {v}" for k, v in report.outside.items())
         click.echo(f"tfgyro: warning: {report.outside_total} of {report.rows} samples lie outside the calibrated "

@@ -42,12 +42,13 @@ def demo(device_name, seed, quick, out_dir, force):
 @click.option("--spec", "spec_path", default=None, type=click.Path(dir_okay=False),
               help="SPEC.toml: limits per coefficient and per residual; the verdict stands at the top [none]")
 @click.option("--serial", default=None, help="the unit's serial number, for the identity")
+@click.option("--fs", type=float, default=None, help="sample rate, Hz, of logs without a time column")
 @click.option("--pdf", "pdf_path", default=None, type=click.Path(dir_okay=False),
               help="also print the certificate to this PDF (headless Chromium, A4)")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="output folder")
 @click.option("--force", is_flag=True, help="write into a folder that is not empty")
-def report(cal_path, logs, heldout_paths, device_name, truth_path, static_path, spec_path, serial, pdf_path, out_dir,
-           force):
+def report(cal_path, logs, heldout_paths, device_name, truth_path, static_path, spec_path, serial, fs, pdf_path,
+           out_dir, force):
     """Build the calibration certificate, report.html (and --pdf), from any calibration and logs."""
     from ..calib import Calibration
     from ..calib.compensation import compensate_streamed
@@ -59,9 +60,12 @@ def report(cal_path, logs, heldout_paths, device_name, truth_path, static_path, 
     cal = Calibration.from_file(cal_path)
     truth = Calibration.from_file(truth_path) if truth_path else None
     spec = load_spec(spec_path) if spec_path else None
-    loaded = [read_log(p) for p in logs]
+    def read(path):
+        log = read_log(path)
+        return log.with_sample_rate(fs) if fs is not None else log
+    loaded = [read(p) for p in logs]
     for path in heldout_paths:
-        held = read_log(path)
+        held = read(path)
         held.metadata["role"] = "heldout"
         loaded.append(held)
     device = load_device(device_name) if device_name else None
@@ -70,7 +74,7 @@ def report(cal_path, logs, heldout_paths, device_name, truth_path, static_path, 
         chromium()   # refused before any work when there is no browser to print with
     folder = Path(out_dir)
     with tempfile.TemporaryDirectory(prefix="tfgyro-report-") as scratch:
-        static = compensate_streamed(static_path, cal, scratch)[0] if static_path else None
+        static = compensate_streamed(static_path, cal, scratch, fs)[0] if static_path else None
         prepare_folder(folder, force)
         shown = build_report(folder / "report.html", cal, loaded, device, truth, static,
                              paper_figure=device is not None, spec=spec, serial=serial, pdf=pdf_path)

@@ -1,6 +1,9 @@
-"""The error model's inverse compiled (numba, both cores): what `tfgyro.errormodel.invert` and compensation run.
+"""The error model's compiled kernels (numba): its inverse, and the recursion of its dT/dt.
 
-Apart from the package's top so that reading `TERMS` does not load numba. The coefficient vector is
+`invert_kernel` (both cores) is what `tfgyro.errormodel.invert` and compensation run;
+`temperature_rate_kernel` the fading-memory filter of `errormodel.temperature_rate`, sample by sample
+as libtfgcomp's ``tfg_dtdt_update``. Apart from the package's top so that reading `TERMS` does not
+load numba. The coefficient vector is
 `tfgyro.errormodel.coefficient_vector`'s, in the order of `TERMS`.
 """
 
@@ -49,3 +52,20 @@ def invert_kernel(c, output, dT, fx, fz, dtdt, rate):
             scale = abs(output[i]) + abs(b) + abs(w) * abs(slope) + 1e-300
             rising = slope + 3.0 * s_r2 * w * w > 0.0 and abs(residual) <= 16.0 * eps * scale
         rate[i] = w if rising else np.nan
+
+
+@njit(cache=True)
+def temperature_rate_kernel(temperature, dt, alpha, beta, level, slope, out):
+    """out[i] = the filter's slope after sample i (per s); returns the (level, slope) after the last.
+
+    The recursion of `tfgyro.errormodel.temperature_rate`: predict, then correct level and slope by
+    the residual, with gains alpha and beta.
+    """
+    gain = beta / dt
+    for i in range(temperature.shape[0]):
+        predicted = level + dt * slope
+        residual = temperature[i] - predicted
+        level = predicted + alpha * residual
+        slope = slope + gain * residual
+        out[i] = slope
+    return level, slope

@@ -17,7 +17,8 @@ import numpy as np
 
 from .. import physics
 from .._version import __version__
-from ..calib.logs import to_si, windows
+from ..calib.logs import to_si
+from ..calib.windows import windows
 from . import figures
 from .certificate import SIGNIFICANCE, UNCERTAIN_Z, coefficient_entries, condition_rows, identity_rows, spec_check
 from .html import Report

@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import physics
 from ..allan.analysis import analyse
-from ..calib.logs import windows
+from ..calib.windows import windows
 from ..errormodel import TERMS, evaluate, invert
 from ..units import G, from_si, kelvin_to_celsius
 from .allan_figure import draw_allan

@@ -1,8 +1,10 @@
 """What compensation leaves on data the fit never saw: a held-out log's residuals, before and after.
 
-`validate(log, cal)` averages the log over its settled 1 s windows (`calib.logs.windows`: windows in
+`validate(log, cal)` averages the log over its settled 1 s windows (`calib.windows.windows`: windows in
 which the true rate and specific force are steady, after a settling time). On each, output − true
-rate is taken before compensation and after (`errormodel.invert` with the calibration). From them:
+rate is taken before compensation and after: the log compensated sample by sample through the kernel
+compensation runs (`calib.compensation.compensated_rate`, its dT/dt by the model's one definition),
+then averaged over the same windows. From them:
 - the bias at each temperature: the mean over the windows at rest (|Ω| < 1 deg/s; Earth rate is in
   the true rate);
 - the scale-factor residual at each rate and temperature, ppm, from the pair of directions
@@ -12,9 +14,9 @@ rate is taken before compensation and after (`errormodel.invert` with the calibr
   is valid for);
 - the RMS of 1 s and of 100 s means of output − true rate, in time order (100 consecutive settled
   windows make a 100 s mean).
-A window across a step of temperature (more than `STEP_K` within it: a chamber's set point changed
-inside one log) is left out: its dT/dt is no rate the gyro lived through, and the model's dT/dt term
-would take it literally.
+A window whose dT/dt (the filtered rate, `errormodel.temperature_rate`) exceeds `STEP_K` per second
+is left out: only a large step of the set point inside one log makes one, a rate the gyro did not
+live through.
 """
 
 from __future__ import annotations
@@ -26,9 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from ..calib.logs import to_si, windows
-from ..errormodel import invert
-from ..gyrolog import Log
+from ..calib.compensation import compensated_rate
+from ..calib.logs import to_si
+from ..calib.windows import windows
+from ..gyrolog import SAMPLE_RATE_KEY, Log
 from ..units import from_si, kelvin_to_celsius
 
 __all__ = ["Validation", "validate", "AT_REST_DPS", "BLOCK_WINDOWS", "STEP_K"]
@@ -38,9 +41,9 @@ AT_REST_DPS = 1.0
 BLOCK_WINDOWS = 100
 """Settled 1 s windows per long mean: the RMS over 100 s."""
 WINDOW_ARRAYS = ("output", "rate", "fx", "fz", "temperature", "dtdt", "sigma", "time")
-"""The per-window arrays of `calib.logs.Windows`."""
+"""The per-window arrays of `calib.windows.Windows`."""
 STEP_K = 1.0
-"""A window whose temperature changes by more than this (K) is across a step, and left out."""
+"""K/s: a window whose dT/dt exceeds this is across a large step of the set point, and left out."""
 
 
 @dataclass
@@ -110,7 +113,14 @@ def validate(logs, cal, full_scale_dps: float | None = None) -> Validation:
     Validation
     """
     logs = [logs] if isinstance(logs, Log) else list(logs)
-    parts = [windows(to_si(log)) for log in logs]
+    parts, compensated = [], []
+    for log in logs:
+        raw = windows(to_si(log))
+        # compensated sample by sample through the kernel compensation runs, then averaged the same way
+        done = windows(to_si(log.with_columns(gyro_dps=compensated_rate(cal, log.columns, log.where, fs=log.metadata.get(SAMPLE_RATE_KEY)))))
+        _, a, b = np.intersect1d(raw.time, done.time, return_indices=True)
+        parts.append(dataclasses.replace(raw, **{k: getattr(raw, k)[a] for k in WINDOW_ARRAYS}))
+        compensated.append(done.output[b])
     # each log's windows in time order, the logs one after another (a 100 s mean never spans two logs)
     which = np.concatenate([np.full(p.output.size, k) for k, p in enumerate(parts)])
     joined: dict[str, Any] = {k: np.concatenate([getattr(p, k) for p in parts]) for k in WINDOW_ARRAYS}
@@ -118,10 +128,8 @@ def validate(logs, cal, full_scale_dps: float | None = None) -> Validation:
     stepped = int(np.sum(~steady))
     which = which[steady]
     w = dataclasses.replace(parts[0], **{k: v[steady] for k, v in joined.items()})
-    t_ref = cal.reference_temperature_c
     temp_c = np.asarray(kelvin_to_celsius(w.temperature))
-    dT = temp_c - t_ref
-    after = invert(cal.coefficients_si, w.output, dT, w.fx, w.fz, w.dtdt) - w.rate
+    after = np.concatenate(compensated)[steady] - w.rate
     before = w.output - w.rate
     rate_dps = np.degrees(w.rate)
     if full_scale_dps is None:

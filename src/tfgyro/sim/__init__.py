@@ -3,9 +3,9 @@
 from tfgyro.sim import simulate, load_profile, labtests
 """
 
+from ..profile import Profile, ProfileError, Segment, build_profile, concatenate, load_profile
 from . import labtests
 from .noise import NoiseConfig
-from .profile import Profile, ProfileError, Segment, build_profile, concatenate, load_profile
 from .simulator import COLUMNS, METHODS, SimulationError, simulate
 
 __all__ = ["simulate", "SimulationError", "NoiseConfig", "Profile", "ProfileError", "Segment",

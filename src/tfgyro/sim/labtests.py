@@ -19,8 +19,8 @@ from __future__ import annotations
 
 from ..exceptions import TfgyroError, check_number
 from ..geometry import earth_rate_enu, tumble_inputs, tumble_orientations
+from ..profile import Profile, Segment, build_profile
 from ..units import ZERO_CELSIUS
-from .profile import Profile, Segment, build_profile
 
 
 def tumble(positions: int = 8, axis: str = "y", latitude_deg: float = 45.0, heading_deg: float = 0.0,

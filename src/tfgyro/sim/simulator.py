@@ -43,10 +43,10 @@ from ..device import Device
 from ..exceptions import TfgyroError, check_number
 from ..gyrolog import Log
 from ..physics.conditions import check_conditions, overflow_as_error
+from ..profile import Profile, ProfileError, check_temperatures
 from ..units import G, kelvin_to_celsius
 from . import kernels as K
 from .noise import NoiseConfig, OutputNoise, electronic_arw
-from .profile import Profile, ProfileError, check_temperatures
 from .tines import sense_gap, specific_force_torque
 
 METHODS = ("carrier", "envelope")
@@ -188,7 +188,7 @@ def simulate(device: Device, profile: Profile, method: str = "carrier", drive: s
     ----------
     device : tfgyro.device.Device
         The gyro.
-    profile : tfgyro.sim.profile.Profile
+    profile : tfgyro.profile.Profile
         What it experiences: rate, specific force, temperature over time.
     method : {"carrier", "envelope"}
         Every drive cycle integrated, or the slowly varying amplitudes (long runs).
@@ -221,7 +221,7 @@ def simulate(device: Device, profile: Profile, method: str = "carrier", drive: s
     ------
     SimulationError
         Unknown method or drive, a step too coarse, an output rate that is not positive.
-    tfgyro.sim.profile.ProfileError
+    tfgyro.profile.ProfileError
         A profile temperature outside the device's range.
 
     Examples

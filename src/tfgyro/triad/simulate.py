@@ -23,7 +23,7 @@ import numpy as np
 from .. import physics
 from ..device import Device
 from ..geometry import rotation
-from ..sim.profile import Segment, build_profile
+from ..profile import Segment, build_profile
 from ..sim.simulator import simulate
 from ..units import DEG, G, kelvin_to_celsius
 from .ferraris import FACES

@@ -13,7 +13,7 @@ embodies (`physics.predict` at T_ref, f = 0, Ω = 0); `Campaign.write` puts them
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import physics
@@ -21,8 +21,8 @@ from ..calib.calfile import calibration_document
 from ..calib.calibration import Calibration
 from ..device import Device
 from ..gyrolog import Log
+from ..profile import Profile, concatenate
 from ..sim import labtests, simulate
-from ..sim.profile import Profile, concatenate
 
 __all__ = ["SOAKS_C", "RATES_DPS", "Campaign", "campaign_profiles", "true_coefficients", "run_campaign"]
 
@@ -104,6 +104,7 @@ class Campaign:
 
     logs: dict
     truth: Calibration
+    profiles: dict = field(default_factory=dict)
 
     @property
     def fit_logs(self) -> list[Log]:
@@ -121,7 +122,10 @@ class Campaign:
         return [log for log in self.logs.values() if log.metadata.get("role") == HELDOUT]
 
     def write(self, folder: str | Path) -> dict:
-        """Write every log as ``NAME.parquet`` and the truth as ``truth.json`` into a folder.
+        """Write every log as ``NAME.parquet``, its programme as ``NAME.profile.toml``, the truth as ``truth.json``.
+
+        The programme is what a lab's rate table and chamber ran: ``tfgyro calibrate`` takes it as the
+        truth of a log without truth columns (``--profile``).
 
         Parameters
         ----------
@@ -139,6 +143,8 @@ class Campaign:
         for name, log in self.logs.items():
             paths[name] = folder / f"{name}.parquet"
             log.write(paths[name])
+            if name in self.profiles:
+                self.profiles[name].save(folder / f"{name}.profile.toml")
         self.truth.to_file(folder / "truth.json")
         return paths
 
@@ -187,4 +193,4 @@ def run_campaign(device: Device, seed: int = 0, quick: bool = False, latitude_de
             progress((index + 1) / len(profiles))
     truth = calibration_document(device.name, {k: (v, 0.0) for k, v in true_coefficients(device).items()},
                                  ranges=None, data=["truth: tfgyro analytic model of the simulated device"])
-    return Campaign(logs, Calibration(truth, source="truth"))
+    return Campaign(logs, Calibration(truth, source="truth"), profiles)

@@ -1,5 +1,9 @@
 """Input profiles: what the gyro experiences over time (rate, specific force, temperature).
 
+A profile is the programme of a test: the simulator runs it (`sim.simulate`), and calibration takes
+it as the truth of a lab's log that has no truth columns (`calib.programme`), so it belongs to
+neither.
+
 A profile is a list of segments. In a file (TOML ``[[segment]]`` tables, or JSON
 ``{"segments": [...]}``; either spelling, ``segment`` or ``segments``, in either format) each segment has
     duration        s, > 0 (required)
@@ -12,7 +16,7 @@ An omitted value keeps the previous segment's; the first segment starts from rat
 [0, 0, 1] g (at rest, Z up) and the device's reference temperature.
 
 Holds `Segment`, `Profile` (SI inside; `evaluate` gives the inputs at any times), `load_profile`,
-`ProfileError`. The generators of the standard lab tests are in `labtests.py`.
+`ProfileError`. The generators of the standard lab tests are in `sim.labtests`.
 """
 
 from __future__ import annotations
@@ -26,8 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import TfgyroError, check_number
-from ..units import ZERO_CELSIUS, G, celsius_to_kelvin, kelvin_to_celsius
+from .exceptions import TfgyroError, check_number
+from .units import ZERO_CELSIUS, G, celsius_to_kelvin, kelvin_to_celsius
 
 KEYS = ("duration", "rate", "specific_force", "temperature", "ramp", "name")
 
@@ -182,7 +186,7 @@ class Profile:
         """
         import tomli_w
 
-        from ..io.files import atomic_path
+        from .io.files import atomic_path
 
         path = Path(path)
         suffix = path.suffix.lower()
