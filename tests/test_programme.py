@@ -47,7 +47,7 @@ def test_a_campaign_without_truth_force_temperature_or_time_calibrates_like_the_
     assert set(a) == set(b) and len(a) >= 10
     for term in a:
         assert abs(b[term].value - a[term].value) <= a[term].sigma, term
-        assert 0.7 < b[term].sigma / a[term].sigma < 1.5, term
+        assert 0.95 < b[term].sigma / a[term].sigma < 1.05, term   # the same windows, less a few
     placed = from_programme.to_document()["fit"]["programmes"]
     assert len(placed) == len(names)
     # the rate tables' starts from their steps: at the sample where the output steps (the electronics lag

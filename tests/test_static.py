@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import adis16405_log
+from conftest import DATA, adis16405_log
 from scipy.stats import chi2
 
 from tfgyro import Log
@@ -161,3 +161,28 @@ def test_fs_gives_a_log_without_time_column_its_time_base_and_is_checked_against
         to_si(with_time, fs=25.0)
     with pytest.raises(CalibrationLogError, match=r"missing column 'time_s'.*or give the log's sample rate"):
         to_si(Log(columns, {}, "a.csv", "a.csv"))
+
+
+def test_raw_counts_of_a_real_imu_give_the_biases_the_ferraris_route_predicts_for_that_face(capsys):
+    # imucal's real session in counts (16.4 per deg/s, 2048 per g nominal): the static route on its
+    # z-up face, each gyro axis, against the Ferraris calibration of the whole session (bias plus its
+    # g-sensitivity times the face's specific force), both at the nominal scale
+    import csv
+
+    session = DATA / "imucal" / "annotated_session.csv"
+    rows = [r for r in csv.DictReader(session.open()) if r["part"] == "z_p"]
+    names = ("acc_x", "acc_y", "acc_z", "gyr_x", "gyr_y", "gyr_z")
+    face = Log({k: np.array([float(r[k]) for r in rows]) for k in names}, {}, "z_p face")
+    assert main(["triad", "ferraris", str(session), "--fs", "204.8", "--sections", "part", "--json"]) == 0
+    triad = json.loads(capsys.readouterr().out)
+    acc_scale, acc_bias = np.array(triad["acc"]["scale_matrix"]), np.array(triad["acc"]["bias"])
+    force = np.linalg.solve(acc_scale, np.array([face[k].mean() for k in names[:3]]) - acc_bias)   # m/s²
+    predicted = (np.array(triad["gyro"]["bias"]) + np.array(triad["gyro"]["g_sensitivity"]) @ force) / 16.4 * 3600
+    for k, axis in enumerate("xyz"):
+        cal = calibrate_static(face, 49.6, mapping={"gyro_dps": f"gyr_{axis}", "fx_g": "acc_x", "fy_g": "acc_y",
+                                                     "fz_g": "acc_z"}, units="gyro=counts:16.4,f=counts:2048",
+                               fs=204.8)
+        bias = cal.coefficients["bias"]
+        earth = cal.to_document()["fit"]["earth_rate_deg_h"]
+        # the Ferraris bias holds the Earth rate as the face saw it; the static bias has it taken out
+        assert abs(bias.value + earth - predicted[k]) < bias.sigma, axis

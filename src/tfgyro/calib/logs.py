@@ -12,7 +12,9 @@ The windows the fit takes are averaged from it in `windows`.
 
 from __future__ import annotations
 
+import math
 import warnings
+from collections import ChainMap
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -25,6 +27,7 @@ from ..io.clipping import find_clipping
 from ..io.timebase import check_time_base, sample_rate
 from ..profile import Profile
 from ..units import DEG, HOUR, RATE_UNITS, ZERO_CELSIUS, G, celsius_to_kelvin
+from .chunks import CHUNK, chunks, extremes
 from .programme import Programme, check_follows, place_profile
 
 REQUIRED = ("time_s", "gyro_dps", "rate_true_dps", "fx_g", "fz_g", "temp_c")
@@ -46,9 +49,6 @@ class CalibrationLogError(TfgyroError):
     """A log that cannot be calibrated from; the message names the file, column or row, and the fix."""
 
 
-CHUNK = 1 << 20
-"""Rows handled at a time by the checks and the windows: memory stays bounded whatever a log's length
-(its columns may be memory-mapped files, `io.FileColumns`)."""
 
 
 @dataclass
@@ -134,12 +134,13 @@ class SILog:
 
 
 def parse_units(text: str | None) -> tuple[float, float, str]:
-    """Read a log's units, ``gyro=deg/s|rad/s|deg/h|counts:SCALE,f=g|m/s2``.
+    """Read a log's units, ``gyro=deg/s|rad/s|deg/h|counts:SCALE,f=g|m/s2|counts:SCALE``.
 
     Parameters
     ----------
     text : str or None
-        The units; SCALE is counts per deg/s. Defaults: deg/s and g, the simulator's columns.
+        The units; the gyro's SCALE is counts per deg/s, the accelerometers' counts per g. Defaults:
+        deg/s and g, the simulator's columns.
 
     Returns
     -------
@@ -165,20 +166,26 @@ def parse_units(text: str | None) -> tuple[float, float, str]:
         if key == "gyro" and value in RATE_UNITS:
             gyro, name = RATE_UNITS[value], value
         elif key == "gyro" and value.startswith("counts:"):
-            try:
-                scale = float(value[7:])
-            except ValueError:
-                scale = 0.0
-            if not scale > 0:
-                raise CalibrationLogError(f"units: '{value}' needs a positive counts per deg/s, e.g. counts:16.4",
-                                          parameter="units")
-            gyro, name = RATE_UNITS["deg/s"] / scale, value
+            gyro, name = RATE_UNITS["deg/s"] / _counts_scale(value, "counts per deg/s, e.g. counts:16.4"), value
         elif key == "f" and value in ("g", "m/s2", "m/s^2"):
             force = G if value == "g" else 1.0
+        elif key == "f" and value.startswith("counts:"):
+            force = G / _counts_scale(value, "counts per g, e.g. counts:2048")
         else:
             raise CalibrationLogError(f"units: cannot read '{item}'; use gyro=deg/s|rad/s|deg/h|rad/h|counts:SCALE,"
-                                      "f=g|m/s2", parameter="units")
+                                      "f=g|m/s2|counts:SCALE", parameter="units")
     return gyro, force, name
+
+
+def _counts_scale(value: str, what: str) -> float:
+    """Return the SCALE of ``counts:SCALE``, a finite positive number, or raise `CalibrationLogError`."""
+    try:
+        scale = float(value[7:])
+    except ValueError:
+        scale = 0.0
+    if not (math.isfinite(scale) and scale > 0):
+        raise CalibrationLogError(f"units: '{value}' needs a positive {what}", parameter="units")
+    return scale
 
 
 def tumble_truth(columns: Mapping, position_column: str, axis: str, latitude_deg: float, heading_deg: float) -> dict:
@@ -287,14 +294,16 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
     rows = len(next(iter(table.values()))) if table else 0
     if rows < 2:
         raise CalibrationLogError(f"the log has {rows} rows; a calibration needs data", file=path)
+    generated = False   # a time base made here from fs is regular by construction: not checked again
     if fs is not None:
         source = mapping.get("time_s", "time_s")
         if source in table:
             sample_rate({"time_s": np.asarray(table[source], dtype=float)}, fs, path)
         else:
             sample_rate({}, fs, path)   # the same check of fs itself
-            table = dict(table, time_s=np.arange(rows) / fs)
+            table = ChainMap({"time_s": np.arange(rows) / fs}, table)   # not a dict: a streamed file stays unread
             mapping["time_s"] = "time_s"
+            generated = True
     columns = {}
     for name in REQUIRED:
         if name in from_programme:
@@ -315,11 +324,12 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
     if fy in table and np.issubdtype(np.asarray(table[fy][:1]).dtype, np.number):
         columns["fy_g"] = table[fy]
     time = np.asarray(columns["time_s"], dtype=float)
-    check_time_base(time, path, mapping.get("time_s", "time_s"))
+    if not generated:
+        check_time_base(time, path, mapping.get("time_s", "time_s"))
     valid = _finite_rows(columns, mapping, path, nonfinite)
     _check_plausible(columns, mapping, path, valid, k)
     _check_force_unit(columns, mapping, path, force_unit, valid)
-    low, high = _extremes(columns["gyro_dps"], valid)
+    low, high = extremes(columns["gyro_dps"], valid)
     if low == high:
         source = mapping.get("gyro_dps", "gyro_dps")
         raise CalibrationLogError(f"column '{source}' is {low:g} in every row, zero variation: a dead gyro or the "
@@ -354,21 +364,6 @@ def _measured_channels(columns: dict, from_programme: tuple, gyro_factor: float,
     return out
 
 
-def _chunks(n: int):
-    for start in range(0, n, CHUNK):
-        yield start, min(n, start + CHUNK)
-
-
-def _extremes(values, valid: np.ndarray) -> tuple[float, float]:
-    """(min, max) of the valid rows of a column, chunk by chunk."""
-    low, high = np.inf, -np.inf
-    for start, stop in _chunks(len(values)):
-        part = np.asarray(values[start:stop], dtype=float)[valid[start:stop]]
-        if part.size:
-            low, high = min(low, float(part.min())), max(high, float(part.max()))
-    return low, high
-
-
 def row_list(rows: np.ndarray) -> str:
     """Rows (0-based indices) as a message names them: 1-based, the first few and how many."""
     shown = ", ".join(str(int(r) + 1) for r in rows[:3])
@@ -382,7 +377,7 @@ def _finite_rows(columns: dict, mapping: dict, path: str, policy: str) -> np.nda
     for name in REQUIRED[1:]:
         if name not in columns:
             continue
-        for start, stop in _chunks(n):
+        for start, stop in chunks(n):
             values = np.asarray(columns[name][start:stop], dtype=float)
             bad = np.flatnonzero(~np.isfinite(values))
             if bad.size and policy == "refuse":
@@ -406,7 +401,7 @@ def _check_plausible(columns: dict, mapping: dict, path: str, valid: np.ndarray,
         if name not in columns:
             continue
         scale = gyro_factor / DEG if name == "gyro_dps" else 1.0
-        for start, stop in _chunks(n):
+        for start, stop in chunks(n):
             values = np.asarray(columns[name][start:stop], dtype=float) * scale
             bad = np.flatnonzero((np.abs(values) > limit) & valid[start:stop])
             if bad.size:
@@ -418,11 +413,11 @@ def _check_plausible(columns: dict, mapping: dict, path: str, valid: np.ndarray,
     if "temp_c" not in columns:
         return
     source = mapping.get("temp_c", "temp_c")
-    low, high = _extremes(columns["temp_c"], valid)
+    low, high = extremes(columns["temp_c"], valid)
     if low > 150.0 and low - ZERO_CELSIUS > -80.0 and high - ZERO_CELSIUS < 200.0:
         raise CalibrationLogError(f"column '{source}' holds {low:.5g} … {high:.5g}: that is kelvin (K), not °C; "
                                   "convert it to °C", file=path, column=source)
-    for start, stop in _chunks(n):
+    for start, stop in chunks(n):
         temp = np.asarray(columns["temp_c"][start:stop], dtype=float)
         bad = np.flatnonzero(((temp < -ZERO_CELSIUS) | (temp > TEMPERATURE_MAX_C)) & valid[start:stop])
         if bad.size:
@@ -437,7 +432,7 @@ def _check_force_unit(columns: dict, mapping: dict, path: str, factor: float, va
     if factor != G or not all(n in columns for n in names):
         return
     smallest = np.inf
-    for start, stop in _chunks(len(columns["time_s"])):
+    for start, stop in chunks(len(columns["time_s"])):
         f = np.sqrt(sum(np.asarray(columns[n][start:stop], dtype=float) ** 2 for n in names))[valid[start:stop]]
         if f.size:
             smallest = min(smallest, float(f.min()))

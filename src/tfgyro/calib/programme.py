@@ -20,11 +20,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal, stats
 
 from ..exceptions import TfgyroError, check_number
 from ..profile import Profile
 from ..units import DEG, G
+from .chunks import block_means
 
 __all__ = ["Programme", "ProgrammeError", "place_profile", "check_follows", "BLOCK_S", "MATCH_MIN"]
 
@@ -103,24 +103,10 @@ def _segment(profile: Profile, i: int) -> str:
     return f"segment {i + 1}" + (f" ('{name}')" if name else "")
 
 
-def _block_means(values, per: int, blocks: int, factor: float) -> np.ndarray:
-    """Means of consecutive blocks of ``per`` samples, read a chunk at a time; NaN samples left out."""
-    out = np.empty(blocks)
-    step = max(1, (1 << 20) // per) * per
-    for a in range(0, blocks * per, step):
-        b = min(blocks * per, a + step)
-        part = np.asarray(values[a:b], dtype=float).reshape(-1, per) * factor
-        with np.errstate(invalid="ignore"):
-            out[a // per:b // per] = np.nanmean(part, axis=1) if np.isnan(part).any() else part.mean(axis=1)
-    missing = np.isnan(out)
-    if missing.any() and not missing.all():
-        index = np.arange(blocks)
-        out[missing] = np.interp(index[missing], index[~missing], out[~missing])
-    return out
-
-
 def _correlations(y: np.ndarray, template: np.ndarray) -> np.ndarray:
     """Pearson correlation of ``template`` (m,) with every window of ``y`` (n,): (n − m + 1,)."""
+    from scipy import signal  # here, not at the top: scipy.signal takes 1.7 s to import
+
     m = template.size
     centred = template - template.mean()
     y = y - y.mean()
@@ -205,7 +191,7 @@ def _blocks(elapsed: np.ndarray, channels: dict):
     dt = float(np.median(np.diff(elapsed[: (1 << 20) + 1])))
     per = max(1, int(round(BLOCK_S / dt)))
     blocks = elapsed.size // per
-    return dt, per, per * dt, {name: _block_means(v, per, blocks, f) for name, (v, f) in channels.items()}
+    return dt, per, per * dt, {name: block_means(v, per, blocks, f) for name, (v, f) in channels.items()}
 
 
 def _find_start(profile, means, wanted, informative, m, span, latest, dt, label, where):
@@ -284,6 +270,8 @@ def check_follows(programme: Programme, elapsed: np.ndarray, channels: dict, whe
         A segment the log does not follow (named, with its time in the profile and in the log), or a
         gyro that follows the programme's rate with a scale far from 1 (units).
     """
+    from scipy import stats  # here, not at the top: 0.5 s to import
+
     profile = programme.profile
     _, _, span, means = _blocks(elapsed, channels)
     label = (f"{where}: the profile {profile.source}, placed {programme.start:.3f} s into the log "

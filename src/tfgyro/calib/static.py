@@ -24,17 +24,21 @@ term is reported as not identifiable, with the test that would identify it.
 from __future__ import annotations
 
 import math
+import tempfile
 import warnings
+from collections import ChainMap
 
 import numpy as np
 
 from ..errormodel import TERMS
 from ..exceptions import TfgyroWarning
 from ..gyrolog import Log
-from ..units import DEG, EARTH_RATE, G, celsius_to_kelvin, from_si
+from ..units import DEG, EARTH_RATE, G, from_si
 from .calfile import calibration_document
 from .calibration import Calibration
+from .chunks import block_means, extremes, mean_and_std
 from .logs import CalibrationLogError, to_si
+from .procedure import resolve_logs
 
 __all__ = ["calibrate_static", "STRETCHES", "THERMAL_SPAN_C", "ROTATION_DEG", "TESTS_THAT_IDENTIFY"]
 
@@ -68,9 +72,10 @@ TESTS_THAT_IDENTIFY = {
 """What a static log cannot show, and the test that would."""
 
 AXES = {"x": "fx_g", "y": "fy_g", "z": "fz_g"}
+TIME_NAMES = ("time_s", "time", "t", "timestamp")
 
 
-def calibrate_static(log: Log, latitude_deg: float, heading_deg: float | None = None, mapping: dict | None = None,
+def calibrate_static(log, latitude_deg: float, heading_deg: float | None = None, mapping: dict | None = None,
                      units: str | None = None, fs: float | None = None, input_axis: str | None = None,
                      up: tuple[float, float, float] | None = None, reference_temperature_c: float | None = None,
                      device: str | None = None) -> Calibration:
@@ -78,9 +83,11 @@ def calibrate_static(log: Log, latitude_deg: float, heading_deg: float | None = 
 
     Parameters
     ----------
-    log : Log
+    log : Log, str or pathlib.Path
         The recording: the gyro column (``gyro_dps`` or mapped), the accelerometer columns
         ``fx_g, fy_g, fz_g`` (or mapped) unless ``up`` is given, optionally ``temp_c`` and a time column.
+        A file is streamed column by column into memory-mapped temporaries (`io.FileColumns`): a
+        recording of any length is calibrated in bounded memory.
     latitude_deg : float
         Latitude of the lab, deg (−90 … 90).
     heading_deg : float, optional
@@ -89,7 +96,7 @@ def calibrate_static(log: Log, latitude_deg: float, heading_deg: float | None = 
     mapping : dict, optional
         {canonical column: the log's column}.
     units : str, optional
-        The log's units (`logs.parse_units`): ``gyro=deg/s|rad/s|deg/h|counts:SCALE,f=g|m/s2``.
+        The log's units (`logs.parse_units`): ``gyro=deg/s|rad/s|deg/h|counts:SCALE,f=g|m/s2|counts:SCALE``.
     fs : float, optional
         Sample rate, Hz: required without a time column, checked against one.
     input_axis : {"x", "y", "z"}, optional
@@ -113,31 +120,41 @@ def calibrate_static(log: Log, latitude_deg: float, heading_deg: float | None = 
     CalibrationLogError
         A latitude out of range, a log that rotates, missing columns, or what `logs.to_si` refuses.
     """
-    from ..io.timebase import sample_rate
-
     if not (isinstance(latitude_deg, (int, float)) and math.isfinite(latitude_deg) and -90 <= latitude_deg <= 90):
         raise CalibrationLogError(f"the latitude must be between -90 and 90 deg, not {latitude_deg!r}",
                                   parameter="latitude")
     if heading_deg is not None and not math.isfinite(heading_deg):
         raise CalibrationLogError(f"the heading must be a finite number of degrees, not {heading_deg!r}",
                                   parameter="heading")
-    mapping = dict(mapping or {})
-    table = dict(log.columns)
+    with tempfile.TemporaryDirectory(prefix="tfgyro-static-") as folder:
+        logs = resolve_logs([log], folder)
+        if len(logs) != 1:
+            raise CalibrationLogError(f"a static calibration takes one log at rest, not {len(logs)}", parameter="logs")
+        return _calibrate_static(logs[0], latitude_deg, heading_deg, dict(mapping or {}), units, fs, input_axis, up,
+                                 reference_temperature_c, device)
+
+
+def _calibrate_static(log: Log, latitude_deg, heading_deg, mapping, units, fs, input_axis, up,
+                      reference_temperature_c, device) -> Calibration:
+    from ..io.timebase import sample_rate
+
     where = log.where
+    if hasattr(log.columns, "prefetch"):   # a streamed file: the columns used, in one pass
+        log.columns.prefetch([mapping.get(c, c) for c in ("gyro_dps", *AXES.values(), "temp_c")] + list(TIME_NAMES))
+    added: dict = {}
+    table = ChainMap(added, log.columns)
     gyro_name = mapping.get("gyro_dps", "gyro_dps")
     if gyro_name not in table:
         raise CalibrationLogError(f"missing column '{gyro_name}' (gyro_dps); the log has {', '.join(table)}; map "
                                   "gyro_dps onto one of them", file=where, column=gyro_name, parameter="mapping",
                                   suggestion="gyro_dps=COLUMN")
-    n = len(np.asarray(table[gyro_name]))
-    rate_hz = sample_rate(table, fs, where) if n > 1 else (fs or 1.0)
-    time_name = next((c for c in ("time_s", "time", "t", "timestamp") if c in table), None)
+    n = len(table[gyro_name])
+    time_name = next((c for c in TIME_NAMES if c in table), None)
+    rate_hz = sample_rate({"time_s": table[time_name]} if time_name else {}, fs, where) if n > 1 else (fs or 1.0)
     mapping.setdefault("time_s", time_name or "time_s")
-    if time_name is None:
-        table["time_s"] = np.arange(n) / rate_hz
     has_temperature = mapping.get("temp_c", "temp_c") in table
-    if not has_temperature:
-        table["temp_c"] = np.full(n, 25.0 if reference_temperature_c is None else reference_temperature_c)
+    if not has_temperature:   # a constant takes no memory: a broadcast view
+        added["temp_c"] = np.broadcast_to(25.0 if reference_temperature_c is None else reference_temperature_c, (n,))
         mapping["temp_c"] = "temp_c"
     axis = _input_axis(input_axis, gyro_name)
     if up is None:
@@ -150,17 +167,20 @@ def calibrate_static(log: Log, latitude_deg: float, heading_deg: float | None = 
                                           suggestion=f"{name}=COLUMN")
     else:
         for name, value in zip(AXES.values(), up, strict=True):
-            table[name] = np.full(n, float(value))
+            added[name] = np.broadcast_to(float(value), (n,))
             mapping[name] = name
-    table["rate_true_dps"] = np.zeros(n)
+    added["rate_true_dps"] = np.broadcast_to(0.0, (n,))
     mapping["rate_true_dps"] = "rate_true_dps"
-    si = to_si(Log(table, log.metadata, log.name, where), mapping, units)
-    force = np.column_stack([np.asarray(table[mapping.get(c, c)], dtype=float) for c in AXES.values()]) * si.force_factor
-    _check_static(si.output, force, rate_hz, where)
-    mean_force = force.mean(axis=0)
+    si = to_si(Log(table, log.metadata, log.name, where), mapping, units, fs=None if time_name else rate_hz)
+    gyro = si.columns["gyro_dps"]
+    per = max(1, int(round(rate_hz)))   # one-second means, for the checks
+    accelerometer = [table[mapping.get(c, c)] for c in AXES.values()]
+    force_seconds = np.column_stack([block_means(a, per, factor=si.force_factor) for a in accelerometer])
+    _check_static(block_means(gyro, per, factor=si.gyro_factor), force_seconds, rate_hz, where)
+    mean_force = np.array([mean_and_std(a, si.force_factor)[0] for a in accelerometer])
     if not np.linalg.norm(mean_force) > 0.5 * G:
         raise CalibrationLogError(f"the accelerometer columns average {np.linalg.norm(mean_force) / G:.3g} g, not the "
-                                  "1 g of gravity: check their unit (--units f=g|m/s2) or mapping", file=where,
+                                  "1 g of gravity: check their units (f=g, m/s2 or counts:SCALE) or mapping", file=where,
                                   column=mapping.get("fz_g", "fz_g"))
     u = mean_force / np.linalg.norm(mean_force)
     s = np.zeros(3)
@@ -173,21 +193,21 @@ def calibrate_static(log: Log, latitude_deg: float, heading_deg: float | None = 
     earth = earth_vertical + (horizontal_range * math.cos(math.radians(heading_deg)) if heading_deg is not None else 0.0)
     ambiguity = 0.0 if heading_deg is not None else horizontal_range
 
-    output = si.output
     duration = n / rate_hz
-    noise_model, noise = _noise_model(output, rate_hz, where)
-    stretch = _stretch_check(output, rate_hz, noise_model)
+    noise_model, noise = _noise_model(gyro, si.gyro_factor, rate_hz, where)
+    stretch = _stretch_check(gyro, si.gyro_factor, rate_hz, noise_model)
     # where the stretches scatter more than the noise model says, the model is short of the drift: inflate
     sigma_noise = math.sqrt(noise_model(duration)) * max(1.0, stretch["ratio"])
-    temperature = si.temperature
-    t_mean_c = float(np.mean(temperature) - celsius_to_kelvin(0.0))
+    temperature_c = si.columns["temp_c"]
+    t_mean_c = mean_and_std(temperature_c)[0]
     t_ref = reference_temperature_c if reference_temperature_c is not None else (t_mean_c if has_temperature else 25.0)
-    span = float(np.ptp(temperature)) if has_temperature else 0.0
+    low_c, high_c = extremes(temperature_c)
+    span = high_c - low_c if has_temperature else 0.0
     coefficients = {}
     not_identifiable = []
-    mean = float(np.mean(output))
+    mean, spread = mean_and_std(gyro, si.gyro_factor)
     if has_temperature and span >= THERMAL_SPAN_C:
-        bias, bias_temp, sb, st = _bias_against_temperature(output, temperature - celsius_to_kelvin(t_ref), rate_hz,
+        bias, bias_temp, sb, st = _bias_against_temperature(gyro, si.gyro_factor, temperature_c, t_ref, rate_hz,
                                                             noise_model)
         coefficients["bias"] = (bias - earth, math.hypot(sb, ambiguity / math.sqrt(3)))
         coefficients["bias_temp"] = (bias_temp, st)
@@ -202,12 +222,11 @@ def calibrate_static(log: Log, latitude_deg: float, heading_deg: float | None = 
     if ambiguity:
         not_identifiable.insert(0, f"bias: the heading is unknown, so the horizontal Earth rate on the input axis "
                                    f"is anywhere in ±{from_si(ambiguity, 'deg/h'):.3g} deg/h; it is in the bias's "
-                                   "sigma (uniform); give --heading to remove it")
-    temperature_c = [float(np.min(temperature) - celsius_to_kelvin(0.0)), float(np.max(temperature) - celsius_to_kelvin(0.0))]
+                                   "sigma (uniform); give the heading to remove it")
     ranges = {"rate_dps": [math.degrees(earth - ambiguity), math.degrees(earth + ambiguity)],
-              "fx_g": [float(force[:, 0].mean() / G)] * 2, "fz_g": [float(force[:, 2].mean() / G)] * 2}
+              "fx_g": [float(mean_force[0] / G)] * 2, "fz_g": [float(mean_force[2] / G)] * 2}
     if has_temperature:
-        ranges["temperature_c"] = temperature_c
+        ranges["temperature_c"] = [float(low_c), float(high_c)]
     fit = {"method": "static: the mean output less the Earth rate; sigma from the log's Allan noise model at "
                      "tau = the record's length" + (" and the heading ambiguity" if ambiguity else ""),
            "samples": n, "duration_s": duration, "sample_rate_hz": rate_hz, "input_axis": axis,
@@ -217,7 +236,7 @@ def calibrate_static(log: Log, latitude_deg: float, heading_deg: float | None = 
            "earth_rate_vertical_deg_h": float(from_si(earth_vertical, "deg/h")),
            "heading_ambiguity_deg_h": float(from_si(ambiguity, "deg/h")),
            "bias_noise_sigma_deg_h": float(from_si(sigma_noise, "deg/h")),
-           "standard_error_of_mean_deg_h": float(from_si(np.std(output) / math.sqrt(n), "deg/h")),
+           "standard_error_of_mean_deg_h": float(from_si(spread / math.sqrt(n), "deg/h")),
            "noise": noise, "stretch_check": stretch, "tests": ["static"]}
     if device is None:
         device = log.device or "unknown"
@@ -234,22 +253,19 @@ def _input_axis(input_axis: str | None, gyro_name: str) -> str:
     return last if last in AXES else "y"
 
 
-def _window_means(values: np.ndarray, per: int) -> np.ndarray:
-    count = values.shape[0] // per
-    return values[: count * per].reshape(count, per, *values.shape[1:]).mean(axis=1)
+def _check_static(g: np.ndarray, f: np.ndarray, fs: float, where) -> None:
+    """Refuse a log in which the unit turns: its specific force changes direction, or its gyro a rotation.
 
-
-def _check_static(output: np.ndarray, force: np.ndarray, fs: float, where) -> None:
-    """Refuse a log in which the unit turns: its specific force changes direction, or its gyro a rotation."""
+    ``g`` (windows,) and ``f`` (windows, 3) are the one-second means of the gyro (rad/s) and of the
+    specific force (m/s²).
+    """
     per = max(1, int(round(fs)))
-    f = _window_means(force, per)
     if f.shape[0] < 2:
         return
     norm = np.linalg.norm(f, axis=1)
     start = f[: min(10, f.shape[0])].mean(axis=0)      # the orientation the log starts in
     cosine = (f @ start) / (np.maximum(norm, 1e-300) * max(float(np.linalg.norm(start)), 1e-300))
     turned = np.flatnonzero(cosine < math.cos(math.radians(ROTATION_DEG)))
-    g = _window_means(output, per)
     spread = 1.4826 * float(np.median(np.abs(g - np.median(g))))
     moving = np.flatnonzero(np.abs(g - np.median(g)) > max(ROTATION_RATE_DPS * DEG, 20.0 * spread))
     for found, what in ((turned, f"its specific force turns by more than {ROTATION_DEG:g}°"),
@@ -258,16 +274,21 @@ def _check_static(output: np.ndarray, force: np.ndarray, fs: float, where) -> No
             second = int(found[0]) * per / fs
             raise CalibrationLogError(f"not a static log: {what} at {second:g} s (row {int(found[0]) * per + 1}, "
                                       f"{found.size} one-second windows in all); cut the static stretch, or calibrate "
-                                      "it with the profile it followed (--profile)", file=where,
+                                      "it against the profile it followed", file=where,
                                       row=int(found[0]) * per + 1)
 
 
-def _noise_model(output: np.ndarray, fs: float, where):
-    """Return σ²(τ) of the log's five-term Allan noise model (rad²/s²), and the terms in field units."""
+def _noise_model(gyro, factor: float, fs: float, where):
+    """Return σ²(τ) of the log's five-term Allan noise model (rad²/s²), and the terms in field units.
+
+    ``gyro`` is the log's column, ``factor`` its unit's to rad/s: a column in deg/s (memory-mapped or
+    not) goes to the analysis as it is, without a copy.
+    """
     from ..allan.analysis import analyse
     from ..allan.noise_fit import noise_model_columns
 
-    analysis = analyse(output / DEG, fs=fs, unit="deg/s", what=str(where))
+    deg_s = gyro if factor == DEG else np.asarray(gyro, dtype=float) * (factor / DEG)
+    analysis = analyse(deg_s, fs=fs, unit="deg/s", what=str(where))
     if analysis.fit is None:
         raise CalibrationLogError("the log's Allan noise fit failed; a static calibration needs its noise model",
                                   file=where)
@@ -278,10 +299,10 @@ def _noise_model(output: np.ndarray, fs: float, where):
     return model, analysis.noise
 
 
-def _stretch_check(output: np.ndarray, fs: float, model) -> dict:
+def _stretch_check(gyro, factor: float, fs: float, model) -> dict:
     """Compare the spread of the means of `STRETCHES` disjoint stretches against the noise model's σ at their length."""
-    per = output.size // STRETCHES
-    means = output[: per * STRETCHES].reshape(STRETCHES, per).mean(axis=1)
+    per = len(gyro) // STRETCHES
+    means = block_means(gyro, per, STRETCHES, factor)
     observed = float(np.std(means, ddof=1))
     predicted = math.sqrt(model(per / fs))
     return {"stretches": STRETCHES, "stretch_s": per / fs, "observed_sigma_deg_h": float(from_si(observed, "deg/h")),
@@ -289,10 +310,10 @@ def _stretch_check(output: np.ndarray, fs: float, model) -> dict:
             "ratio": observed / predicted if predicted > 0 else math.inf}
 
 
-def _bias_against_temperature(output, dT, fs, model):
+def _bias_against_temperature(gyro, factor: float, temperature_c, t_ref: float, fs: float, model):
     """Bias and bias_temp by least squares on 60-s window means, σ from the noise model at 60 s."""
     per = max(1, int(round(60.0 * fs)))
-    y, t = _window_means(output, per), _window_means(np.asarray(dT, dtype=float), per)
+    y, t = block_means(gyro, per, factor=factor), block_means(temperature_c, per) - t_ref
     if y.size < 3:
         raise CalibrationLogError("the log is shorter than three 60-s windows; a bias against temperature needs more")
     design = np.column_stack([np.ones_like(t), t])

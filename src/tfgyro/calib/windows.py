@@ -14,7 +14,8 @@ import numpy as np
 from ..errormodel.temperature_rate import TemperatureRate
 from ..exceptions import TfgyroWarning
 from ..units import DEG
-from .logs import CHUNK, CalibrationLogError, SILog, row_list
+from .chunks import CHUNK
+from .logs import CalibrationLogError, SILog, row_list
 
 __all__ = ["Windows", "windows", "SIGMA_FLOOR", "OUTLIER_Z", "OUTLIER_FLOOR", "MEASURED"]
 
@@ -86,7 +87,13 @@ def windows(log: SILog, seconds: float = 1.0, settle: float = 1.0) -> Windows:
     n = len(log)
     dt = float(np.median(np.diff(log.time[: CHUNK + 1])))
     per = max(2, int(round(seconds / dt)))
-    count = n // per
+    # with a programme, the windows are laid from its start (less its guard): a programme's segments
+    # last whole seconds, so each dwell's windows then fill it, the last ending a guard before the step
+    first, slack = 0, 0.0
+    if log.programme is not None:
+        first = int(round((log.programme.start - log.programme.guard) / dt)) % per
+        slack = log.programme.guard + 0.5 * dt
+    count = (n - first) // per
     group = max(1, CHUNK // per)
     temperature = np.empty(count)
     dtdt = np.zeros(count)
@@ -105,7 +112,7 @@ def windows(log: SILog, seconds: float = 1.0, settle: float = 1.0) -> Windows:
     found: list = []   # outliers: (global sample rows, first value, its window's median, scale)
     for w0 in range(0, count, group):
         w1 = min(count, w0 + group)
-        r0, r1 = w0 * per, w1 * per
+        r0, r1 = first + w0 * per, first + w1 * per
         b = log.block(r0, r1)
         shape = (w1 - w0, per)
         time = np.asarray(log.time[r0:r1], dtype=float)
@@ -124,7 +131,7 @@ def windows(log: SILog, seconds: float = 1.0, settle: float = 1.0) -> Windows:
         starts = time[::per]
         if change_times.size or np.isfinite(last_change):
             before = np.concatenate([[last_change], change_times])
-            steady &= starts - before[np.searchsorted(change_times, starts, side="right")] >= settle
+            steady &= starts - before[np.searchsorted(change_times, starts, side="right")] >= settle - slack
         if change_times.size:
             last_change = float(change_times[-1])
         previous = [x[-1] for x in inputs]

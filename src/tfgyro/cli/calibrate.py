@@ -52,7 +52,8 @@ def _json_document(path) -> dict | None:
               help="--static: the accelerometer axis the gyro's input axis is along [the gyro column's last letter, "
                    "else y]")
 @click.option("--units", "units", default=None,
-              help="the log's units: gyro=deg/s|rad/s|deg/h|counts:SCALE (counts per deg/s),f=g|m/s2 [deg/s, g]")
+              help="the log's units: gyro=deg/s|rad/s|deg/h|counts:SCALE (counts per deg/s),f=g|m/s2|counts:SCALE "
+                   "(counts per g) [deg/s, g]")
 @click.option("--tumble", "tumble_column", default=None,
               help="a tumble log without truth: the column of position angles (deg); with --axis, --latitude, --heading")
 @click.option("--axis", default="y", show_default=True, help="--tumble: the gyro axis it turns about")
@@ -133,13 +134,12 @@ def calibrate(logs, terms, out_path, mapping, fs, profiles, profile_starts, stat
 def _calibrate_static(logs, out_path, mapping, fs, input_axis, units, latitude, heading, reference_temperature,
                       as_json) -> None:
     from ..calib import calibrate_static
-    from ..gyrolog import read_log
 
     if latitude is None:
         raise click.UsageError("--static needs --latitude (the Earth rate the gyro sees at rest)")
     if len(logs) != 1:
         raise click.UsageError(f"--static takes one log at rest, not {len(logs)}")
-    cal = calibrate_static(read_log(logs[0]), latitude, heading, mapping, units, fs, input_axis,
+    cal = calibrate_static(logs[0], latitude, heading, mapping, units, fs, input_axis,
                            reference_temperature_c=reference_temperature)
     if emit_json(cal.to_json(), out_path, as_json):
         return
