@@ -15,8 +15,9 @@ from __future__ import annotations
 import math
 import warnings
 from collections import ChainMap
-from collections.abc import Mapping
+from collections.abc import Mapping, MutableMapping
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -301,7 +302,8 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
             sample_rate({"time_s": np.asarray(table[source], dtype=float)}, fs, path)
         else:
             sample_rate({}, fs, path)   # the same check of fs itself
-            table = ChainMap({"time_s": np.arange(rows) / fs}, table)   # not a dict: a streamed file stays unread
+            # a ChainMap, not a dict: a streamed file stays unread (it writes only to its first map)
+            table = ChainMap({"time_s": np.arange(rows) / fs}, cast(MutableMapping, table))
             mapping["time_s"] = "time_s"
             generated = True
     columns = {}

@@ -27,6 +27,8 @@ import math
 import tempfile
 import warnings
 from collections import ChainMap
+from collections.abc import MutableMapping
+from typing import cast
 
 import numpy as np
 
@@ -142,7 +144,7 @@ def _calibrate_static(log: Log, latitude_deg, heading_deg, mapping, units, fs, i
     if hasattr(log.columns, "prefetch"):   # a streamed file: the columns used, in one pass
         log.columns.prefetch([mapping.get(c, c) for c in ("gyro_dps", *AXES.values(), "temp_c")] + list(TIME_NAMES))
     added: dict = {}
-    table = ChainMap(added, log.columns)
+    table = ChainMap(added, cast(MutableMapping, log.columns))   # read-only below; ChainMap writes only to `added`
     gyro_name = mapping.get("gyro_dps", "gyro_dps")
     if gyro_name not in table:
         raise CalibrationLogError(f"missing column '{gyro_name}' (gyro_dps); the log has {', '.join(table)}; map "
