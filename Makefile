@@ -1,5 +1,6 @@
 # Set-up is part of every target: a fresh clone needs only Python 3.11 and the package registries.
-# Only `make test` installs system packages (Chromium, PostgreSQL, as root): `make demo` needs no root.
+# `make test` (and `make demo`, for the certificate's PDF: Chromium) install Debian packages when run
+# as root; otherwise they say what to install, and the demo writes its HTML certificate without the PDF.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
@@ -22,10 +23,12 @@ $(STAMP): pyproject.toml $(LOCK)
 	$(BIN)/python scripts/warm_kernels.py
 	touch $(STAMP)
 
-# a Debian package the tests need: installed as root, otherwise a note says what to install
+# a Debian package the tests need: installed as root (waiting up to 10 min for another apt's lock),
+# otherwise a note says what to install
 # (usage: $(call debian,COMMAND-OR-PATH-TEST,PACKAGES,WHAT NEEDS IT))
 debian = @{ $(1); } > /dev/null 2>&1 || { if [ "$$(id -u)" = 0 ]; then \
-	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(2)) > /dev/null; \
+	  (apt-get -o DPkg::Lock::Timeout=600 update -qq && DEBIAN_FRONTEND=noninteractive \
+	   apt-get -o DPkg::Lock::Timeout=600 install -y -qq $(2)) > /dev/null; \
 	  else echo "note: Debian's $(2) is needed by $(3) (apt-get install $(2))"; fi; }
 
 # the test suite's own tools, from Debian's packages
@@ -58,6 +61,7 @@ upgrade:
 	$(MAKE) --no-print-directory lint test
 
 demo: $(STAMP)
+	$(call debian,command -v chromium,chromium,the demo's PDF certificate)
 	$(BIN)/tfgyro demo --device default --out demo-out --force
 	@echo "open demo-out/report.html"
 

@@ -747,12 +747,20 @@ def _(inputs, folder):
     return ["calibrate", str(camp), "--out", str(folder / "out.json")]
 
 
+HELD: list = []
+"""Folder locks a case holds while its command runs (the writer it simulates)."""
+
+
 @case("campaign: a folder another campaign is writing", "6 clobber", says=("another", "camp"))
 def _(inputs, folder):
+    from filelock import FileLock
+
     camp = folder / "camp"
     camp.mkdir()
     (camp / ".tfgyro-incomplete").write_text("campaign started by pid 1\n")
-    (camp / ".tfgyro-lock").write_text(f"{__import__('os').getpid()}\n")
+    lock = FileLock(camp / ".tfgyro-lock", timeout=0, thread_local=False)
+    lock.acquire()   # another writer: a live holder of the folder's lock
+    HELD.append(lock)
     return ["campaign", "--quick", "--out", str(camp), "--force"]
 
 

@@ -770,6 +770,28 @@ def test_fit_of_pure_white_noise_finds_only_arw():
     assert one_sided == pytest.approx(math.sqrt(2) * 0.5 / 60, rel=0.02)  # PSD one-sided = 2N²
 
 
+def test_the_noise_fit_is_not_pulled_down_by_its_low_points():
+    """Issue 35, item 7: white noise plus a rate random walk, 50 records; weighting each τ by its
+    measured σ̂⁴ gave K 20 % low on average (the points that scatter low weigh most); the fit of
+    log σ² weighted by edf is within 12 %."""
+    import warnings
+
+    from tfgyro.allan.analysis import analyse
+
+    rng = np.random.default_rng(1)
+    n_arw, k_rrw, fs = 0.01 / 10.0, 1e-5 * 10.0, 100.0   # deg/s·√s and deg/s/√s
+    found = []
+    for _ in range(50):
+        y = rng.normal(0.0, 0.01, 360_000) + np.cumsum(rng.normal(0.0, 1e-5, 360_000))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            fit = analyse(y, fs=fs, unit="deg/s").fit
+        found.append((fit.values["angle_random_walk"], fit.values["rate_random_walk"]))
+    arw, rrw = np.mean(found, axis=0)
+    assert arw == pytest.approx(n_arw, rel=0.01)
+    assert rrw == pytest.approx(k_rrw, rel=0.12)
+
+
 def test_confidence_interval_brackets_the_estimate():
     dev = np.array([1.0, 0.5, 0.2])
     low, high = confidence_interval(dev, [edf_greenhall(0, 2, m, 1000) for m in (1, 10, 100)])

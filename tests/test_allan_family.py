@@ -111,6 +111,25 @@ def test_mtie_and_tierms_are_their_definitions():
         assert tie == pytest.approx(np.sqrt(np.mean([(x[i + m] - x[i]) ** 2 for i in range(x.size - m)])), rel=1e-12)
 
 
+@pytest.mark.parametrize("where", ["first", "middle", "last"])
+def test_mtie_and_tierms_find_the_largest_step_wherever_it_is(where):
+    """Issue 35, item 5: a step in the first (or last) interval of the record, every τ against a
+    brute-force scan of the definition (the largest max − min over every window of m + 1 points)."""
+    rng = np.random.default_rng(12)
+    for n in (7, 8, 64, 65):
+        x = np.cumsum(rng.normal(0.0, 0.01, n))
+        x[{"first": 1, "middle": n // 2, "last": n - 1}[where]:] += 5.0
+        mtie = allan_deviation(x, tau0=1.0, kind="mtie", taus="all", phase=True)
+        tie = allan_deviation(x, tau0=1.0, kind="tierms", taus="all", phase=True)
+        assert mtie.factor[0] == 1 and tie.factor[0] == 1
+        for m, value in zip(mtie.factor, mtie.deviation, strict=True):
+            assert value == max(x[i:i + m + 1].max() - x[i:i + m + 1].min() for i in range(n - m)), (n, m)
+        for m, value in zip(tie.factor, tie.deviation, strict=True):
+            brute = np.sqrt(np.mean([(x[i + m] - x[i]) ** 2 for i in range(n - m)]))
+            assert value == pytest.approx(brute, rel=1e-12), (n, m)
+        assert mtie.deviation[0] >= 5.0 - 0.1     # τ0 sees the step
+
+
 def test_time_total_is_tau_over_root3_times_modified_total(phase_dat):
     mod = allan_deviation(phase_dat, tau0=2.0, kind="mtotdev", phase=True)
     time = allan_deviation(phase_dat, tau0=2.0, kind="ttotdev", phase=True)

@@ -275,4 +275,20 @@ def test_quickstart_runs_through_the_api_alone():
     source = (ROOT / "examples" / "quickstart.py").read_text()
     assert "subprocess" not in source and "tfgyro.cli" not in source
     result = runpy.run_path(str(ROOT / "examples" / "quickstart.py"), run_name="quickstart")
-    assert result["main"](quick=True) > 5.0   # compensation reduces the held-out error more than 5×
+    ratio = result["main"]()
+    # docs/api.md states what it prints (issue 35, item 8)
+    stated = re.search(r"measured: (\d+)× on the steady segments' means,\s+([\d.]+) → ([\d.]+) deg/h",
+                       (ROOT / "docs" / "api.md").read_text())
+    assert stated and round(ratio) == int(stated.group(1))
+
+
+def test_the_version_is_printed_without_loading_the_command_line():
+    """Issue 35, item 9: `tfgyro --version` imports neither click nor numpy (0.03 s against 0.21 s)."""
+    import sys
+
+    probe = ("import sys; from tfgyro._launch import main; code = main(['--version']); "
+             "print(code, 'click' in sys.modules, 'numpy' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert done.stdout.splitlines() == [f"tfgyro, version {tfgyro.__version__}", "0 False False"]
+    pyproject = (ROOT / "pyproject.toml").read_text()
+    assert 'tfgyro = "tfgyro._launch:main"' in pyproject

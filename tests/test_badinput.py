@@ -83,6 +83,34 @@ def _wait_for(path: Path, seconds: float = 60.0) -> None:
         time.sleep(0.05)
 
 
+def _assert_free(folder):
+    """No process holds the folder's lock: a writer takes it at once."""
+    from tfgyro.io.files import writing_folder
+
+    with writing_folder(folder, "check"):
+        pass
+
+
+def test_writers_that_start_together_get_the_folder_one_at_a_time(tmp_path):
+    """Eight processes released at one instant into one folder: exactly one writes it; the lock is
+    atomic (an flock), so none can take another's half-made lock for a stale one (issue 35, item 2)."""
+    script = ("import sys, time\n"
+              "from tfgyro.io.files import FolderBusyError, writing_folder\n"
+              "start = float(sys.argv[2])\n"
+              "while time.time() < start: pass\n"
+              "try:\n"
+              "    with writing_folder(sys.argv[1], 'campaign'):\n"
+              "        time.sleep(1.0)\n"
+              "    print('wrote')\n"
+              "except FolderBusyError:\n"
+              "    print('busy')\n")
+    start = time.time() + 3.0
+    procs = [subprocess.Popen([sys.executable, "-c", script, str(tmp_path / "camp"), str(start)], stdout=subprocess.PIPE,
+                              text=True) for _ in range(8)]
+    said = sorted(p.communicate(timeout=60)[0].strip() for p in procs)
+    assert said == ["busy"] * 7 + ["wrote"]
+
+
 def test_sigterm_leaves_no_debris_and_the_folder_marked_incomplete(tmp_path):
     folder = tmp_path / "camp"
     proc = _slow_campaign(folder)
@@ -93,7 +121,7 @@ def test_sigterm_leaves_no_debris_and_the_folder_marked_incomplete(tmp_path):
     assert "Traceback" not in err
     assert not [p for p in folder.iterdir() if ".partial-" in p.name]
     assert (folder / ".tfgyro-incomplete").exists()
-    assert not (folder / ".tfgyro-lock").exists()
+    _assert_free(folder)   # the kernel let go of the killed writer's lock
     code = main(["calibrate", str(folder), "--out", str(tmp_path / "cal.json")])
     assert code == 2 and not (tmp_path / "cal.json").exists()
 
@@ -119,9 +147,10 @@ def test_two_campaigns_into_one_folder_cannot_both_run(tmp_path):
     finally:
         first.kill()
         first.communicate()
-    # the killed writer's lock is stale: a new campaign takes the folder over and completes it
+    # the killed writer's lock went with it: a new campaign takes the folder over and completes it
     assert main(["campaign", "--quick", "--out", str(folder), "--force"]) == 0
-    assert not (folder / ".tfgyro-incomplete").exists() and not (folder / ".tfgyro-lock").exists()
+    assert not (folder / ".tfgyro-incomplete").exists()
+    _assert_free(folder)
     assert main(["calibrate", str(folder), "--out", str(tmp_path / "cal.json")]) == 0
 
 

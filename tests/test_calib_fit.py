@@ -400,8 +400,9 @@ def test_an_exact_fit_has_no_uncertainty_and_numbers_for_its_statistics():
 
 
 @pytest.mark.parametrize("spread, weak", [(1.33e-5, True), (4e-5, False)])
-def test_a_fit_is_weak_above_a_condition_number_of_1e5(spread, weak):
-    """Unit-norm columns 1 and 1 + δ·(±1): condition number about 2/δ (1.5e5 and 5e4 here)."""
+def test_a_pair_is_weak_above_the_inflation_of_a_condition_number_of_1e5(spread, weak):
+    """Unit-norm columns 1 and 1 + δ·(±1): condition number about 2/δ (1.5e5 and 5e4 here), each
+    term's σ inflated √VIF ≈ 1/δ times."""
     cols = {"bias": np.ones(4), "bias_temp": 1.0 + spread * np.array([1.0, -1.0, 1.0, -1.0])}
     y = 1e-4 + 1e-5 * cols["bias_temp"]
     fit = fit_error_model(cols, y, terms=["bias", "bias_temp"])
@@ -415,3 +416,15 @@ def test_backward_elimination_never_drops_the_bias():
     y = 2e-4 * rate + 1e-6 * rng.standard_normal(rate.size)    # no bias at all
     fit = fit_error_model(cols, y, terms="auto")
     assert "bias" in fit.names and "sf_error" in fit.names and "bias" not in fit.dropped
+
+
+def test_weakness_is_judged_per_term_not_for_the_whole_fit():
+    """Issue 35, item 7: one collinear pair made every term weak (the global condition number); a
+    third, orthogonal term is identified as well as it would be alone."""
+    spread = 1.33e-5
+    sign = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+    cols = {"bias": np.ones(8), "bias_temp": 1.0 + spread * sign,
+            "sf_error": np.array([1.0, 1.0, -1.0, -1.0, 1.0, 1.0, -1.0, -1.0])}
+    y = 1e-4 + 1e-5 * cols["bias_temp"] + 2e-5 * cols["sf_error"]
+    fit = fit_error_model(cols, y, terms=["bias", "bias_temp", "sf_error"])
+    assert fit.weak == ["bias", "bias_temp"]

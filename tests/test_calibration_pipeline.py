@@ -1,6 +1,7 @@
 """campaign → calibrate → compensate, on the simulator, and the files' bad input."""
 
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -130,6 +131,31 @@ def test_compensate_refuses_out_of_range_when_asked(campaign, tmp_path, capsys):
     assert code == 0 and "warning:" in err and "temperature_c" in err
 
 
+def test_samples_outside_two_ranges_count_once_and_rates_are_checked(campaign, tmp_path):
+    """Issue 35, item 4: the total is of samples outside any range, and the compensated rate has its range."""
+    from tfgyro import Calibration, read_log
+    from tfgyro.calib import compensate_file
+
+    folder, cal_path = campaign
+    doc = json.loads(cal_path.read_text())
+    log = read_log(folder / "heldout.parquet")
+    temp = np.asarray(log["temp_c"], dtype=float).copy()
+    fz = np.asarray(log["fz_g"], dtype=float).copy()
+    temp[:10] = 99.0        # rows 0-9 above the temperature range
+    fz[5:15] = 3.0          # rows 5-14 beyond the f_z range: 15 rows outside one range or both
+    log.with_columns(temp_c=temp, fz_g=fz).write(tmp_path / "edited.parquet")
+    report = compensate_file(tmp_path / "edited.parquet", Calibration(doc), tmp_path / "a.parquet")
+    assert report.outside == {"temperature_c": 10, "fz_g": 10}
+    assert report.outside_total == 15
+    # the held-out log turns at 150 deg/s; a calibration valid to 100 deg/s counts those samples
+    doc["valid_ranges"]["rate_dps"] = [-100.0, 100.0]
+    report = compensate_file(folder / "heldout.parquet", Calibration(doc), tmp_path / "b.parquet")
+    fast = int(np.count_nonzero(np.abs(read_log(tmp_path / "b.parquet")["gyro_comp_dps"]) > 101.0))
+    assert fast > 0 and report.outside == {"rate_dps": fast} and report.outside_total == fast
+    memory = Calibration(doc).compensate(read_log(folder / "heldout.parquet"))
+    assert memory.metadata["outside_any_range"] == fast
+
+
 def test_export_c_header_compiles_and_compensates_like_python(campaign, tmp_path):
     import shutil
     import subprocess
@@ -254,3 +280,18 @@ def test_the_calibrate_printout_explains_itself(campaign, capsys, tmp_path):
     p_end = lines[header].index(" p ") + 2
     assert len(rows) >= 10 and all(row[p_end - 1] != " " and row[p_end] == " " for row in rows)
     assert captured.err.endswith(f"wrote {tmp_path / 'c.json'}\n")
+
+
+def test_a_tumble_log_whose_gyro_is_in_deg_per_hour_is_warned(campaign):
+    """Issue 35, item 6: 3600× too large, at Earth rate only; the ratio to the true rate cannot tell,
+    the bias (and noise) beyond any gyro's can."""
+    from tfgyro import Log, TfgyroWarning, calibrate, read_log
+
+    log = read_log(Path(campaign[0]) / "tumble.parquet")
+    in_deg_h = Log({**log.columns, "gyro_dps": np.asarray(log["gyro_dps"]) * 3600.0}, {}, "tumble in deg/h")
+    with pytest.warns(TfgyroWarning, match="declare gyro=deg/h"):
+        calibrate([in_deg_h])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", TfgyroWarning)
+        calibrate([log])                                          # the same log in deg/s: no word
+        calibrate([in_deg_h], units="gyro=deg/h")                 # declared: no word

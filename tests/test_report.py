@@ -289,3 +289,26 @@ def test_report_pdf_without_chromium_is_refused_before_any_work(demo, tmp_path, 
     err = capsys.readouterr().err
     assert code == 2 and "Chromium" in err and "apt-get install chromium" in err
     assert not (tmp_path / "r").exists() and not (tmp_path / "c.pdf").exists()
+
+
+def test_report_pdf_inside_the_folder_it_creates(demo, tmp_path):
+    """Issue 35, item 8: `report --pdf rep/report.pdf --out rep` with rep not yet there is what the docs show."""
+    folder = tmp_path / "rep"
+    code = main(["report", "--cal", str(demo / "calibration.json"), "--pdf", str(folder / "report.pdf"),
+                 "--out", str(folder)])
+    assert code == 0
+    assert (folder / "report.html").is_file() and (folder / "report.pdf").read_bytes()[:5] == b"%PDF-"
+    assert main(["report", "--cal", str(demo / "calibration.json"), "--pdf", str(tmp_path / "no" / "such" / "r.pdf"),
+                 "--out", str(tmp_path / "elsewhere")]) == 2
+
+
+def test_a_report_made_by_the_library_names_no_command_line_flag(demo, tmp_path):
+    """Issue 35, item 8: without a spec, build_report's verdict told the reader a CLI flag."""
+    import re
+
+    from tfgyro import Calibration, build_report
+
+    build_report(tmp_path / "r.html", Calibration.from_file(demo / "calibration.json"))
+    text = (tmp_path / "r.html").read_text(encoding="utf-8")
+    assert "Verdict: none" in text
+    assert not re.search(r"(?<![\w-])--[a-z][a-z-]+", re.sub(r"<style.*?</style>|<script.*?</script>", "", text, flags=re.S))

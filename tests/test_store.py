@@ -135,6 +135,7 @@ def test_a_refused_file_creates_no_sqlite_store(tmp_path):
 KILLED_MID_ADD = """
 import os, sys, json
 import sqlalchemy as sa
+import datetime
 from tfgyro.store import Store
 from tfgyro.store.schema import units, calibrations
 store = Store(sys.argv[1])
@@ -142,6 +143,7 @@ store._ready(create=True)
 with store.engine.begin() as conn:
     conn.execute(sa.insert(units).values(serial="killed", device="default", lot=None, tags="[]", first_added="x"))
     conn.execute(sa.insert(calibrations).values(serial="killed", sha256="0" * 64, created="x", added="x",
+                 created_at=datetime.datetime.now(datetime.timezone.utc),
                  device="default", tfgyro_version="x", model_version=1, reference_temperature_c=25.0,
                  conditions="{}", not_identifiable="[]", document="{}"))
     sys.stdout.write("inserted\\n"); sys.stdout.flush()
@@ -212,7 +214,7 @@ def test_an_old_store_is_upgraded_without_loss(store_url, capsys):
     with pytest.raises(StoreError, match="upgrade it first"):
         store.add(make_calibration(), "new")
     assert main(["store", "upgrade", "--db", store_url]) == 0
-    assert "revision 0003 (was 0001)" in capsys.readouterr().out
+    assert "revision 0004 (was 0001)" in capsys.readouterr().out
     history = store.history("old")
     assert history[0]["coefficients"]["bias"] == {"value": -300.0, "sigma": 3.0, "unit": "deg/h", "p_value": None,
                                                   "verdict": "unknown"}
@@ -221,7 +223,7 @@ def test_an_old_store_is_upgraded_without_loss(store_url, capsys):
 
 
 def test_a_serials_history_uses_the_index(tmp_path):
-    """One serial's history reads the (serial, created) index, not the whole table (SQLite's plan)."""
+    """One serial's history reads the (serial, created_at) index, not the whole table (SQLite's plan)."""
     import sqlalchemy as sa
 
     url = f"sqlite:///{tmp_path / 's.db'}"
@@ -229,8 +231,8 @@ def test_a_serials_history_uses_the_index(tmp_path):
         store.add(make_calibration(), "1")
         with store.engine.connect() as conn:
             plan = " ".join(str(r[-1]) for r in conn.exec_driver_sql(
-                "EXPLAIN QUERY PLAN SELECT id, created FROM calibrations WHERE serial = '1' ORDER BY created, id"))
-            assert "ix_calibrations_serial_created" in plan, plan
+                "EXPLAIN QUERY PLAN SELECT id, created FROM calibrations WHERE serial = '1' ORDER BY created_at, id"))
+            assert "ix_calibrations_serial_created_at" in plan, plan
             assert conn.execute(sa.text("SELECT count(*) FROM calibrations")).scalar() == 1
 
 
@@ -266,3 +268,56 @@ def test_threads_creating_stores_at_once_each_get_a_whole_store(tmp_path):
     assert failures == []
     assert [count_rows(url) for url in urls] == [count_rows(urls[0])] * len(urls)
     assert count_rows(urls[0])[0] == 1
+
+
+def test_history_latest_drift_and_lots_order_by_the_instant_not_the_text(store_url):
+    """10:00+02:00 (08:00 UTC) is older than 09:00+00:00, though its text sorts after it."""
+    older = make_calibration(bias_dph=-300.0, created="2026-12-05T10:00:00+02:00")
+    newer = make_calibration(bias_dph=-200.0, created="2026-12-05T09:00:00+00:00")
+    with Store(store_url) as store:
+        first = store.add(newer, "T", lot="L").id      # the newer one stored first: neither id nor text decides
+        second = store.add(older, "T", lot="L").id
+        assert [h["created"] for h in store.history("T")] == ["2026-12-05T10:00:00+02:00", "2026-12-05T09:00:00+00:00"]
+        assert store.latest("T").coefficients["bias"].value == pytest.approx(-200.0)
+        flags = store.drift("T")
+        assert [(f["from_id"], f["to_id"]) for f in flags if f["term"] == "bias"] == [(second, first)]
+        assert flags[0]["change"] == pytest.approx(100.0)
+        assert store.lot("L")[0]["created"] == "2026-12-05T09:00:00+00:00"
+        assert store.units()[0]["latest"] == "2026-12-05T09:00:00+00:00"
+
+
+def test_the_migration_gives_old_calibrations_their_instant(store_url):
+    import sqlalchemy as sa
+    from alembic import command
+
+    from tfgyro.store.store import _alembic_config
+
+    store = Store(store_url)
+    with store.engine.begin() as conn:
+        command.upgrade(_alembic_config(conn), "0003")
+        conn.execute(sa.text("INSERT INTO units (serial, device, lot, tags, first_added) "
+                             "VALUES ('old', 'default', NULL, '[]', 'then')"))
+        for k, (created, bias) in enumerate((("2026-01-01T10:00:00+02:00", -300.0),
+                                             ("2026-01-01T09:00:00+00:00", -290.0))):
+            doc = make_calibration(bias_dph=bias, created=created).to_json()
+            conn.execute(sa.text("INSERT INTO calibrations (serial, sha256, created, added, station, device, "
+                                 "tfgyro_version, model_version, reference_temperature_c, conditions, "
+                                 "not_identifiable, document) VALUES ('old', :sha, :created, 'then', NULL, 'default', "
+                                 "'0.7.0', 1, 25.0, '{}', '[]', :doc)"), {"sha": str(k) * 64, "created": created,
+                                                                          "doc": doc})
+    # by text the +02:00 one sorts last; by instant it is the older
+    assert main(["store", "upgrade", "--db", store_url]) == 0
+    assert store.latest("old").coefficients["bias"].value == pytest.approx(-290.0)
+    store.close()
+
+
+def test_an_unreachable_or_unopenable_store_is_one_line_with_the_password_hidden(capsys, tmp_path):
+    make_calibration().to_file(tmp_path / "c.json")
+    for argv, shown in ((["store", "list", "--db", "postgresql://lab:s3cret@localhost:1/line"],
+                         "postgresql://lab:***@localhost:1/line"),
+                        (["store", "add", str(tmp_path / "c.json"), "--serial", "1", "--db", "sqlite:////proc/x.db"],
+                         "sqlite:////proc/x.db")):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and err.startswith(f"tfgyro: error: {shown}: cannot open the store")
+        assert "s3cret" not in err and "Traceback" not in err

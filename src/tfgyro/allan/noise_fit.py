@@ -55,11 +55,15 @@ the first few samples, and the five-term model assumes white noise at τ well ab
 def fit_noise(result: AllanResult, edf, tau_range: tuple[float, float] | None = None) -> NoiseFit:
     """Weighted least squares of the five-term model to an (overlapping) Allan variance.
 
-    Each τ is weighted by its estimate's inverse variance, edf/(2σ̂⁴), with σ̂² the measured value
-    and edf per τ (`edf.intervals`, Greenhall–Riley)
-    (weighting by the model instead lets an overshoot lower its own weight and run away). The
-    coefficients c_j ≥ 0 (scipy.optimize.nnls, on unit-norm columns: they span many decades); a term
-    the data do not show comes out 0, with its one-sigma room as its sigma.
+    The fit is of log σ², where an estimate with edf degrees of freedom has the variance 2/edf
+    whatever its level: each τ weighted by edf/2 (`edf.intervals`, Greenhall–Riley), the mean of
+    log(χ²_edf/edf), ψ(edf/2) − log(edf/2), taken off. A weight from the measured σ̂² (edf/(2σ̂⁴))
+    gives the points that scatter low the more weight and pulls the fit down (K by 20 % on white
+    noise plus a rate random walk); one from the model lets an overshoot lower its own weight and
+    run away at the long τ (twice the white noise's variance at τ = T on white noise alone). The log
+    fit has neither (`tests/test_allan.py`). The coefficients c_j ≥ 0 (scipy.optimize.least_squares
+    within bounds, started from the linear fit by scipy.optimize.nnls); a term the data do not show
+    comes out 0, with its one-sigma room as its sigma.
 
     Parameters
     ----------
@@ -88,8 +92,6 @@ def fit_noise(result: AllanResult, edf, tau_range: tuple[float, float] | None = 
     >>> round(fit.values["angle_random_walk"], 1)
     1.0
     """
-    from scipy.optimize import nnls
-
     tau, avar = result.tau, result.deviation**2
     low, high = tau_range if tau_range is not None else (FIT_MIN_FACTOR * result.tau0, math.inf)
     keep = (avar > 0) & (tau >= low * (1 - 1e-9)) & (tau <= high * (1 + 1e-9))
@@ -98,11 +100,8 @@ def fit_noise(result: AllanResult, edf, tau_range: tuple[float, float] | None = 
                          "terms; widen the fit's τ range or use a longer log", parameter="fit_taus")
     tau, avar = tau[keep], avar[keep]
     edf = np.asarray(edf, dtype=float)[keep]
-    w = np.sqrt(edf / 2.0) / avar                # sqrt of the inverse variance of each σ² estimate
-    design = noise_model_columns(tau) * w[:, None]
-    scale = np.linalg.norm(design, axis=0)
-    scaled, _ = nnls(design / scale, avar * w)
-    coef = scaled / scale
+    columns = noise_model_columns(tau)
+    coef, design = _log_fit(columns, avar, edf)
     cov = np.linalg.pinv(design.T @ design)
     values, sigmas = {}, {}
     for j, name in enumerate(NOISE_TERMS):
@@ -112,6 +111,34 @@ def fit_noise(result: AllanResult, edf, tau_range: tuple[float, float] | None = 
         sigmas[name] = sc / (2.0 * math.sqrt(c)) if c > 0 else math.sqrt(sc)
     return NoiseFit(values, sigmas, np.sqrt(noise_model_columns(result.tau) @ coef),
                     (float(tau.min()), float(tau.max())), int(tau.size))
+
+
+def _log_fit(columns: np.ndarray, avar: np.ndarray, edf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return the coefficients c ≥ 0 of log(columns @ c) fitted to log avar, and the fit's Jacobian (weighted).
+
+    The Jacobian's rows are √(edf/2)·columns/model: (JᵀJ)⁻¹ is the coefficients' covariance.
+    """
+    from scipy.optimize import least_squares, nnls
+    from scipy.special import digamma
+
+    weight = np.sqrt(edf / 2.0)
+    start_design = columns * (weight / avar)[:, None]
+    norm = np.linalg.norm(start_design, axis=0)
+    start, _ = nnls(start_design / norm, weight)
+    start = start / norm
+    # each coefficient in units of its own size (they span many decades); a term the linear fit drops
+    # starts at a millionth of what would make it the largest variance
+    scale = np.where(start > 0, start, 1e-6 * avar.max() / np.maximum(columns.max(axis=0), 1e-300))
+    offset = digamma(edf / 2.0) - np.log(edf / 2.0)   # the mean of log(chi2_edf / edf)
+
+    def residual(p):
+        return weight * (np.log(np.maximum(columns @ (p * scale), 1e-300)) - np.log(avar) - offset)
+
+    solved = least_squares(residual, np.where(start > 0, 1.0, 0.0), bounds=(0.0, np.inf), method="trf",
+                           x_scale=1.0)
+    coef = np.where(solved.active_mask != 0, 0.0, solved.x * scale)   # a term held at its bound is zero
+    model = np.maximum(columns @ coef, 1e-300)
+    return coef, columns * (weight / model)[:, None]
 
 
 def allan_minimum(result: AllanResult, rate_unit_in_dps: float = 1.0) -> dict:

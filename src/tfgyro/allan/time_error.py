@@ -40,11 +40,11 @@ def time_error(kind: str, x: np.ndarray, m: int) -> tuple[float, int]:
         return float(np.sqrt(np.dot(d, d) / count)), count
     from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
-    # a window of m + 1 points starting at i is the filter's window centred at i + m//2 (origin 0)
-    # for odd m + 1; for even m + 1, scipy centres it one point later, hence the origin of −1
-    origin = 0 if m % 2 == 0 else -1
-    high = maximum_filter1d(x, m + 1, origin=origin, mode="nearest")
-    low = minimum_filter1d(x, m + 1, origin=origin, mode="nearest")
-    start = m // 2 + (0 if m % 2 == 0 else 1)
+    # scipy's filter of size w at output j covers x[j − w//2 … j − w//2 + w − 1]: the window of
+    # m + 1 points starting at i is its output at i + (m + 1)//2, never reaching an edge
+    size = m + 1
+    high = maximum_filter1d(x, size, mode="nearest")
+    low = minimum_filter1d(x, size, mode="nearest")
+    start = size // 2
     spread = high[start:start + count] - low[start:start + count]
     return float(spread.max()), count

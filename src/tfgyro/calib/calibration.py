@@ -268,8 +268,9 @@ class Calibration:
         Returns
         -------
         Log
-            The same rows plus ``gyro_comp_dps`` (deg/s); its metadata count the samples outside the
-            calibrated ranges (``outside_valid_ranges``).
+            The same rows plus ``gyro_comp_dps`` (deg/s); its metadata count the samples outside each
+            calibrated range (``outside_valid_ranges``, the rate compensated) and outside any
+            (``outside_any_range``).
 
         Raises
         ------
@@ -279,8 +280,9 @@ class Calibration:
         from .compensation import compensated_rate, count_outside
 
         rate = compensated_rate(self, log.columns, log.where, fs=log.metadata.get(SAMPLE_RATE_KEY))
-        metadata = dict(log.metadata, compensated_with=self.sha256,
-                        outside_valid_ranges=count_outside(self, log.columns))
+        counts, outside = count_outside(self, {**log.columns, "gyro_comp_dps": rate})
+        metadata = dict(log.metadata, compensated_with=self.sha256, outside_valid_ranges=counts,
+                        outside_any_range=outside)
         return Log({**log.columns, "gyro_comp_dps": rate}, metadata, log.name, log.source)
 
     def c_header(self, source_name: str | None = None) -> str:

@@ -42,8 +42,11 @@ class CompensationError(TfgyroError):
 
 
 NEEDED = ("gyro_dps", "fx_g", "fz_g", "temp_c")
-RANGE_COLUMNS = (("temperature_c", "temp_c"), ("fx_g", "fx_g"), ("fz_g", "fz_g"))
-"""(valid range, log column) pairs checked against a calibration's ranges."""
+RANGE_COLUMNS = (("temperature_c", "temp_c"), ("fx_g", "fx_g"), ("fz_g", "fz_g"), ("rate_dps", "gyro_comp_dps"))
+"""(valid range, log column) pairs checked against a calibration's ranges; the rate is the compensated one."""
+RATE_MARGIN = 0.01
+"""A compensated rate is outside the calibrated rates only beyond this share of the range's largest end
+(3 deg/s at 300 deg/s): the noise of a sample at the table's top rate does not count."""
 
 
 @dataclass
@@ -56,15 +59,13 @@ class CompensationReport:
         Rows written (= rows read).
     outside : dict
         {range name: samples outside the calibrated range}.
+    outside_total : int
+        Samples outside any of the ranges (a sample outside two counts once).
     """
 
     rows: int
     outside: dict = field(default_factory=dict)
-
-    @property
-    def outside_total(self) -> int:
-        """The largest count over the ranges (a sample outside two ranges counts once)."""
-        return max(self.outside.values(), default=0)
+    outside_total: int = 0
 
 
 def _finite_columns(columns: Mapping, names, where, first_row: int = 0) -> dict:
@@ -194,28 +195,31 @@ def _check_kelvin(cal, temp_c: np.ndarray, where, first_row: int) -> None:
                                 "°C", file=where, column="temp_c", row=first_row + 1)
 
 
-def count_outside(cal, columns: Mapping) -> dict:
-    """Count the samples outside each of the calibration's valid ranges.
+def count_outside(cal, columns: Mapping) -> tuple[dict, int]:
+    """Count the samples outside each of the calibration's valid ranges, and outside any.
 
     Parameters
     ----------
     cal : tfgyro.calib.calibration.Calibration
         The calibration.
     columns : dict
-        ``temp_c``, ``fx_g``, ``fz_g``: (n,) arrays.
+        ``temp_c``, ``fx_g``, ``fz_g`` and the compensated ``gyro_comp_dps``: (n,) arrays.
 
     Returns
     -------
-    dict
-        {range name: count}, for the ranges the calibration has.
+    tuple of (dict, int)
+        {range name: count} for the ranges the calibration has, and the samples outside one or more.
     """
-    counts = {}
+    counts, any_range = {}, None
     for key, column in RANGE_COLUMNS:
         if key in cal.valid_ranges and column in columns:
             low, high = cal.valid_ranges[key]
+            slack = RATE_MARGIN * max(abs(low), abs(high)) if key == "rate_dps" else 1e-9
             values = np.asarray(columns[column], dtype=float)
-            counts[key] = int(np.count_nonzero((values < low - 1e-9) | (values > high + 1e-9)))
-    return counts
+            out = (values < low - slack) | (values > high + slack)
+            counts[key] = int(np.count_nonzero(out))
+            any_range = out if any_range is None else any_range | out
+    return counts, 0 if any_range is None else int(np.count_nonzero(any_range))
 
 
 def rewrite_log(log, out, transform) -> int:
@@ -304,6 +308,7 @@ def compensate_file(log, cal, out, refuse_out_of_range: bool = False, fs: float 
     6401
     """
     totals = {key: 0 for key, _ in RANGE_COLUMNS if key in cal.valid_ranges}
+    anywhere = [0]
 
     clock = TimeBaseChecker(log, "time_s")
     carried: dict = {}
@@ -315,18 +320,20 @@ def compensate_file(log, cal, out, refuse_out_of_range: bool = False, fs: float 
             sample_rate({"time_s": np.asarray(columns["time_s"], dtype=float)} if "time_s" in columns else {}, fs, log)
         if "filter" not in carried and cal.coefficients_si.get("bias_temp_rate", 0.0):
             carried["filter"] = temperature_rate_filter(cal, columns, log, fs)
-        for key, count in count_outside(cal, columns).items():
+        rate = compensated_rate(cal, columns, log, first_row, time_checked=True, rate_filter=carried.get("filter"))
+        counts, outside = count_outside(cal, {**columns, "gyro_comp_dps": rate})
+        for key, count in counts.items():
             if count and refuse_out_of_range:
                 low, high = cal.valid_ranges[key]
                 raise CompensationError(f"{count} samples with {key} outside the calibrated range [{low:g}, {high:g}] "
                                         f"(near row {first_row + 1}); calibrate over that range", file=log,
                                         row=first_row + 1)
             totals[key] += count
-        return {"gyro_comp_dps": compensated_rate(cal, columns, log, first_row, time_checked=True,
-                                                  rate_filter=carried.get("filter"))}
+        anywhere[0] += outside
+        return {"gyro_comp_dps": rate}
 
     rows = rewrite_log(log, out, transform)
-    return CompensationReport(rows, {k: v for k, v in totals.items() if v})
+    return CompensationReport(rows, {k: v for k, v in totals.items() if v}, anywhere[0])
 
 
 def compensate_streamed(log, cal, folder, fs: float | None = None) -> tuple[Log, CompensationReport]:

@@ -51,8 +51,11 @@ a 0/90/180/270° tumble f_x·f_z is 6e-16 g², rounding, not a signal."""
 
 RANK_TOLERANCE = 1e-9
 """Singular values below this fraction of the largest (unit-norm columns) mark a combination the
-data cannot identify; a condition number over 1/`WEAK_TOLERANCE` marks it as weakly identified."""
-WEAK_TOLERANCE = 1e-5
+data cannot identify."""
+WEAK_INFLATION = 5e4
+"""A term whose σ is more than this many times what it would be were its column alone (√VIF, the
+variance inflation factor of its unit-norm column) is weakly identified: as a pair of columns whose
+condition number is 1e5. Judged per term, so that one collinear pair does not mark the others."""
 
 
 @dataclass
@@ -169,8 +172,11 @@ def _solve(columns, names, y, w, known_covariance=False):
     resid = y * w - xs @ coef
     dof = max(len(y) - len(names), 1)
     s2 = 1.0 if known_covariance else float(resid @ resid) / dof
-    cov = np.linalg.pinv(xs.T @ xs) * s2
-    return coef / scale, cov / np.outer(scale, scale), float(resid @ resid), np.linalg.cond(xs)
+    unit = np.linalg.pinv(xs.T @ xs)
+    cov = unit * s2
+    # √VIF per term: the σ of its unit-norm column's coefficient against 1, that of the column alone
+    inflation = np.sqrt(np.maximum(np.diag(unit), 0.0))
+    return coef / scale, cov / np.outer(scale, scale), float(resid @ resid), inflation
 
 
 def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all", whiten=None) -> Fit:
@@ -220,7 +226,7 @@ def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all", w
                     names = [n for n in names if n != cand]
                     dropped.append(cand)
                     current, improved = best, True
-    coef, cov, rss, cond = _solve(columns, names, y, w, known_covariance=whiten is not None)
+    coef, cov, rss, inflation = _solve(columns, names, y, w, known_covariance=whiten is not None)
     residual = raw_y - raw_design[:, [list(raw_names).index(n) for n in names]] @ coef  # unweighted, rad/s
     sig = np.sqrt(np.maximum(np.diag(cov), 0.0))
     corr = cov / np.outer(sig, sig) if np.all(sig > 0) else cov
@@ -229,7 +235,7 @@ def fit_error_model(columns: dict, y, weights=None, terms: str | list = "all", w
     tvals = {n: float(c / s) if s > 0 else (math.copysign(math.inf, c) if c else 0.0)
              for n, c, s in zip(names, coef, sig, strict=True)}
     pvals = {n: float(2 * stdtr(dof, -abs(t))) for n, t in tvals.items()}
-    weak = [n for n in names if cond > 1 / WEAK_TOLERANCE]
+    weak = [n for n, f in zip(names, inflation, strict=True) if f > WEAK_INFLATION]
     return Fit(values=dict(zip(names, map(float, coef), strict=True)), sigmas=dict(zip(names, map(float, sig), strict=True)),
                correlation=corr, names=names, t_values=tvals, p_values=pvals,
                residual_rms=float(np.sqrt(np.mean(residual**2))), samples=len(y), unidentifiable=refused, weak=weak,

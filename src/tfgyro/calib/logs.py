@@ -41,6 +41,12 @@ LIMITS = {"gyro_dps": 1e6, "rate_true_dps": 1e6, "fx_g": 1e5, "fy_g": 1e5, "fz_g
 """|value| above which a sample is not a measurement (deg/s, g): far beyond any gyro's range or any shock test."""
 TEMPERATURE_MAX_C = 500.0
 """°C above which no gyro runs: a temp_c sample beyond it is not a temperature."""
+MOVING_DPS = 1.0
+"""deg/s: a true rate above it is a motion by which the units of the gyro column can be judged (the
+ratio of measured to true rate); below it (at rest, Earth rate) the bias and noise are judged instead."""
+NOISE_PLAUSIBLE_DPS = 10.0
+"""deg/s: a gyro at rest whose sample-to-sample noise exceeds this has its units wrong (0.05 deg/s read
+as deg/h is 180 'deg/s')."""
 BIAS_PLAUSIBLE_DPS = 30.0
 """deg/s: a static log whose gyro sits further than this from the true rate has its units wrong (a
 bias of 300 deg/h read as deg/s is 300 deg/s); it is warned, since the ratio of rates cannot tell."""
@@ -456,18 +462,24 @@ def _check_units(path: str, gyro: np.ndarray, truth: np.ndarray, gyro_unit: str,
     With the gyro read as rad/s (``gyro·factor``) and the truth as deg/s, a ratio near π/180 means the
     gyro holds rad/s, 3600 that it holds deg/h; 180/π that the truth holds rad/s, 1/3600 deg/h.
     """
+    consecutive = np.asarray(gyro[:CHUNK], dtype=float) * (factor / DEG)
     stride = max(1, len(truth) // CHUNK)  # a long log is judged on an even subsample of CHUNK rows
     gyro = np.asarray(gyro[::stride], dtype=float)
     truth = np.asarray(truth[::stride], dtype=float)
-    moving = np.abs(truth) > 1e-3 * max(np.nanmax(np.abs(truth), initial=0.0), 1e-300)
+    moving = np.abs(truth) > MOVING_DPS   # the Earth rate of a tumble is no motion to judge units by
     if moving.sum() < 3:
-        # at rest the ratio cannot tell; a bias beyond any gyro's says the units are wrong
+        # at rest the ratio cannot tell; a bias, or a noise, beyond any gyro's says the units are wrong
         offset = float(np.nanmedian(gyro * factor - truth * DEG)) / DEG
-        if abs(offset) > BIAS_PLAUSIBLE_DPS:
-            warnings.warn(TfgyroWarning(f"{path}: at rest the gyro reads {offset:.4g} deg/s off the true rate "
-                                        f"(read as {gyro_unit}), a bias beyond any gyro's: if the column is in deg/h, "
-                                        "declare gyro=deg/h", parameter="units", suggestion="gyro=deg/h"),
-                          stacklevel=4)
+        steps = np.diff(consecutive[np.isfinite(consecutive)])
+        noise = 1.4826 * float(np.median(np.abs(steps - np.median(steps)))) / np.sqrt(2.0) if steps.size > 2 else 0.0
+        for what, value, limit in (("a bias", abs(offset), BIAS_PLAUSIBLE_DPS),
+                                   ("a sample noise", noise, NOISE_PLAUSIBLE_DPS)):
+            if value > limit:
+                warnings.warn(TfgyroWarning(f"{path}: at rest the gyro reads {offset:.4g} deg/s off the true rate "
+                                            f"with a sample noise of {noise:.3g} deg/s (read as {gyro_unit}), {what} "
+                                            "beyond any gyro's: if the column is in deg/h, declare gyro=deg/h",
+                                            parameter="units", suggestion="gyro=deg/h"), stacklevel=4)
+                break
         return
     ratio = float(np.nanmedian(gyro[moving] * factor / (truth[moving] * DEG)))
     for expected, column, unit in ((DEG, "gyro", "rad/s"), (HOUR, "gyro", "deg/h"),

@@ -71,7 +71,7 @@ def _same(a: Path, b: Path) -> bool:
         return False
 
 
-def check_output(path: str | Path | None, force: bool, inputs=()) -> None:
+def check_output(path: str | Path | None, force: bool, inputs=(), created: str | Path | None = None) -> None:
     """Refuse an output that is one of the command's inputs, or that exists without ``--force``.
 
     Parameters
@@ -82,6 +82,8 @@ def check_output(path: str | Path | None, force: bool, inputs=()) -> None:
         Whether an existing output may be replaced.
     inputs : iterable of str or pathlib.Path
         The command's input files and folders (a folder's files count as inputs).
+    created : str or pathlib.Path, optional
+        A folder the command creates: an output inside it needs no folder that exists yet.
     """
     from ..io.formats import READ_FORMATS
 
@@ -99,7 +101,9 @@ def check_output(path: str | Path | None, force: bool, inputs=()) -> None:
         raise TfgyroError("the output is a folder; give a file name", file=out, parameter="out")
     if out.exists() and not force:
         raise TfgyroError("the output exists; choose another name or add --force to replace it", file=out)
-    if not out.parent.is_dir():
+    made = Path(created).resolve() if created is not None else None
+    if not out.parent.is_dir() and not (made is not None and (out.parent.resolve() == made
+                                                              or made in out.parent.resolve().parents)):
         raise TfgyroError(f"the output's folder {out.parent} does not exist; create it first", file=out)
 
 

@@ -70,7 +70,8 @@ def report(cal_path, logs, heldout_paths, device_name, truth_path, static_path, 
         loaded.append(held)
     device = load_device(device_name) if device_name else None
     if pdf_path:
-        check_output(pdf_path, force, [cal_path, *logs, *heldout_paths, *([static_path] if static_path else [])])
+        check_output(pdf_path, force, [cal_path, *logs, *heldout_paths, *([static_path] if static_path else [])],
+                     created=out_dir)
         chromium()   # refused before any work when there is no browser to print with
     folder = Path(out_dir)
     with tempfile.TemporaryDirectory(prefix="tfgyro-report-") as scratch:

@@ -37,11 +37,11 @@ def _remove_stale_partials(path: Path) -> None:
 
 
 _UNFINISHED: set = set()
-"""Temporary files and folder locks of this process's writes in progress (`abandon_writes`)."""
+"""Temporary files of this process's writes in progress (`abandon_writes`); its folder locks go with it."""
 
 
 def abandon_writes() -> None:
-    """Remove this process's unfinished temporary files and release its folder locks, at once.
+    """Remove this process's unfinished temporary files, at once (its folder locks end with the process).
 
     For a handler of SIGTERM that ends the process without unwinding: the outputs that were being
     written never appear, and an incomplete folder keeps its `INCOMPLETE` marker.
@@ -97,7 +97,7 @@ def atomic_path(path: Path):
 INCOMPLETE = ".tfgyro-incomplete"
 """The marker a folder carries while it is being written (and after its writer was killed)."""
 LOCK = ".tfgyro-lock"
-"""The lock file of a folder's one writer: its process id."""
+"""The lock file of a folder's one writer (an flock on it, `filelock.FileLock`)."""
 
 
 class FolderBusyError(LogError):
@@ -123,35 +123,37 @@ def writing_folder(folder: str | Path, what: str):
     Raises
     ------
     FolderBusyError
-        Another live process holds the folder (a lock left by a killed process is taken over).
+        Another live process holds the folder (a killed writer's lock is gone with it).
     """
+    from filelock import FileLock, Timeout
+
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    lock = folder / LOCK
-    for _ in range(2):
-        try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        except FileExistsError:
-            text = lock.read_text(errors="replace").strip()
-            if text.isdigit() and _alive(int(text)):
-                raise FolderBusyError(f"another {what} (process {text}) is writing this folder; wait for it or "
-                                      "choose another folder", file=folder) from None
-            lock.unlink(missing_ok=True)  # its writer was killed
-            continue
-        with os.fdopen(fd, "w") as handle:
-            handle.write(f"{os.getpid()}\n")
-        _UNFINISHED.add(lock)
-        break
-    else:
-        raise FolderBusyError(f"cannot take the folder's lock {LOCK}", file=folder)
+    # an operating-system lock (flock), taken atomically and let go by the kernel when its holder
+    # dies: no window in which a second writer can take a half-made lock for a stale one
+    path = folder / LOCK
+
+    def own(fd: int) -> None:   # the holder's process id, for the message of a writer refused
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+
+    lock = FileLock(path, timeout=0, thread_local=False, on_acquired=own)
+    try:
+        lock.acquire()
+    except Timeout:
+        holder = path.read_text(errors="replace").strip() if path.exists() else ""
+        who = f" (process {holder})" if holder.isdigit() else ""
+        raise FolderBusyError(f"another {what}{who} is writing this folder; wait for it or choose another folder",
+                              file=folder) from None
+    _UNFINISHED.add(path)   # a SIGTERM removes it (`abandon_writes`); the kernel lets go of the lock
     marker = folder / INCOMPLETE
     marker.write_text(f"{what} started by process {os.getpid()}; not complete until this file is gone\n")
     try:
         yield folder
         marker.unlink()
     finally:
-        _UNFINISHED.discard(lock)
-        lock.unlink(missing_ok=True)
+        _UNFINISHED.discard(path)
+        lock.release()
 
 
 def check_complete(folder: str | Path) -> None:

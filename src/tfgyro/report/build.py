@@ -130,7 +130,7 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
         report.verdict(f"Verdict: {check.verdict} against {Path(check.source).name} ({len(check.rows)} limits; {failed} failed, "
                        f"{unverified} not verified)", check.verdict)
     else:
-        report.verdict("Verdict: none (no specification given: tfgyro report --spec SPEC.toml)", "NONE")
+        report.verdict("Verdict: none (no specification given: a SPEC.toml of limits gives one, docs/report.md)", "NONE")
 
     report.heading("Identity", anchor="identity")
     identity = identity_rows(cal, device, serial)

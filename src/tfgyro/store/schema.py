@@ -28,6 +28,7 @@ calibrations = sa.Table(
     sa.Column("serial", sa.String(128), sa.ForeignKey("units.serial"), nullable=False),
     sa.Column("sha256", sa.String(64), nullable=False),
     sa.Column("created", sa.String(40), nullable=False),
+    sa.Column("created_at", sa.DateTime(timezone=True), nullable=False),
     sa.Column("added", sa.String(40), nullable=False),
     sa.Column("station", sa.String(128)),
     sa.Column("device", sa.String(128), nullable=False),

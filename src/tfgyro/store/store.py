@@ -12,6 +12,7 @@ migrations are apart (`schema`, ``migrations/``).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import sqlite3
@@ -133,12 +134,15 @@ class Store:
         self.url = url
         self._current = False   # the schema was found at the newest revision
         target = _engine_url(url)
+        self.shown = sa.engine.make_url(url).render_as_string(hide_password=True)
+        """The URL as messages show it: the password hidden."""
         self.sqlite = target.get_backend_name() == "sqlite"
         self.path = target.database if self.sqlite and target.database not in (None, "", ":memory:") else None
         if self.sqlite:
             path = target.database
             if path and path != ":memory:" and not Path(path).parent.is_dir():
-                raise StoreError(f"the folder of {path} does not exist; create it first", file=url, parameter="db")
+                raise StoreError(f"the folder of {path} does not exist; create it first", file=self.shown,
+                                 parameter="db")
             self.engine = sa.create_engine(target, connect_args={"timeout": SQLITE_TIMEOUT_S})
             sa.event.listen(self.engine, "connect", _sqlite_connect)
             sa.event.listen(self.engine, "begin", _sqlite_begin)
@@ -159,11 +163,16 @@ class Store:
 
     # --- schema -------------------------------------------------------------------------------
 
+    @contextlib.contextmanager
     def _connect(self):
+        """Yield a connection in a transaction, opened here: an unreachable server is one `StoreError`."""
         try:
-            return self.engine.begin()
-        except sa.exc.OperationalError as exc:
-            raise StoreError(f"cannot open the store ({_first_line(exc)})", file=self.url, parameter="db") from None
+            conn = self.engine.connect()
+        except sa.exc.DBAPIError as exc:
+            raise StoreError(f"cannot open the store ({_first_line(exc)})", file=self.shown,
+                             parameter="db") from None
+        with conn, conn.begin():
+            yield conn
 
     def revision(self) -> str | None:
         """Return the store's schema revision (None for an empty database)."""
@@ -196,7 +205,7 @@ class Store:
             return
         if not create and self.path is not None and not Path(self.path).exists():
             # connecting would create an empty file that then looks like a store
-            raise StoreError("no calibration store here yet (add a calibration to create it)", file=self.url,
+            raise StoreError("no calibration store here yet (add a calibration to create it)", file=self.shown,
                              parameter="db")
         current, head = self.revision(), head_revision()
         if current == head:
@@ -207,10 +216,10 @@ class Store:
             self._current = True
             return
         if current is None:
-            raise StoreError("no calibration store here yet (add a calibration to create it)", file=self.url,
+            raise StoreError("no calibration store here yet (add a calibration to create it)", file=self.shown,
                              parameter="db")
         raise StoreError(f"the store's schema is at revision {current}, this tfgyro writes {head}: upgrade it "
-                         "first (tfgyro store upgrade); nothing is lost", file=self.url)
+                         "first (tfgyro store upgrade); nothing is lost", file=self.shown)
 
     # --- writing ------------------------------------------------------------------------------
 
@@ -264,7 +273,8 @@ class Store:
                 conn.execute(units.update().where(units.c.serial == serial).values(lot=lot))
             inserted = conn.execute(
                 self._insert(calibrations).values(
-                    serial=serial, sha256=digest, created=cal.created, added=now, station=station, device=cal.device,
+                    serial=serial, sha256=digest, created=cal.created, created_at=_instant(cal.created, self.shown),
+                    added=now, station=station, device=cal.device,
                     tfgyro_version=str(doc.get("tfgyro_version", "")), model_version=int(doc["model_version"]),
                     reference_temperature_c=cal.reference_temperature_c, conditions=json.dumps(_conditions(doc)),
                     not_identifiable=json.dumps(cal.not_identifiable), document=cal.to_json())
@@ -291,15 +301,20 @@ class Store:
     # --- reading ------------------------------------------------------------------------------
 
     def units(self) -> list[dict]:
-        """Return every unit: serial, lot, device, number of calibrations, the latest's creation time."""
+        """Return every unit: serial, lot, device, number of calibrations, the latest's creation (ISO 8601, UTC)."""
         self._ready(create=False)
         count = sa.func.count(calibrations.c.id)
         query = (sa.select(units.c.serial, units.c.lot, units.c.device, count.label("calibrations"),
-                           sa.func.max(calibrations.c.created).label("latest"))
+                           sa.func.max(calibrations.c.created_at).label("latest"))
                  .select_from(units.outerjoin(calibrations, calibrations.c.serial == units.c.serial))
                  .group_by(units.c.serial, units.c.lot, units.c.device).order_by(units.c.serial))
         with self._connect() as conn:
-            return [dict(row._mapping) for row in conn.execute(query)]
+            rows = [dict(row._mapping) for row in conn.execute(query)]
+        for row in rows:   # the instant, ISO 8601 in UTC (SQLite hands it back without its zone)
+            if row["latest"] is not None:
+                latest = row["latest"]
+                row["latest"] = (latest.replace(tzinfo=UTC) if latest.tzinfo is None else latest).isoformat()
+        return rows
 
     def truth(self, lot: str) -> dict[str, dict]:
         """Return {serial: truth} of a lot's simulated units (units without a truth are left out)."""
@@ -318,13 +333,14 @@ class Store:
             field units, sorted by serial.
         """
         self._ready(create=False)
-        latest = (sa.select(calibrations.c.serial, sa.func.max(calibrations.c.id).label("id"))
-                  .join(units, units.c.serial == calibrations.c.serial).where(units.c.lot == lot)
-                  .group_by(calibrations.c.serial).subquery())
-        query = (sa.select(latest.c.serial, calibrations.c.created, coefficients)
-                 .join(calibrations, calibrations.c.id == latest.c.id)
-                 .join(coefficients, coefficients.c.calibration_id == latest.c.id)
-                 .order_by(latest.c.serial, coefficients.c.term))
+        order = sa.func.row_number().over(partition_by=calibrations.c.serial,
+                                          order_by=(calibrations.c.created_at.desc(), calibrations.c.id.desc()))
+        ranked = (sa.select(calibrations.c.serial, calibrations.c.id, order.label("rank"))
+                  .join(units, units.c.serial == calibrations.c.serial).where(units.c.lot == lot).subquery())
+        query = (sa.select(ranked.c.serial, calibrations.c.created, coefficients)
+                 .join(calibrations, calibrations.c.id == ranked.c.id)
+                 .join(coefficients, coefficients.c.calibration_id == ranked.c.id).where(ranked.c.rank == 1)
+                 .order_by(ranked.c.serial, coefficients.c.term))
         out: dict[str, dict] = {}
         with self._connect() as conn:
             for row in conn.execute(query):
@@ -358,11 +374,11 @@ class Store:
                                           calibrations.c.station, calibrations.c.sha256, calibrations.c.conditions,
                                           calibrations.c.not_identifiable)
                                 .where(calibrations.c.serial == serial)
-                                .order_by(calibrations.c.created, calibrations.c.id)).all()
+                                .order_by(calibrations.c.created_at, calibrations.c.id)).all()
             if not rows:
                 known = conn.execute(sa.select(units.c.serial).where(units.c.serial == serial)).first()
                 raise StoreError(f"no calibrations of unit {serial}" if known else f"no unit {serial} in the store",
-                                 file=self.url)
+                                 file=self.shown)
             terms = conn.execute(sa.select(coefficients).where(coefficients.c.calibration_id.in_([r.id for r in rows]))
                                  ).all()
         by_id: dict = {r.id: {} for r in rows}
@@ -379,9 +395,9 @@ class Store:
         self._ready(create=False)
         with self._connect() as conn:
             text = conn.execute(sa.select(calibrations.c.document).where(calibrations.c.serial == serial)
-                                .order_by(calibrations.c.created.desc(), calibrations.c.id.desc()).limit(1)).scalar()
+                                .order_by(calibrations.c.created_at.desc(), calibrations.c.id.desc()).limit(1)).scalar()
         if text is None:
-            raise StoreError(f"no calibrations of unit {serial} in the store", file=self.url)
+            raise StoreError(f"no calibrations of unit {serial} in the store", file=self.shown)
         return Calibration.from_document(json.loads(text), source=f"{self.url} unit {serial}")
 
     def drift(self, serial: str | None = None, sigmas: float = DRIFT_SIGMAS) -> list[dict]:
@@ -403,7 +419,7 @@ class Store:
         query = (sa.select(calibrations.c.serial, calibrations.c.id, coefficients.c.term, coefficients.c.value,
                            coefficients.c.sigma, coefficients.c.unit)
                  .join(coefficients, coefficients.c.calibration_id == calibrations.c.id)
-                 .order_by(calibrations.c.serial, coefficients.c.term, calibrations.c.created, calibrations.c.id))
+                 .order_by(calibrations.c.serial, coefficients.c.term, calibrations.c.created_at, calibrations.c.id))
         if serial is not None:
             query = query.where(calibrations.c.serial == serial)
         flags, previous = [], None
@@ -445,7 +461,7 @@ class Store:
         """
         self._ready(create=False)
         order = sa.func.row_number().over(partition_by=calibrations.c.serial,
-                                          order_by=(calibrations.c.created.desc(), calibrations.c.id.desc()))
+                                          order_by=(calibrations.c.created_at.desc(), calibrations.c.id.desc()))
         ranked = (sa.select(calibrations.c.serial, calibrations.c.id, order.label("rank"))
                   .join(units, units.c.serial == calibrations.c.serial).where(units.c.lot == lot).subquery())
         query = (sa.select(ranked.c.serial, coefficients.c.term, coefficients.c.value, coefficients.c.sigma,
@@ -454,7 +470,7 @@ class Store:
         with self._connect() as conn:
             rows = conn.execute(query).all()
         if not rows:
-            raise StoreError(f"no calibrated units in lot {lot}", file=self.url, parameter="lot")
+            raise StoreError(f"no calibrated units in lot {lot}", file=self.shown, parameter="lot")
         by_term: dict = {}
         for r in rows:
             by_term.setdefault(r.term, []).append(r)
@@ -485,6 +501,15 @@ def _conditions(doc: dict) -> dict:
     fit = doc.get("fit") or {}
     return {"logs": list(doc.get("data", [])), "tests": list(fit.get("tests", [])),
             "valid_ranges": dict(doc.get("valid_ranges", {})), "windows": fit.get("windows")}
+
+
+def _instant(text: str, where: str) -> datetime:
+    """Return a calibration's ``created`` as an instant in UTC (a text without an offset is UTC)."""
+    try:
+        instant = datetime.fromisoformat(text)
+    except ValueError:
+        raise StoreError(f"the calibration's created time '{text}' is not an ISO 8601 time", file=where) from None
+    return instant.replace(tzinfo=UTC) if instant.tzinfo is None else instant.astimezone(UTC)
 
 
 def _first_line(exc: Exception) -> str:
