@@ -554,6 +554,29 @@ def _(inputs, folder):
             str(inputs.campaign / "rate_table_+25C.profile.toml"), "--fs", "100", "--out", str(folder / "out.json")]
 
 
+for command in ("campaign", "simulate", "triad simulate"):
+    @case(f"{command} --seed -5", "4 domain", says=("--seed", "-5"))
+    def _(inputs, folder, command=command):
+        out = ["--out", str(folder / "out")]
+        if command == "simulate":
+            return ["simulate", "--seed", "-5", "--out", str(folder / "s.parquet")]
+        if command == "triad simulate":
+            return ["triad", "simulate", "--seed", "-5", "--out", str(folder / "s.parquet")]
+        return ["campaign", "--quick", "--seed", "-5", *out]
+
+
+@case("triad simulate --face-seconds 1e9: the limit named by this command's flag", "4 domain",
+      says=("--fs",), check=lambda folder, err: "--output-rate" not in err and "--duration" not in err)
+def _(inputs, folder):
+    return ["triad", "simulate", "--face-seconds", "1e9", "--out", str(folder / "s.parquet")]
+
+
+@case("allan --taus 1: one τ gives the deviation without the noise fit", "4 domain", expect="warn",
+      says=("too few τ values", "the deviation is given without it"))
+def _(inputs, folder):
+    return ["allan", str(inputs.campaign / "heldout.parquet"), "--taus", "1"]
+
+
 # 5. mixed units
 @case("calibrate: specific force in m/s² labelled g", "5 units", says=("centrifuge", "fx_g", "m/s"))
 def _(inputs, folder):
@@ -800,14 +823,56 @@ def _(inputs, folder):
     return ["export-c", str(cal), "--out", str(folder)]
 
 
-@case("export-c: a triad file with a bias beyond float32", "7 C header", says=("gyro_bias", "float32"),
+@case("export-c: a triad file with a bias beyond float32", "7 C header", says=("gyro/bias", "1e+39"),
       check=lambda folder, err: not (folder / "tfgcomp_triad_coefficients.h").exists())
 def _(inputs, folder):
     cal = _triad_file(inputs, folder, lambda d: d["gyro"]["bias"].__setitem__(1, 1e39))
     return ["export-c", str(cal), "--out", str(folder)]
 
 
+# a triad calibration file gets the single gyro's checks: finite numbers, magnitudes an IMU has,
+# each column once
+for label, edit, says in (
+        ("a NaN gyro bias", lambda d: d["gyro"]["bias"].__setitem__(0, math.nan), ("gyro/bias", "nan")),
+        ("an infinite accelerometer scale", lambda d: d["acc"]["scale_matrix"][1].__setitem__(1, math.inf),
+         ("acc/scale_matrix", "inf")),
+        ("a gyro bias of 1e300", lambda d: d["gyro"]["bias"].__setitem__(2, 1e300), ("gyro/bias", "1e+300")),
+        ("a column named twice", lambda d: d["columns"]["gyro"].__setitem__(2, d["columns"]["acc"][0]),
+         ("acc_x", "more than once"))):
+    @case(f"compensate: a triad file with {label}", "5 units", says=says,
+          check=lambda folder, err: not (folder / "c.parquet").exists())
+    def _(inputs, folder, edit=edit):
+        cal = _triad_file(inputs, folder, edit)
+        return ["compensate", str(inputs.ferraris), "--cal", str(cal), "--out", str(folder / "c.parquet")]
+
+
+def _with_text_cell(source: Path, out: Path, column: str, row: int) -> Path:
+    """A CSV of a Parquet log with one cell of ``column`` (data row ``row``, 1-based) written as text."""
+    t = pq.read_table(source)
+    names = t.column_names
+    rows = [",".join(repr(float(v)) if not isinstance(v, str) else v for v in values)
+            for values in zip(*(t.column(n).to_pylist() for n in names), strict=True)]
+    cells = rows[row - 1].split(",")
+    cells[names.index(column)] = "abc"
+    rows[row - 1] = ",".join(cells)
+    out.write_text(",".join(names) + "\n" + "\n".join(rows) + "\n", encoding="utf-8")
+    return out
+
+
 # 8. clear messages instead of tracebacks
+for command in ("compensate", "report --static", "triad ferraris"):
+    @case(f"{command}: a text cell in a numeric column", "8 tracebacks", says=("row 40", "'abc'", "not a number"))
+    def _(inputs, folder, command=command):
+        folder.mkdir(parents=True, exist_ok=True)
+        if command == "triad ferraris":
+            bad = _with_text_cell(inputs.ferraris, folder / "ferraris.csv", "gyr_y", 40)
+            return ["triad", "ferraris", str(bad), "--fs", "50", "--sections", "part", "--out", str(folder / "t.json")]
+        bad = _with_text_cell(inputs.campaign / "heldout.parquet", folder / "heldout.csv", "gyro_dps", 40)
+        if command == "compensate":
+            return ["compensate", str(bad), "--cal", str(inputs.cal), "--out", str(folder / "c.parquet")]
+        return ["report", "--cal", str(inputs.cal), "--static", str(bad), "--out", str(folder / "rep")]
+
+
 def _parquet_bytes(inputs, folder, mangle):
     path = folder / "bad.parquet"
     path.write_bytes(mangle((inputs.campaign / "heldout.parquet").read_bytes()))

@@ -279,7 +279,16 @@ def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", p
                                   terms=result.terms)
     fit, noise = None, {}
     if kind in FIT_KINDS:
-        fit = fit_noise(result, edf, fit_taus)
+        try:
+            fit = fit_noise(result, edf, fit_taus)
+        except AllanError:
+            if fit_taus is not None:   # a fit range given on purpose that holds too few τ is refused
+                raise
+            # the deviation asked at too few τ for the noise fit: the deviation is the answer, the fit
+            # (which needs two τ in its range) is left out with a word
+            warnings.warn(TfgyroWarning(f"{what}: too few τ values ({result.tau.size}) in the noise fit's range for "
+                                        "a noise fit (it needs two); the deviation is given without it"), stacklevel=2)
+    if fit is not None:
         noise = noise_in_field_units(fit, RATE_UNITS[unit] / DEG)
         if fit.points < len(NOISE_TERMS):
             warnings.warn(TfgyroWarning(

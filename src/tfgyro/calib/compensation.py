@@ -27,7 +27,7 @@ from ..gyrolog import Log
 from ..io.files import atomic_path
 from ..io.formats import LogError
 from ..io.logfile import read_metadata
-from ..io.readers import FileColumns, iter_batches
+from ..io.readers import FileColumns, as_numbers, iter_batches
 from ..io.timebase import TimeBaseChecker, check_time_base, sample_rate
 from ..units import DEG, ZERO_CELSIUS, G
 
@@ -74,7 +74,7 @@ def _finite_columns(columns: Mapping, names, where, first_row: int = 0) -> dict:
         if name not in columns:
             raise CompensationError(f"missing column '{name}' (compensation needs {', '.join(names)})", file=where,
                                     column=name)
-        values = np.asarray(columns[name], dtype=float)
+        values = as_numbers(columns[name], name, where, first_row)
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
             raise CompensationError(f"column '{name}' row {first_row + bad[0] + 1} is not finite", file=where,

@@ -165,7 +165,7 @@ def _calibrate_static(logs, out_path, mapping, fs, input_axis, units, latitude, 
 
 @click.command()
 @click.option("--device", "device_name", default="default", show_default=True, help=DEVICE_HELP)
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option("--quick", is_flag=True, help="shorter dwells (tests)")
 @click.option("--noise", type=click.Choice(["on", "off"]), default="on", show_default=True)
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="folder for the logs")

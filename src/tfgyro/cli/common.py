@@ -15,7 +15,8 @@ from ..exceptions import TfgyroError
 
 DEVICE_HELP = f"shipped device name ({', '.join(shipped_devices())}) or a device .toml file"
 
-FLAGS = {"units": "--units", "mapping": "--map", "fs": "--fs", "terms": "--terms", "column": "--column",
+FLAGS = {"units": "--units", "mapping": "--map", "fs": "--fs", "face_seconds": "--face-seconds",
+         "profile": "--profile", "profile_start": "--profile-start", "terms": "--terms", "column": "--column",
          "fit_taus": "--fit-taus", "latitude": "--latitude", "angle": "--angle", "unit": "--units",
          "refuse_out_of_range": "--refuse-out-of-range", "axis": "--axis", "positions": "--positions",
          "ramp_c_per_min": "--ramp-rate", "logs": "LOGS", "drive": "--drive", "gravity": "--gravity",

@@ -36,7 +36,7 @@ def fleet():
 @click.option("--tolerances", "tol_path", type=click.Path(dir_okay=False), default=None, help=TOL_HELP)
 @click.option("--spec", "spec_path", type=click.Path(dir_okay=False), default=None, help=SPEC_HELP)
 @click.option("--units", type=int, default=10_000, show_default=True, help="devices to draw")
-@click.option("--seed", type=int, default=0, show_default=True, help="seed of the draws")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="seed of the draws")
 @click.option("--drive", type=click.Choice(["open-loop", "pll", "pll-agc"]), default="pll", show_default=True)
 @click.option("--sobol-samples", type=int, default=1024, show_default=True,
               help="base samples of the Sobol indices, a power of two (0: none)")
@@ -75,7 +75,7 @@ def fleet_design(device_name, tol_path, spec_path, units, seed, drive, sobol_sam
 @click.option("--device", "device_name", default="default", show_default=True, help=DEVICE_HELP)
 @click.option("--tolerances", "tol_path", type=click.Path(dir_okay=False), default=None, help=TOL_HELP)
 @click.option("--units", type=int, required=True, help="units in the lot")
-@click.option("--seed", type=int, default=0, show_default=True, help="the lot's seed")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="the lot's seed")
 @click.option("--workers", type=int, default=2, show_default=True, help="worker processes of the embedded cluster")
 @click.option("--scheduler", default=None, help="address of a running Dask scheduler (tcp://HOST:8786) to use instead")
 @click.option("--db", "url", default=DEFAULT_URL, show_default=True, help="the calibration store")

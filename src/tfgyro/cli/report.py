@@ -14,7 +14,7 @@ from .common import DEVICE_HELP, check_output, prepare_folder
 
 @click.command()
 @click.option("--device", "device_name", default="default", show_default=True, help=DEVICE_HELP)
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option("--quick", is_flag=True, help="shorter runs (under a minute)")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="output folder")
 @click.option("--force", is_flag=True, help="write into a folder that is not empty")

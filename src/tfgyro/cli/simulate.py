@@ -18,7 +18,7 @@ from .common import DEVICE_HELP, Progress, check_output, floats, force_option
 @click.option("--drive", type=click.Choice(["open-loop", "pll", "pll-agc"]), default="pll", show_default=True)
 @click.option("--output-rate", type=float, default=None, help="output sample rate, Hz [default: the device's]")
 @click.option("--noise", type=click.Choice(["on", "off"]), default="on", show_default=True)
-@click.option("--seed", type=int, default=0, show_default=True, help="random seed (same seed, same log)")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="random seed (same seed, same log)")
 @click.option("--carrier-rate", type=float, default=None, help="carrier sample rate, Hz [default: 12 per drive cycle]")
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="log file: .csv or .parquet")
 @click.option("--quiet", is_flag=True, help="no progress bar")

@@ -60,7 +60,7 @@ def triad():
 def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns, latitude, bias_instability, out_path,
                    plot_path, as_json, force):
     """Six static faces and three rotations of a known angle (Ferraris et al. 1995)."""
-    from ..io.readers import read_table
+    from ..io.readers import as_numbers, read_table
     from ..triad.ferraris import ferraris
     from ..triad.sections import sections_from_labels, sections_from_ranges
 
@@ -74,7 +74,7 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
         if len(names) != 3 or missing:
             raise click.UsageError(f"{log}: {flag} needs three columns of the log; missing {', '.join(missing) or '?'}"
                                    f" (the log has {', '.join(table)})")
-        return np.column_stack([np.asarray(table[c], dtype=float) for c in names])
+        return np.column_stack([as_numbers(table[c], c, log) for c in names])
     acc, gyro = columns(acc_columns, "--acc-columns"), columns(gyro_columns, "--gyro-columns")
     bad = np.flatnonzero(~np.isfinite(acc).all(axis=1) | ~np.isfinite(gyro).all(axis=1))
     if bad.size:
@@ -121,7 +121,7 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
 @click.option("--face-seconds", type=click.FloatRange(min=1.0), default=20.0, show_default=True)
 @click.option("--rate", "rate_dps", type=click.FloatRange(min=1.0, max=1000.0), default=45.0, show_default=True,
               help="rotation rate, deg/s")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option("--noise", type=click.Choice(["on", "off"]), default="on", show_default=True)
 @force_option
 def triad_simulate(device_name, out_path, truth_path, fs, face_seconds, rate_dps, seed, noise, force):
@@ -132,7 +132,12 @@ def triad_simulate(device_name, out_path, truth_path, fs, face_seconds, rate_dps
     for target in (out_path, truth_path):
         check_output(target, force, [device_name])
     dev = load_device(device_name)
-    columns, truth = ferraris_session(dev, fs, face_seconds, rate_dps, seed=seed, noise=(noise == "on"))
+    try:
+        columns, truth = ferraris_session(dev, fs, face_seconds, rate_dps, seed=seed, noise=(noise == "on"))
+    except TfgyroError as exc:
+        # the simulator names its own parameters; this command sets them as --fs and --face-seconds
+        exc.parameter = {"output_rate": "fs", "duration": "face_seconds"}.get(exc.parameter or "", exc.parameter)
+        raise
     meta = {"kind": "triad ferraris session", "device": dev.name, "fs_hz": fs, "seed": seed, "noise": noise,
             "truth": truth.document()}
     Log(columns, meta).write(out_path)

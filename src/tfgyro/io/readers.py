@@ -19,6 +19,43 @@ if TYPE_CHECKING:
     pass
 
 
+def as_numbers(values, column: str, where=None, first_row: int = 0) -> np.ndarray:
+    """Return a column as float64, or refuse the first cell that is not a number, naming its row.
+
+    Parameters
+    ----------
+    values : array_like
+        (n,) the column as read (a text column where a cell is not a number).
+    column : str
+        Its name, for the message.
+    where : str or pathlib.Path, optional
+        The log, for the message.
+    first_row : int
+        Rows before these (a batch of a streamed file), for the message.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) float64.
+
+    Raises
+    ------
+    LogError
+        A cell that is not a number (text, an empty string): its row (1-based) and text.
+    """
+    try:
+        return np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        pass
+    for row, cell in enumerate(np.asarray(values, dtype=object)):
+        try:
+            float(cell)
+        except (TypeError, ValueError):
+            raise LogError(f"column '{column}' row {first_row + row + 1} holds {str(cell)[:40]!r}, not a number; "
+                           "correct or remove the row", file=where, column=column, row=first_row + row + 1) from None
+    raise LogError(f"column '{column}' is not numeric", file=where, column=column)
+
+
 def read_table(path: str | Path) -> dict:
     """Return all columns of a user's log as {name: 1-D array}, in file order.
 

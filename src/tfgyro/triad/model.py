@@ -94,17 +94,41 @@ def from_document(doc: dict, path: str | Path = "calibration") -> TriadCalibrati
     from ..calib.calfile import check_document
 
     check_document(doc, f"triad-{MODEL_VERSION}", path, TriadError, FORMAT)
+    _check_numbers(doc, path)
     cal = TriadCalibration(np.array(doc["acc"]["scale_matrix"], float), np.array(doc["acc"]["bias"], float),
                            np.array(doc["gyro"]["scale_matrix"], float), np.array(doc["gyro"]["bias"], float),
                            np.array(doc["gyro"]["g_sensitivity"], float), residuals=doc.get("residuals", {}),
                            not_identifiable=doc.get("not_identifiable", []), procedure=doc["procedure"])
     if "columns" in doc:
+        named = [c for key in ("acc", "gyro") for c in doc["columns"].get(key, [])]
+        twice = sorted({c for c in named if named.count(c) > 1})
+        if twice:
+            raise TriadError(f"{path}: columns names '{twice[0]}' more than once; each axis of each sensor is a "
+                             "column of its own: recalibrate", file=path)
         cal.columns = doc["columns"]
     for name, matrix in (("acc/scale_matrix", cal.acc_scale), ("gyro/scale_matrix", cal.gyro_scale)):
         if np.linalg.cond(matrix) > 1e8:
             raise TriadError(f"{path}: {name} is singular (condition number {np.linalg.cond(matrix):.3g}); "
                              "recalibrate")
     return cal
+
+
+NUMBER_LIMIT = 1e12
+"""|value| beyond which a triad file's number is no IMU's, in its raw units or SI (a 32-bit count is
+4.3e9): a file edited or corrupted, refused before it compensates anything."""
+
+
+def _check_numbers(doc: dict, path) -> None:
+    """Refuse a NaN, an infinity or a magnitude beyond `NUMBER_LIMIT` in the model's arrays and sigmas."""
+    places = [(f"{sensor}/{key}", doc[sensor][key]) for sensor in ("acc", "gyro") for key in doc[sensor]
+              if key != "unit"]
+    places += [(f"sigmas/{key}", value) for key, value in (doc.get("sigmas") or {}).items()]
+    for where, value in places:
+        values = np.asarray(value, dtype=float).ravel()
+        bad = np.flatnonzero(~np.isfinite(values) | (np.abs(values) > NUMBER_LIMIT))
+        if bad.size:
+            raise TriadError(f"{path}: {where} holds {values[bad[0]]:g} (entry {int(bad[0]) + 1}): a triad file holds "
+                             f"finite numbers below {NUMBER_LIMIT:g}, which no IMU exceeds; recalibrate", file=path)
 
 
 def check_not_clipped(data: np.ndarray, index: np.ndarray, rest_level, rest_noise, what: str, section: str,
