@@ -859,6 +859,43 @@ def _with_text_cell(source: Path, out: Path, column: str, row: int) -> Path:
     return out
 
 
+def _ferraris_edited(inputs, folder, edit) -> Path:
+    columns = table(inputs.ferraris)
+    edit(columns)
+    return write_parquet(folder / "ferraris.parquet", columns)
+
+
+def _spike(columns):
+    rows = np.flatnonzero(columns["part"] == "x_rot")
+    columns["gyr_y"] = columns["gyr_y"].astype(float).copy()
+    columns["gyr_y"][rows[rows.size // 2]] += 1e5
+
+
+for label, edit, extra, says in (
+        ("a spike in a rotation", _spike, [], ("x_rot", "spike", "row")),
+        ("two accelerometer columns that read one axis", lambda c: c.__setitem__("acc_y", c["acc_x"].copy()), [],
+         ("singular", "accelerometer")),
+        ("an accelerometer column named twice", lambda c: None, ["--acc-columns", "acc_x,acc_x,acc_z"],
+         ("--acc-columns", "acc_x", "more than once"))):
+    @case(f"triad ferraris: {label}", "2 outliers" if "spike" in label else "4 domain", says=says)
+    def _(inputs, folder, edit=edit, extra=extra):
+        folder.mkdir(parents=True, exist_ok=True)
+        bad = _ferraris_edited(inputs, folder, edit)
+        return ["triad", "ferraris", str(bad), "--fs", "50", "--sections", "part", *extra, "--out",
+                str(folder / "t.json")]
+
+
+for command in ("compensate", "simulate --profile"):
+    @case(f"{command}: a JSON file nested 100000 deep", "8 tracebacks", says=("deep.json", "nested too deeply"))
+    def _(inputs, folder, command=command):
+        folder.mkdir(parents=True, exist_ok=True)
+        deep = folder / "deep.json"
+        deep.write_text("[" * 100000 + "]" * 100000)
+        if command == "compensate":
+            return ["compensate", str(inputs.ferraris), "--cal", str(deep), "--out", str(folder / "c.parquet")]
+        return ["simulate", "--profile", str(deep), "--out", str(folder / "s.parquet")]
+
+
 # 8. clear messages instead of tracebacks
 for command in ("compensate", "report --static", "triad ferraris"):
     @case(f"{command}: a text cell in a numeric column", "8 tracebacks", says=("row 40", "'abc'", "not a number"))

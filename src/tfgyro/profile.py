@@ -333,6 +333,8 @@ def load_profile(path: str | Path, reference_temperature_c: float = 25.0) -> Pro
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise ProfileError(f"{where}: not valid JSON ({exc})") from None
+        except RecursionError:
+            raise ProfileError(f"{where}: not a profile: its JSON is nested too deeply to read") from None
     else:
         try:
             data = tomllib.loads(text)

@@ -160,6 +160,8 @@ class Calibration:
             raise CalibrationFileError("no such calibration file", file=path) from None
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise CalibrationFileError(f"not a readable JSON file ({exc})", file=path) from None
+        except RecursionError:   # arrays nested thousands deep: no calibration is shaped so
+            raise CalibrationFileError("not a calibration: its JSON is nested too deeply to read", file=path) from None
         return cls(doc, source=str(path))
 
     def to_document(self) -> dict:

@@ -70,6 +70,9 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
 
     def columns(text, flag):
         names = [c.strip() for c in text.split(",")]
+        twice = sorted({c for c in names if names.count(c) > 1})
+        if twice:
+            raise click.BadParameter(f"'{twice[0]}' is named more than once; give each axis's column", param_hint=flag)
         missing = [c for c in names if c not in table]
         if len(names) != 3 or missing:
             raise click.UsageError(f"{log}: {flag} needs three columns of the log; missing {', '.join(missing) or '?'}"
@@ -86,7 +89,7 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
         where = f"{log} (sections from {sections})"
         try:
             ranges = json.loads(Path(sections).read_text())
-        except (OSError, ValueError) as exc:
+        except (OSError, ValueError, RecursionError) as exc:
             raise click.UsageError(f"--sections: '{sections}' is neither a column of {log} nor a JSON file of "
                                    f"{{name: {{start, end}}}} ({exc})") from None
         parts = sections_from_ranges(ranges, len(acc), sections)

@@ -93,7 +93,7 @@ def read_metadata(path: str | Path) -> dict:
         else:
             sidecar = path.with_name(path.name + ".meta.json")
             doc = json.loads(sidecar.read_text(encoding="utf-8")) if sidecar.is_file() else {}
-    except (OSError, ValueError, *arrow_exceptions()) as exc:
+    except (OSError, ValueError, RecursionError, *arrow_exceptions()) as exc:
         raise LogError(f"cannot read the log's metadata ({str(exc).splitlines()[0] if str(exc) else exc})",
                        file=path) from None
     if not isinstance(doc, dict):

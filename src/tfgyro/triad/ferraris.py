@@ -30,6 +30,10 @@ class FerrarisError(TriadError):
     """Sections missing, too short or not static, a rotation not complete or clipped: names the section."""
 
 
+SINGULAR_CONDITION = 1e8
+"""A scale matrix whose condition number is above this has no usable inverse (the triad file's check)."""
+
+
 def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle_deg: float = 360.0,
              gravity: float = G, static_limit: float | None = None,
              latitude_deg: float | None = None, bias_instability_dph: float | None = None) -> TriadCalibration:
@@ -128,7 +132,12 @@ def ferraris(acc: np.ndarray, gyro: np.ndarray, fs: float, sections: dict, angle
         if np.abs(gyro[idx] - gyro_bias).max() <= limit:
             raise FerrarisError(f"section '{name}' does not turn: its gyro rates stay within the faces' noise "
                                 f"({limit:.3g} raw); it looks like a static face: check the labels")
+        if np.linalg.cond(acc_scale) > SINGULAR_CONDITION:   # the specific force below needs its inverse
+            raise FerrarisError(f"the accelerometer's faces give a singular scale matrix (condition number "
+                                f"{np.linalg.cond(acc_scale):.3g}): two of its columns read the same axis, or an axis "
+                                "does not respond; check the accelerometer columns and the face labels")
         check_not_clipped(gyro, idx, rest_level, rest_noise, "gyro", name)
+        _check_spikes(name, gyro[idx] - gyro_bias, idx)
         _check_complete(name, gyro[idx] - gyro_bias, f_of(acc[idx]), limit, fs)
         # ∫(raw − b_g − G·f) dt: the g-sensitivity matters when the rotation axis is vertical
         integral = (np.sum(gyro[idx] - gyro_bias, axis=0) - g_sens @ np.sum(f_of(acc[idx]), axis=0)) / fs
@@ -236,6 +245,34 @@ def _check_disjoint(sections: dict, known: str) -> None:
         a, b = names[owner[first[0]]], names[owner[first[1]]]
         raise FerrarisError(f"sections '{a}' and '{b}' overlap ({shared.size} samples are in two sections, the first "
                             f"is sample {samples[first[0]]}); each sample belongs to one of {known}")
+
+
+SPIKE_Z = 20.0
+"""A rotation's gyro sample this many robust sigmas from the median of its neighbours (and beyond
+`SPIKE_SHARE` of the section's peak rate) is a spike, not a turn: one at a thousand deg/s would move
+the integrated angle, and the scale factor, by a quarter."""
+SPIKE_SHARE = 0.2
+
+
+def _check_spikes(name: str, rate_raw: np.ndarray, rows: np.ndarray) -> None:
+    """Refuse a rotation section holding a spike: a sample far from its five neighbours' median, on any axis."""
+    from scipy.ndimage import median_filter
+
+    if rate_raw.shape[0] < 5:
+        return
+    smooth = median_filter(rate_raw, size=(5, 1), mode="nearest")
+    departure = rate_raw - smooth
+    steps = np.diff(smooth, axis=0)
+    scale = np.maximum(1.4826 * np.median(np.abs(departure - np.median(departure, axis=0)), axis=0),
+                       1.4826 * np.median(np.abs(steps), axis=0))
+    peak = np.abs(rate_raw).max(axis=0)
+    far = (np.abs(departure) > SPIKE_Z * np.maximum(scale, 1e-300)) & (np.abs(departure) > SPIKE_SHARE * np.max(peak))
+    hits = np.argwhere(far)
+    if hits.size:
+        i, axis = (int(v) for v in hits[0])
+        raise FerrarisError(f"section '{name}': the gyro's {'xyz'[axis]} axis reads {rate_raw[i, axis]:.4g} raw at row "
+                            f"{int(rows[i]) + 1} where its neighbours' median is {smooth[i, axis]:.4g}: a spike, not a "
+                            f"turn ({len(hits)} such samples); remove the row(s)", row=int(rows[i]) + 1)
 
 
 def _check_complete(name: str, rate_raw: np.ndarray, force: np.ndarray, limit: float, fs: float) -> None:
