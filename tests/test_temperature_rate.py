@@ -80,12 +80,17 @@ def test_calibration_windows_hold_the_window_means_of_the_definition(ramp_logs):
     assert np.allclose(w.dtdt, expected, rtol=0, atol=1e-12)
 
 
-def test_compensation_with_a_quantised_sensor_has_no_spike(ramp_logs):
-    log, sensed = ramp_logs
-    cal = calibrate([log], terms=["bias", "bias_temp", "bias_temp_rate"])
-    doc = cal.to_document()
+@pytest.fixture(scope="module")
+def with_rate(ramp_logs):
+    """The ramp's calibration with a bias_temp_rate of 0.3 deg/h/(°C/min) set, so that dT/dt matters."""
+    doc = calibrate([ramp_logs[0]], terms=["bias", "bias_temp", "bias_temp_rate"]).to_document()
     doc["coefficients"]["bias_temp_rate"] = {"value": 0.3, "unit": "deg/h/(degC/min)", "sigma": 0.01}
-    with_rate = Calibration(doc)
+    return Calibration(doc)
+
+
+def test_compensation_with_a_quantised_sensor_has_no_spike(ramp_logs, with_rate):
+    log, sensed = ramp_logs
+    doc = with_rate.to_document()
     clean = with_rate.compensate(log)["gyro_comp_dps"]
     quantised = with_rate.compensate(sensed)["gyro_comp_dps"]
     # what the sensor's counts cost: bias_temp × half a count, and 0.3 deg/h/(°C/min) × the filtered rate's error
@@ -104,14 +109,10 @@ def test_a_calibration_file_records_the_definition_it_was_fitted_with(ramp_logs)
     assert Calibration(doc).temperature_rate_time_constant_s == 30.0
 
 
-def test_the_certificate_validation_compensates_through_the_kernel(ramp_logs):
+def test_the_certificate_validation_compensates_through_the_kernel(ramp_logs, with_rate):
     from tfgyro.report.validation import validate
 
-    log, sensed = ramp_logs
-    cal = calibrate([log], terms=["bias", "bias_temp", "bias_temp_rate"])
-    doc = cal.to_document()
-    doc["coefficients"]["bias_temp_rate"] = {"value": 0.3, "unit": "deg/h/(degC/min)", "sigma": 0.01}
-    with_rate = Calibration(doc)
+    _, sensed = ramp_logs
     compensated = with_rate.compensate(sensed)
     truth = Log({**sensed.columns, "gyro_dps": compensated["gyro_comp_dps"]}, {}, "compensated")
     w = windows(to_si(truth), 1.0)
