@@ -885,6 +885,18 @@ for label, edit, extra, says in (
                 str(folder / "t.json")]
 
 
+for suffix in ("json", "toml"):
+    @case(f"simulate --profile: a {suffix.upper()} profile with an integer of 5000 digits", "8 tracebacks",
+          says=(f"big.{suffix}", "digits"))
+    def _(inputs, folder, suffix=suffix):
+        folder.mkdir(parents=True, exist_ok=True)
+        big = folder / f"big.{suffix}"
+        digits = "9" * 5000
+        big.write_text('{"segments": [{"duration": ' + digits + '}]}' if suffix == "json"
+                       else f"[[segment]]\nduration = {digits}\n")
+        return ["simulate", "--profile", str(big), "--out", str(folder / "s.parquet")]
+
+
 for command in ("compensate", "simulate --profile"):
     @case(f"{command}: a JSON file nested 100000 deep", "8 tracebacks", says=("deep.json", "nested too deeply"))
     def _(inputs, folder, command=command):

@@ -181,6 +181,30 @@ def test_export_c_header_compiles_and_compensates_like_python(campaign, tmp_path
     assert c_value == pytest.approx(python, rel=1e-12)
 
 
+def test_the_firmware_guides_update_loop_compiles_against_an_exported_header(campaign, tmp_path):
+    """docs/firmware.md's update loop (the temperature rate by the calibration's filter) is C99 that builds."""
+    import re
+    import shutil
+    import subprocess
+
+    _, cal = campaign
+    assert main(["export-c", str(cal), "--out", str(tmp_path)]) == 0
+    root = Path(__file__).resolve().parents[1]
+    guide = (root / "docs" / "firmware.md").read_text(encoding="utf-8")
+    loop = re.search(r"## The update loop.*?```c\n(.*?)```", guide, re.S).group(1)
+    assert "tfg_dtdt_update_f32" in loop and "TFG_DTDT_TIME_CONSTANT_S" in loop
+    program = tmp_path / "loop.c"
+    program.write_text("#include <stddef.h>\nstatic void fault(const char *m) { (void)m; }\n"
+                       "static void flag(const char *m) { (void)m; }\n" + loop
+                       + "int main(void) { float r[4] = {0}; gyro_init(); gyro_update(25.0f, 0.0f, 9.8f); "
+                         "gyro_samples(r, 4); return 0; }\n")
+    gcc = shutil.which("gcc") or shutil.which("cc")
+    assert gcc, "a C compiler is needed (the C library's tests build with it too)"
+    subprocess.run([gcc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{root / 'c/include'}",
+                    f"-I{tmp_path}", str(program), str(root / "c/src/tfgcomp.c"), "-o", str(tmp_path / "loop")],
+                   check=True)
+
+
 def _log_with(tmp_path, gyro, truth):
     n = len(gyro)
     t = np.arange(n) * 0.01

@@ -373,8 +373,8 @@ def shipped_devices() -> list[str]:
 def _read_toml(text: str, where: str) -> dict:
     try:
         return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise DeviceError(f"{where}: not valid TOML ({exc})") from None
+    except ValueError as exc:   # TOMLDecodeError, and an integer of more digits than Python converts
+        raise DeviceError(f"{where}: not valid TOML ({str(exc)[:200]})") from None
 
 
 def _shipped_text(name: str) -> str:

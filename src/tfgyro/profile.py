@@ -331,15 +331,15 @@ def load_profile(path: str | Path, reference_temperature_c: float = 25.0) -> Pro
     if path.suffix.lower() == ".json":
         try:
             data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ProfileError(f"{where}: not valid JSON ({exc})") from None
+        except ValueError as exc:   # JSONDecodeError, and an integer of more digits than Python converts
+            raise ProfileError(f"{where}: not valid JSON ({str(exc)[:200]})") from None
         except RecursionError:
             raise ProfileError(f"{where}: not a profile: its JSON is nested too deeply to read") from None
     else:
         try:
             data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise ProfileError(f"{where}: not valid TOML ({exc})") from None
+        except ValueError as exc:   # TOMLDecodeError, and an integer of more digits than Python converts
+            raise ProfileError(f"{where}: not valid TOML ({str(exc)[:200]})") from None
     if not isinstance(data, dict):
         raise ProfileError(f"{where}: a profile is a table of segments, not {type(data).__name__}")
     spellings = [key for key in ("segment", "segments") if key in data]

@@ -158,8 +158,8 @@ class Calibration:
             doc = json.loads(path.read_text(encoding="utf-8"))
         except FileNotFoundError:
             raise CalibrationFileError("no such calibration file", file=path) from None
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise CalibrationFileError(f"not a readable JSON file ({exc})", file=path) from None
+        except (OSError, ValueError) as exc:   # UnicodeDecodeError and JSONDecodeError are ValueErrors
+            raise CalibrationFileError(f"not a readable JSON file ({str(exc)[:200]})", file=path) from None
         except RecursionError:   # arrays nested thousands deep: no calibration is shaped so
             raise CalibrationFileError("not a calibration: its JSON is nested too deeply to read", file=path) from None
         return cls(doc, source=str(path))

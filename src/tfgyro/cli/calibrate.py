@@ -31,7 +31,7 @@ def _json_document(path) -> dict | None:
     """Return the parsed JSON of a calibration file, or None where it cannot be read (from_file then says why)."""
     try:
         return json.loads(Path(path).read_text(encoding="utf-8")) if Path(path).is_file() else None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+    except (OSError, ValueError, RecursionError):
         return None
 
 

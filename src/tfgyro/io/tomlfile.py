@@ -34,5 +34,5 @@ def read_toml_file(path: str | Path, what: str, error: type[TfgyroError]) -> dic
         raise error(f"{where}: no such {what}") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise error(f"{where}: cannot read the {what} ({exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"{where}: not valid TOML ({exc})") from None
+    except ValueError as exc:   # TOMLDecodeError, and an integer of more digits than Python converts
+        raise error(f"{where}: not valid TOML ({str(exc)[:200]})") from None
