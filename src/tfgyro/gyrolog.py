@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .display import html_table, short_repr
+
 __all__ = ["Log", "TEST_KINDS", "infer_test", "read_log"]
 
 TEST_KINDS = ("rate_table", "tumble", "thermal_soak", "thermal_ramp", "centrifuge", "static", "mixed")
@@ -134,6 +136,19 @@ class Log:
         """
         return Log({**self.columns, **columns}, self.metadata, self.name, self.source)
 
+    def __repr__(self) -> str:
+        """Return a short description: name, rows, columns, test (no arrays)."""
+        return short_repr("Log", name=self.name or self.source, rows=len(self), columns=list(self.columns),
+                          test=self.test, device=self.device)
+
+    def _repr_html_(self) -> str:
+        """Return a notebook's table: each column with its first and last value."""
+        n = len(self)
+        rows = [(name, str(np.asarray(values[:1]).dtype), f"{values[0]:.6g}" if n and _numeric(values) else "",
+                 f"{values[n - 1]:.6g}" if n and _numeric(values) else "") for name, values in self.columns.items()]
+        return html_table(f"Log {self.name or self.source}: {n} rows, test {self.test}",
+                          ["column", "dtype", "first", "last"], rows)
+
     def write(self, path: str | Path) -> None:
         """Write the log atomically: .parquet (metadata inside) or .csv (metadata in FILE.meta.json).
 
@@ -150,6 +165,10 @@ class Log:
         from .io.logfile import write_log
 
         write_log(path, self.columns, self.metadata)
+
+
+def _numeric(values) -> bool:
+    return bool(np.issubdtype(np.asarray(values[:1]).dtype, np.number))
 
 
 def infer_test(columns: Mapping) -> str:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..display import html_table, rounded, short_repr
 from ..exceptions import TfgyroWarning
 from ..gyrolog import Log
 from ..io.timebase import sample_rate
@@ -117,6 +118,23 @@ class AllanAnalysis:
     fit: NoiseFit | None
     noise: dict
     confidence: float = 0.683
+
+    def __repr__(self) -> str:
+        """Return a short description: kind, unit, samples, the noise terms rounded to their σ (no arrays)."""
+        terms = {name: rounded(t["value"], t.get("sigma"), t["unit"]) for name, t in self.noise.items()
+                 if isinstance(t, dict) and "value" in t and name in NOISE_TERMS}
+        return short_repr("AllanAnalysis", kind=self.result.kind, unit=self.unit, fs=float(f"{self.fs:.6g}"),
+                          samples=self.samples,
+                          **dict(list(terms.items())[:3]))
+
+    def _repr_html_(self) -> str:
+        """Return a notebook's table of the noise terms, each rounded to its σ (the deviation without a fit)."""
+        rows = [(name, rounded(t["value"], t.get("sigma")), t["unit"]) for name, t in self.noise.items()
+                if isinstance(t, dict) and "value" in t and name in NOISE_TERMS]
+        if not rows:
+            return self.result._repr_html_()
+        return html_table(f"{self.result.kind} of {self.samples} samples at {self.fs:g} Hz: noise terms",
+                          ["term", "value ± σ", "unit"], rows)
 
     @property
     def minimum(self) -> dict | None:

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..display import html_table, short_repr
 from ..exceptions import TfgyroError
 from .gaps import gap_resistant_variance
 from .kinds import BLOCK_PASS, DEVIATIONS
@@ -68,6 +69,20 @@ class AllanResult:
     left_out: list = field(default_factory=list)
     rounded: list = field(default_factory=list)
     gaps: int = 0
+
+    def __repr__(self) -> str:
+        """Return a short description: the kind, the τ range and the minimum (no arrays)."""
+        if not self.tau.size:
+            return short_repr("AllanResult", kind=self.kind, taus=0)
+        j = int(self.deviation.argmin())
+        return short_repr("AllanResult", kind=self.kind, taus=int(self.tau.size),
+                          tau_s=f"{self.tau[0]:.3g} … {self.tau[-1]:.3g}",
+                          minimum=f"{self.deviation[j]:.3g} at {self.tau[j]:.3g} s")
+
+    def _repr_html_(self) -> str:
+        """Return a notebook's table: τ, deviation and terms at each τ."""
+        rows = [(f"{t:.4g}", f"{d:.4g}", int(n)) for t, d, n in zip(self.tau, self.deviation, self.terms, strict=True)]
+        return html_table(f"{self.kind}", ["τ (s)", self.kind, "terms"], rows)
 
 
 def tau_list(n_points: int, tau0: float, taus="octave") -> np.ndarray:

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..display import html_table, rounded
 from ..errormodel import TERMS
 from ..errormodel.temperature_rate import TIME_CONSTANT_S
 from ..gyrolog import SAMPLE_RATE_KEY, Log
@@ -51,6 +52,14 @@ class Coefficient:
     value: float
     sigma: float
     unit: str
+
+    def __repr__(self) -> str:
+        """Return the term and its value rounded to its σ, with the unit."""
+        return f"Coefficient({self.term}={rounded(self.value, self.sigma, self.unit)})"
+
+    def _repr_html_(self) -> str:
+        """Return a notebook's one-row table, the value rounded to its σ."""
+        return html_table(self.term, ["value ± σ", "unit"], [(rounded(self.value, self.sigma), self.unit)])
 
     @property
     def si(self) -> float:
@@ -305,5 +314,21 @@ class Calibration:
         return c_header(self, source_name or Path(self.source).name)
 
     def __repr__(self) -> str:
-        """Return a short description."""
-        return f"Calibration(device={self.device!r}, terms={list(self.coefficients)}, created={self.created!r})"
+        """Return a short description: the device and the coefficients, rounded to their σ."""
+        parts: list[str] = []
+        terms = list(self.coefficients.values())
+        for c in terms:
+            item = f"{c.term}={rounded(c.value, c.sigma, c.unit)}"
+            if sum(len(part) + 2 for part in parts) + len(item) > 220:
+                break
+            parts.append(item)
+        more = f", … {len(terms) - len(parts)} more terms" if len(parts) < len(terms) else ""
+        return f"Calibration(device={self.device!r}, {', '.join(parts)}{more})"
+
+    def _repr_html_(self) -> str:
+        """Return a notebook's table: each coefficient, rounded to its σ, its unit and p value."""
+        p_values = self.summary.get("p_values", {})
+        rows = [(c.term, rounded(c.value, c.sigma), c.unit,
+                 f"{p_values[c.term]:.2g}" if c.term in p_values else "") for c in self.coefficients.values()]
+        rows += [("not identifiable", line, "", "") for line in self.not_identifiable]
+        return html_table(f"Calibration of {self.device} ({self.created})", ["term", "value ± σ", "unit", "p"], rows)

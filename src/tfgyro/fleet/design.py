@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import physics
+from ..display import html_table, short_repr
 from ..errormodel import TERMS
 from ..exceptions import TfgyroError, TfgyroWarning
 from ..report.spec import Spec
@@ -83,6 +84,17 @@ class Design:
     tolerances: Tolerances
     sobol_samples: int
     notes: list = field(default_factory=list)
+
+    def __repr__(self) -> str:
+        """Return a short description: units drawn, seed, terms, the yield where there is a spec (no arrays)."""
+        extra = {"passed": f"{float(np.mean(self.passed)):.1%}"} if self.spec is not None else {}
+        return short_repr("Design", units=self.units, seed=self.seed, terms=len(self.coefficients), **extra)
+
+    def _repr_html_(self) -> str:
+        """Return a notebook's table: each term's mean and standard deviation over the lot (SI)."""
+        rows = [(term, f"{np.mean(v):.4g}", f"{np.std(v, ddof=1):.3g}" if len(v) > 1 else "")
+                for term, v in self.coefficients.items()]
+        return html_table(f"Design: {self.units} units, seed {self.seed}", ["term", "mean (SI)", "std (SI)"], rows)
 
     @property
     def passed(self) -> np.ndarray:

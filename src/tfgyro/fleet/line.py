@@ -17,6 +17,7 @@ import numpy as np
 
 from ..calib.calibration import Calibration
 from ..device import Device
+from ..display import html_table, short_repr
 from ..exceptions import TfgyroError
 from ..units import from_si
 from .tolerances import Tolerances
@@ -182,6 +183,18 @@ class LineResult:
     wall_seconds: float
     workers: int
     startup_seconds: float = 0.0
+
+    def __repr__(self) -> str:
+        """Return a short description: units, stored, skipped, failed, the time (no per-unit results)."""
+        return short_repr("LineResult", units=self.units, stored=len(self.stored), skipped=len(self.skipped),
+                          failed=len(self.failed), workers=self.workers, wall_seconds=round(self.wall_seconds, 2))
+
+    def _repr_html_(self) -> str:
+        """Return a notebook's table of the run's counts and, for each failed unit, its error."""
+        rows = [("units", self.units), ("stored", len(self.stored)), ("skipped", len(self.skipped)),
+                ("failed", len(self.failed)), ("workers", self.workers), ("wall, s", f"{self.wall_seconds:.3g}")]
+        rows += [(f"failed {f['serial']}", f["error"]) for f in self.failed]
+        return html_table("Line run", ["", ""], rows)
 
     def coverage(self) -> float | None:
         """Fraction of (unit, coefficient) pairs whose identified value lies within 3σ of the truth."""

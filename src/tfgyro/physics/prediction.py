@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..device import Device
+from ..display import html_table, short_repr
 from ..errormodel import TERMS
 from ..units import G, from_si, kelvin_to_celsius
 from .conditions import PhysicsError, check_conditions, overflow_as_error
@@ -54,6 +55,19 @@ class Prediction:
     coefficients: dict = field(default_factory=dict)
     paper: dict = field(default_factory=dict)
     arw_brownian: float = 0.0
+
+    def __repr__(self) -> str:
+        """Return a short description: device, drive, operating point (no coefficients listed)."""
+        return short_repr("Prediction", device=self.device, drive=self.drive, temperature_c=self.temperature_c,
+                          fz_g=self.fz_g, rate_dps=self.rate_dps, terms=len(self.coefficients))
+
+    def _repr_html_(self) -> str:
+        """Return a notebook's table: each coefficient in field units beside the paper's form."""
+        doc = self.to_json_dict()
+        rows = [(name, f"{entry['value']:.4g}", f"{doc['paper'][name]['value']:.4g}" if name in doc["paper"] else "",
+                 entry["unit"]) for name, entry in doc["coefficients"].items()]
+        return html_table(f"Prediction for {self.device} ({self.drive}) at {self.temperature_c:g} °C",
+                          ["term", "predicted", "paper", "unit"], rows)
 
     def to_json_dict(self) -> dict:
         """Return the prediction in field units, as `tfgyro predict --json` prints it."""

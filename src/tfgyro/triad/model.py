@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .._version import __version__
+from ..display import html_table, rounded, short_repr
 from ..exceptions import TfgyroError
 from ..io.clipping import find_clipping
 from ..units import EARTH_RATE
@@ -53,6 +54,25 @@ class TriadCalibration:
     settings: dict = field(default_factory=dict)
     columns: dict = field(default_factory=lambda: {"acc": ["acc_x", "acc_y", "acc_z"],
                                                    "gyro": ["gyr_x", "gyr_y", "gyr_z"]})
+
+    def __repr__(self) -> str:
+        """Return a short description: procedure, the scale matrices' diagonals and the biases (raw units)."""
+        return short_repr("TriadCalibration", procedure=self.procedure,
+                          gyro_scale_diag=[float(f"{v:.5g}") for v in np.diag(self.gyro_scale)],
+                          gyro_bias=[float(f"{v:.4g}") for v in self.gyro_bias],
+                          acc_scale_diag=[float(f"{v:.5g}") for v in np.diag(self.acc_scale)])
+
+    def _repr_html_(self) -> str:
+        """Return a notebook's table of the model's entries, each rounded to its σ where the fit gave one."""
+        rows = []
+        for label, values, key in (("gyro scale", self.gyro_scale, "gyro_scale"),
+                                   ("gyro bias", self.gyro_bias, "gyro_bias"),
+                                   ("g-sensitivity", self.g_sensitivity, "g_sensitivity"),
+                                   ("acc scale", self.acc_scale, "acc_scale"), ("acc bias", self.acc_bias, "acc_bias")):
+            sigma = np.asarray(self.sigmas.get(key, np.zeros_like(values)), dtype=float)
+            for index in np.ndindex(values.shape):
+                rows.append((label, str(list(index)), rounded(float(values[index]), float(sigma[index]) or None)))
+        return html_table(f"Triad calibration ({self.procedure}), raw units", ["entry", "index", "value ± σ"], rows)
 
     def specific_force(self, acc_raw) -> np.ndarray:
         """Calibrated specific force (n, 3), m/s², from raw accelerometer samples (n, 3)."""

@@ -20,6 +20,7 @@ from .. import physics
 from ..calib.calfile import calibration_document
 from ..calib.calibration import Calibration
 from ..device import Device
+from ..display import html_table, short_repr
 from ..gyrolog import Log
 from ..profile import Profile, concatenate
 from ..sim import labtests, simulate
@@ -120,6 +121,16 @@ class Campaign:
     def heldout_logs(self) -> list[Log]:
         """Every held-out validation log (one per temperature of `HELDOUT_C`)."""
         return [log for log in self.logs.values() if log.metadata.get("role") == HELDOUT]
+
+    def __repr__(self) -> str:
+        """Return a short description: its logs by name and the truth's device (no arrays)."""
+        return short_repr("Campaign", logs=list(self.logs), device=self.truth.device)
+
+    def _repr_html_(self) -> str:
+        """Return a notebook's table of the logs: rows, test, role."""
+        rows = [(name, len(log), log.test, log.metadata.get("role", "fit")) for name, log in self.logs.items()]
+        return html_table(f"Campaign of {self.truth.device}: {len(self.logs)} logs", ["log", "rows", "test", "role"],
+                          rows)
 
     def write(self, folder: str | Path) -> dict:
         """Write every log as ``NAME.parquet``, its programme as ``NAME.profile.toml``, the truth as ``truth.json``.

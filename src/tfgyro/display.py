@@ -1,0 +1,74 @@
+"""How tfgyro's objects show themselves: a value rounded to its σ, a short repr, an HTML table for a notebook.
+
+A value is written to the place of its σ's second significant digit (−311.672 ± 2.83 → −311.7 ±
+2.8): the digits after it are noise. The objects' ``__repr__`` stay under `REPR_LIMIT` characters
+and hold no arrays; their ``_repr_html_`` is one table.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+
+__all__ = ["REPR_LIMIT", "rounded", "short_repr", "html_table"]
+
+REPR_LIMIT = 300
+"""Characters a repr stays under."""
+
+
+def rounded(value: float, sigma: float | None = None, unit: str = "") -> str:
+    """Return ``value ± sigma unit`` with the value rounded to σ's second significant digit.
+
+    Parameters
+    ----------
+    value : float
+        The value.
+    sigma : float, optional
+        Its standard uncertainty, same unit; without one (or with a σ of 0) the value is given to
+        six significant digits.
+    unit : str
+        Appended after a space.
+
+    Returns
+    -------
+    str
+        E.g. ``"-311.7 ± 2.8 deg/h"``; where σ is below 1e-3 or at 1e5 and above, a shared power of
+        ten: ``"(1.4 ± 7.0)e-05 ppm"``.
+
+    Examples
+    --------
+    >>> rounded(-311.672, 2.83, "deg/h")
+    '-311.7 ± 2.8 deg/h'
+    >>> rounded(54.5488, 0.04)
+    '54.549 ± 0.040'
+    >>> rounded(1.36e-6, 7e-5)
+    '(0.1 ± 7.0)e-05'
+    """
+    tail = f" {unit}" if unit else ""
+    if not math.isfinite(value):
+        return f"{value}{tail}"
+    if sigma is None or not math.isfinite(sigma) or sigma <= 0:
+        return f"{value:.6g}{tail}"
+    place = math.floor(math.log10(sigma)) - 1          # the σ's second significant digit
+    if 1e-3 <= sigma < 1e5:
+        decimals = max(0, -place)
+        step = 10.0 ** place
+        return f"{round(value / step) * step:.{decimals}f} ± {round(sigma / step) * step:.{decimals}f}{tail}"
+    power = place + 1
+    scale = 10.0 ** power
+    return f"({value / scale:.1f} ± {sigma / scale:.1f})e{power:+03d}{tail}"
+
+
+def short_repr(kind: str, /, **fields) -> str:
+    """Return ``Kind(key=value, …)``, cut to stay under `REPR_LIMIT` characters."""
+    text = f"{kind}(" + ", ".join(f"{k}={v!r}" for k, v in fields.items()) + ")"
+    return text if len(text) < REPR_LIMIT else text[:REPR_LIMIT - 5] + "…)"
+
+
+def html_table(title: str, header: list, rows: list) -> str:
+    """Return one HTML table: a caption, a header row and the rows (cells escaped)."""
+    def cells(values, tag):
+        return "".join(f"<{tag}>{html.escape(str(v))}</{tag}>" for v in values)
+    body = "".join(f"<tr>{cells(row, 'td')}</tr>" for row in rows)
+    return (f"<table><caption style='text-align:left'><b>{html.escape(title)}</b></caption>"
+            f"<thead><tr>{cells(header, 'th')}</tr></thead><tbody>{body}</tbody></table>")
