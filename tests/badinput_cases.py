@@ -537,6 +537,20 @@ def _(inputs, folder):
             str(inputs.campaign / "rate_table_+25C.profile.toml"), "--fs", "100", "--out", str(folder / "out.json")]
 
 
+@case("calibrate --profile-start: two starts for one profile", "4 domain", says=("--profile-start", "--profile"))
+def _(inputs, folder):
+    folder.mkdir(parents=True, exist_ok=True)
+    return ["calibrate", str(_lab_log(inputs, folder)), "--profile", str(inputs.campaign / "rate_table_+25C.profile.toml"),
+            "--profile-start", "0", "--profile-start", "1", "--fs", "100", "--out", str(folder / "out.json")]
+
+
+@case("calibrate --static --profile: a log at rest has no programme", "4 domain", says=("--static", "--profile"))
+def _(inputs, folder):
+    folder.mkdir(parents=True, exist_ok=True)
+    return ["calibrate", str(_lab_log(inputs, folder)), "--static", "--latitude", "45", "--profile",
+            str(inputs.campaign / "rate_table_+25C.profile.toml"), "--fs", "100", "--out", str(folder / "out.json")]
+
+
 def _start_found_at(seconds):
     def check(folder, err):
         if not finite_json(folder / "out.json"):
