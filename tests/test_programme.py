@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tfgyro import calibrate, load_device
-from tfgyro.calib.programme import ProgrammeError, place_profile
+from tfgyro.calib.programme import ProgrammeError, log_blocks, place_profile
 from tfgyro.exceptions import TfgyroError
 from tfgyro.gyrolog import Log
 from tfgyro.profile import build_profile, concatenate, segment_from_dict
@@ -150,7 +150,7 @@ def test_the_correlation_search_is_exact_on_a_noise_free_step_pattern():
     for i, r in enumerate(rate):
         acc += alpha * (r - acc)
         lagged[i] = acc
-    placed = place_profile(profile, t, {"gyro_dps": (lagged, 1.0)}, "square")
+    placed = place_profile(profile, log_blocks(t, {"gyro_dps": (lagged, 1.0)}), "square")
     assert start <= placed.start <= start + 0.003
 
 

@@ -29,7 +29,7 @@ from ..io.timebase import check_time_base, sample_rate
 from ..profile import Profile
 from ..units import DEG, HOUR, RATE_UNITS, ZERO_CELSIUS, G, celsius_to_kelvin
 from .chunks import CHUNK, chunks, extremes
-from .programme import Programme, check_follows, place_profile
+from .programme import Programme, check_follows, log_blocks, place_profile
 
 REQUIRED = ("time_s", "gyro_dps", "rate_true_dps", "fx_g", "fz_g", "temp_c")
 PROGRAMMED = ("rate_true_dps", "fx_g", "fz_g", "temp_c")
@@ -353,13 +353,13 @@ def to_si(log: Log, mapping: dict | None = None, units: str | None = None, tumbl
     if profile is None:
         _check_units(path, columns["gyro_dps"], columns["rate_true_dps"], gyro_unit, k)
     else:
-        programme = place_profile(profile, time - time[0], _measured_channels(columns, from_programme, k, force_unit),
-                                  path, profile_start)
+        measured = log_blocks(time - time[0], _measured_channels(columns, from_programme, k, force_unit))
+        programme = place_profile(profile, measured, path, profile_start)
         stride = max(1, rows // CHUNK)
         truth = (columns["rate_true_dps"][::stride] if "rate_true_dps" in columns
                  else programme.at(time[::stride] - time[0])[0] / DEG)
         _check_units(path, np.asarray(columns["gyro_dps"][::stride]), truth, gyro_unit, k)
-        check_follows(programme, time - time[0], _measured_channels(columns, from_programme, k, force_unit), path)
+        check_follows(programme, measured, path)
     return SILog(path, time, columns, k, force_unit, None if valid.all() else valid, outliers, programme)
 
 

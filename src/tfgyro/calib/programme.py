@@ -26,7 +26,8 @@ from ..profile import Profile
 from ..units import DEG, G
 from .chunks import block_means
 
-__all__ = ["Programme", "ProgrammeError", "place_profile", "check_follows", "BLOCK_S", "MATCH_MIN"]
+__all__ = ["Programme", "ProgrammeError", "LogBlocks", "log_blocks", "place_profile", "check_follows", "BLOCK_S",
+           "MATCH_MIN"]
 
 BLOCK_S = 0.1
 """s: the block means the start is searched on (then refined to the sample)."""
@@ -129,19 +130,61 @@ def _line(x: np.ndarray, y: np.ndarray, weights: np.ndarray) -> tuple[float, flo
     return my - scale * mx, scale
 
 
-def place_profile(profile: Profile, elapsed: np.ndarray, channels: dict, where: str,
-                  start: float | None = None) -> Programme:
+@dataclass(frozen=True)
+class LogBlocks:
+    """A log's measured channels and their `BLOCK_S` block means, read once for placing and checking a programme.
+
+    Attributes
+    ----------
+    elapsed : numpy.ndarray
+        (n,) s since the log's first sample.
+    channels : dict
+        {column name: (values (n,), factor to SI)} of the log's ``gyro_dps`` and of those of ``fx_g``,
+        ``fy_g``, ``fz_g`` it has (measured, not from the programme).
+    dt, span : float
+        The sample interval and the block length, s.
+    per : int
+        Samples per block.
+    means : dict
+        {column name: (n // per,) block means, SI}.
+    """
+
+    elapsed: np.ndarray
+    channels: dict
+    dt: float
+    per: int
+    span: float
+    means: dict
+
+
+def log_blocks(elapsed: np.ndarray, channels: dict) -> LogBlocks:
+    """Return a log's channels with their block means (one pass over each column, a chunk at a time).
+
+    Parameters
+    ----------
+    elapsed, channels
+        As the attributes of `LogBlocks`.
+
+    Returns
+    -------
+    LogBlocks
+    """
+    dt = float(np.median(np.diff(elapsed[: (1 << 20) + 1])))
+    per = max(1, int(round(BLOCK_S / dt)))
+    blocks = elapsed.size // per
+    return LogBlocks(elapsed, channels, dt, per, per * dt,
+                     {name: block_means(v, per, blocks, f) for name, (v, f) in channels.items()})
+
+
+def place_profile(profile: Profile, log: LogBlocks, where: str, start: float | None = None) -> Programme:
     """Place a programme in a log: find its start from the data, or take ``start``.
 
     Parameters
     ----------
     profile : tfgyro.profile.Profile
         The programme the table and chamber ran.
-    elapsed : numpy.ndarray
-        (n,) s since the log's first sample.
-    channels : dict
-        {column name: (values (n,), factor to SI)} of the log's ``gyro_dps`` and of those of ``fx_g``,
-        ``fy_g``, ``fz_g`` it has (measured, not from the programme).
+    log : LogBlocks
+        The log's measured channels (`log_blocks`).
     where : str
         The log, for messages.
     start : float, optional
@@ -158,7 +201,7 @@ def place_profile(profile: Profile, elapsed: np.ndarray, channels: dict, where: 
         The programme runs past the log's end, or its start cannot be found (nothing in it changes, the
         log does not show it, or two starts fit equally).
     """
-    dt, per, span, means = _blocks(elapsed, channels)
+    elapsed, channels, dt, per, span, means = log.elapsed, log.channels, log.dt, log.per, log.span, log.means
     duration = float(elapsed[-1]) + dt
     label = f"{where}: the profile {profile.source}"
     if start is not None:
@@ -184,14 +227,6 @@ def place_profile(profile: Profile, elapsed: np.ndarray, channels: dict, where: 
     else:
         start_s, found_from, correlation = float(start), (), math.nan
     return Programme(profile, start_s, found_from, correlation, given=start is not None, guard=GUARD_SAMPLES * dt)
-
-
-def _blocks(elapsed: np.ndarray, channels: dict):
-    """Return the sample interval (s), samples per block, the block length (s) and the channels' block means."""
-    dt = float(np.median(np.diff(elapsed[: (1 << 20) + 1])))
-    per = max(1, int(round(BLOCK_S / dt)))
-    blocks = elapsed.size // per
-    return dt, per, per * dt, {name: block_means(v, per, blocks, f) for name, (v, f) in channels.items()}
 
 
 def _find_start(profile, means, wanted, informative, m, span, latest, dt, label, where):
@@ -250,7 +285,7 @@ def _refine(profile, elapsed, channels, means, wanted, informative, m, per, coar
     return float(candidates[int(np.argmin(cost))] * dt)
 
 
-def check_follows(programme: Programme, elapsed: np.ndarray, channels: dict, where: str) -> None:
+def check_follows(programme: Programme, log: LogBlocks, where: str) -> None:
     """Refuse a log at the first segment whose mean output or force stands off its programme's.
 
     Each segment's mean (over 25–90 % of it, ramps left out) of the gyro output and of each
@@ -261,7 +296,7 @@ def check_follows(programme: Programme, elapsed: np.ndarray, channels: dict, whe
     ----------
     programme : Programme
         The placed programme.
-    elapsed, channels, where
+    log, where
         As for `place_profile`.
 
     Raises
@@ -273,7 +308,7 @@ def check_follows(programme: Programme, elapsed: np.ndarray, channels: dict, whe
     from scipy import stats  # here, not at the top: 0.5 s to import
 
     profile = programme.profile
-    _, _, span, means = _blocks(elapsed, channels)
+    span, means = log.span, log.means
     label = (f"{where}: the profile {profile.source}, placed {programme.start:.3f} s into the log "
              f"({programme.summary()['start_from']}),")
     rows = []
