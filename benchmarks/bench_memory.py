@@ -74,6 +74,30 @@ def peak_anonymous(argv: list[str], env: dict) -> tuple[float, float, int]:
     return time.monotonic() - start, peak[0] / 1024, proc.returncode
 
 
+def paired_runs(label: str, named: dict, pairs: int, env=None) -> bool:
+    """Run two commands in turn (A B A B …, each its own process) and print each one's median wall time
+    and peak anonymous memory, and the ratio A/B pair by pair. ``named``: {name: argv}, A first."""
+    import statistics
+
+    runs: dict = {name: [] for name in named}
+    for _ in range(pairs):
+        for name, argv in named.items():
+            seconds, peak, status = peak_anonymous(argv, env)
+            if status:
+                print(f"  {label} {name}: exit {status}")
+                return False
+            runs[name].append((seconds, peak))
+    (a, first), (b, second) = runs.items()
+    ratios = [x[0] / y[0] for x, y in zip(first, second, strict=True)]
+    for name, values in runs.items():
+        times = [v[0] for v in values]
+        print(f"  {label:7s} {name:9s} wall {statistics.median(times):6.2f} s (min {min(times):.2f}, max "
+              f"{max(times):.2f}), peak anonymous memory {max(v[1] for v in values):6.0f} MB")
+    print(f"  {label:7s} {a} / {b}, pair by pair: median {statistics.median(ratios):.2f} "
+          f"(min {min(ratios):.2f}, max {max(ratios):.2f})")
+    return True
+
+
 def commands(log: Path, static: Path, folder: Path, cal: Path) -> dict:
     tfgyro = [sys.executable, "-m", "tfgyro.cli"]
     return {"calibrate": tfgyro + ["calibrate", str(log), "--terms", "bias,bias_temp,sf_error", "--out",

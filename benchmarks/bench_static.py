@@ -15,7 +15,6 @@ allocations, not the page cache of the files it memory-maps), the ratio A/B pair
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 import tempfile
 from pathlib import Path
@@ -26,7 +25,7 @@ import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_memory import peak_anonymous  # noqa: E402
+from bench_memory import paired_runs  # noqa: E402
 
 FS = 1000.0
 GROUP = 1_000_000
@@ -77,24 +76,10 @@ def main() -> int:
         paths = write_recording(folder, args.rows)
         print(f"{args.rows} rows ({args.rows / FS / 3600:.2f} h at {FS:g} Hz): "
               + ", ".join(f"{k} {p.stat().st_size / 1e9:.2f} GB" for k, p in paths.items()))
-        env = None
         for kind, path in paths.items():
             calibrate, read = commands(path, folder / "cal.json")
-            runs: dict = {"calibrate": [], "read": []}
-            for _ in range(args.pairs):
-                for name, argv in (("calibrate", calibrate), ("read", read)):
-                    seconds, peak, status = peak_anonymous(argv, env)
-                    if status:
-                        print(f"  {kind} {name}: exit {status}")
-                        return 1
-                    runs[name].append((seconds, peak))
-            ratios = [a[0] / b[0] for a, b in zip(runs["calibrate"], runs["read"], strict=True)]
-            for name, values in runs.items():
-                times = [v[0] for v in values]
-                print(f"  {kind:7s} {name:9s} wall {statistics.median(times):6.2f} s (min {min(times):.2f}, max "
-                      f"{max(times):.2f}), peak anonymous memory {max(v[1] for v in values):6.0f} MB")
-            print(f"  {kind:7s} calibrate / read, pair by pair: median {statistics.median(ratios):.2f} "
-                  f"(min {min(ratios):.2f}, max {max(ratios):.2f})")
+            if not paired_runs(kind, {"calibrate": calibrate, "read": read}, args.pairs):
+                return 1
     return 0
 
 

@@ -490,7 +490,7 @@ from tfgyro.allan.noise_id import noise_types  # noqa: E402
 
 def fitted(result, data):
     _, edf, _, _ = intervals(result.kind, result.factor, result.deviation, data, phase=False)
-    return noise_in_field_units(fit_noise(result, edf), 1.0)
+    return noise_in_field_units(fit_noise(result, edf), "deg/s")
 
 
 OCTAVE = [("phasedat", "phase_dat_{}_octave.txt", True), ("ocxo", "{}_octave.txt", False)]

@@ -18,7 +18,7 @@ import numpy as np
 
 from .display import html_table, short_repr
 
-__all__ = ["Log", "TEST_KINDS", "infer_test", "read_log"]
+__all__ = ["Log", "TEST_KINDS", "infer_test", "read_log", "open_log"]
 
 TEST_KINDS = ("rate_table", "tumble", "thermal_soak", "thermal_ramp", "centrifuge", "static", "mixed")
 """The lab tests a log can record (IEEE Std 1431's procedures, in outline); ``mixed`` is several."""
@@ -208,14 +208,21 @@ def infer_test(columns: Mapping) -> str:
     return kinds[0] if len(kinds) == 1 else "mixed"
 
 
-def read_log(path: str | Path) -> Log:
+def read_log(path: str | Path, topic: str | None = None, instance: int = 0, folder: str | Path | None = None) -> Log:
     """Read a log from a file as users have them.
 
     Parameters
     ----------
     path : str or pathlib.Path
         CSV (also .gz, ``#`` comment lines first), Parquet, HDF5 or .npy (`io.read_table`); the metadata
-        from the Parquet schema or a ``FILE.meta.json`` sidecar, where present.
+        from the Parquet schema or a ``FILE.meta.json`` sidecar, where present. Or a robotics log
+        (`io.imu.read_imu`): a ROS 1 ``.bag``, a ROS 2 bag (folder, ``.mcap``, ``.db3``), a PX4 ``.ulg``.
+    topic : str, optional
+        A robotics log's IMU topic (by default its only one); not used for other logs.
+    instance : int
+        A ULog message's instance.
+    folder : str or pathlib.Path, optional
+        A robotics log's columns are gathered in files here, memory-mapped (bounded memory).
 
     Returns
     -------
@@ -225,18 +232,65 @@ def read_log(path: str | Path) -> Log:
     Raises
     ------
     tfgyro.io.formats.LogError
-        The file is missing or cannot be read; the message names it.
+        The file is missing or cannot be read, or the topic is not in it; the message names it.
 
     Examples
     --------
     >>> log = read_log("lab/tumble.parquet")  # doctest: +SKIP
     >>> log.test  # doctest: +SKIP
     'tumble'
+    >>> read_log("static.bag", topic="/imu/data").columns.keys()  # doctest: +SKIP
+    dict_keys(['time_s', 'gyro_x_rad_s', 'gyro_y_rad_s', 'gyro_z_rad_s', 'acc_x_m_s2', 'acc_y_m_s2', 'acc_z_m_s2'])
     """
+    from .io.imu import is_robotics_log
     from .io.logfile import read_metadata
     from .io.readers import read_table
+    from .io.robotics import read_imu
 
     path = Path(path)
+    if is_robotics_log(path):
+        columns, metadata = read_imu(path, topic, instance, folder)
+        return Log(columns, metadata, path.name, str(path))
     return Log(read_table(path), read_metadata(path), path.name, str(path))
 
 
+def open_log(path: str | Path, folder: str | Path, topic: str | None = None, instance: int = 0) -> Log:
+    """Open a log for a long run: text and Parquet columns streamed on use, a robotics log gathered in files.
+
+    Memory stays bounded whatever the log's length: CSV and Parquet columns are streamed into
+    memory-mapped files of ``folder`` as they are used (`io.readers.FileColumns`), a ROS bag's
+    messages gathered into such files (`io.imu.ImuColumns`); HDF5 and ``.npy`` are read as `read_log`
+    reads them.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The log.
+    folder : str or pathlib.Path
+        A temporary folder that outlives the log's use.
+    topic, instance
+        A robotics log's IMU topic and instance (`read_log`).
+
+    Returns
+    -------
+    Log
+        The log, its columns memory-mapped where they were streamed.
+
+    Raises
+    ------
+    tfgyro.io.formats.LogError
+        As `read_log`.
+    """
+    import tempfile
+
+    from .io.formats import STREAMED_FORMATS
+    from .io.imu import is_robotics_log
+    from .io.logfile import read_metadata
+    from .io.readers import FileColumns
+
+    path = Path(path)
+    if is_robotics_log(path):
+        return read_log(path, topic, instance, tempfile.mkdtemp(dir=folder))
+    if path.name.lower().endswith(STREAMED_FORMATS):
+        return Log(FileColumns(path, folder), read_metadata(path), path.name, str(path))
+    return read_log(path)

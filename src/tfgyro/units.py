@@ -8,6 +8,7 @@ This module holds every physical constant and unit factor of tfgyro, once:
 - `G`: standard gravity, m/s² (the "g" of every g-unit here); `EARTH_RATE`, rad/s;
   `ZERO_CELSIUS`, K; `DEG`, `HOUR`, `PPM`;
 - `RATE_UNITS`: the rate units a log's column may be in, with their factor to rad/s;
+  `ACCELERATION_UNITS`: an accelerometer column's units, with their factor to m/s²;
 - `FIELD_UNITS`: the factor that turns one field unit into SI, for the units the error model uses;
 - `to_si` / `from_si`: conversions with those factors;
 - `parse_quantity`: text such as ``"15 kHz"`` or ``"-60 ppm/degC"`` to an SI float, checked
@@ -26,7 +27,8 @@ from functools import lru_cache
 
 from .exceptions import TfgyroError
 
-__all__ = ["G", "EARTH_RATE", "ZERO_CELSIUS", "DEG", "HOUR", "PPM", "FIELD_UNITS", "RATE_UNITS", "UnitError",
+__all__ = ["G", "EARTH_RATE", "ZERO_CELSIUS", "DEG", "HOUR", "PPM", "FIELD_UNITS", "RATE_UNITS",
+           "ACCELERATION_UNITS", "UnitError",
            "to_si", "from_si", "celsius_to_kelvin", "kelvin_to_celsius", "parse_quantity"]
 
 G = 9.80665
@@ -48,9 +50,13 @@ PPM = 1e-6
 RATE_UNITS: dict[str, float] = {"deg/s": DEG, "rad/s": 1.0, "deg/h": DEG / HOUR, "rad/h": 1.0 / HOUR}
 """Rate units of a log's column: multiply a value in the key's unit by this factor to get rad/s."""
 
+ACCELERATION_UNITS: dict[str, float] = {"m/s^2": 1.0, "g": G, "mg": 1e-3 * G, "ug": 1e-6 * G}
+"""Units of an accelerometer's column (specific force): multiply by this factor to get m/s²."""
+
 FIELD_UNITS: dict[str, float] = {
     "1": 1.0,
     "rad/s": 1.0,
+    "deg": DEG,
     "deg/s": DEG,
     "deg/h": DEG / HOUR,
     "deg/h/degC": DEG / HOUR,
@@ -70,6 +76,16 @@ FIELD_UNITS: dict[str, float] = {
     "deg/sqrt(h)": DEG / math.sqrt(HOUR),
     "deg/h/sqrt(h)": DEG / HOUR / math.sqrt(HOUR),
     "deg/h/h": DEG / HOUR / HOUR,
+    "m/s": 1.0,
+    "m/s^2": 1.0,
+    "ug": 1e-6 * G,
+    "m/s/sqrt(h)": 1.0 / math.sqrt(HOUR),
+    "m/s/h/sqrt(h)": 1.0 / HOUR / math.sqrt(HOUR),
+    "m/s/h/h": 1.0 / HOUR / HOUR,
+    "rad/s/sqrt(Hz)": 1.0,
+    "rad/s^2/sqrt(Hz)": 1.0,
+    "m/s^2/sqrt(Hz)": 1.0,
+    "m/s^3/sqrt(Hz)": 1.0,
     "V/(rad/s)": 1.0,
     "mV/(deg/s)": 1e-3 / DEG,
     "rad/(rad/s)": 1.0,

@@ -19,14 +19,14 @@ from ..display import html_table, rounded, short_repr
 from ..exceptions import TfgyroWarning
 from ..gyrolog import Log
 from ..io.timebase import sample_rate
-from ..units import DEG, RATE_UNITS
+from ..units import ACCELERATION_UNITS, RATE_UNITS
 from .deviations import AllanError, AllanResult, allan_deviation
 from .edf import intervals
 from .kinds import NO_INTERVALS
-from .noise_fit import NOISE_TERMS, NoiseFit, allan_minimum, fit_noise, noise_in_field_units
+from .noise_fit import NOISE_TERMS, NoiseFit, allan_minimum, fit_noise, noise_in_field_units, term_names
 from .noise_id import noise_types_clamped
 
-__all__ = ["AllanAnalysis", "analyse", "rate_column", "statistic_unit", "CONFIDENCE", "FIT_KINDS"]
+__all__ = ["AllanAnalysis", "analyse", "rate_column", "column_unit", "statistic_unit", "CONFIDENCE", "FIT_KINDS"]
 
 CONFIDENCE = 0.683
 """Confidence level of the intervals (one sigma)."""
@@ -122,7 +122,7 @@ class AllanAnalysis:
     def __repr__(self) -> str:
         """Return a short description: kind, unit, samples, the noise terms rounded to their σ (no arrays)."""
         terms = {name: rounded(t["value"], t.get("sigma"), t["unit"]) for name, t in self.noise.items()
-                 if isinstance(t, dict) and "value" in t and name in NOISE_TERMS}
+                 if isinstance(t, dict) and "value" in t and name in term_names(self.unit)}
         return short_repr("AllanAnalysis", kind=self.result.kind, unit=self.unit, fs=float(f"{self.fs:.6g}"),
                           samples=self.samples,
                           **dict(list(terms.items())[:3]))
@@ -130,7 +130,7 @@ class AllanAnalysis:
     def _repr_html_(self) -> str:
         """Return a notebook's table of the noise terms, each rounded to its σ (the deviation without a fit)."""
         rows = [(name, rounded(t["value"], t.get("sigma")), t["unit"]) for name, t in self.noise.items()
-                if isinstance(t, dict) and "value" in t and name in NOISE_TERMS]
+                if isinstance(t, dict) and "value" in t and name in term_names(self.unit)]
         if not rows:
             return self.result._repr_html_()
         return html_table(f"{self.result.kind} of {self.samples} samples at {self.fs:g} Hz: noise terms",
@@ -141,7 +141,7 @@ class AllanAnalysis:
         """The Allan minimum and the bias instability it implies (Allan deviations only)."""
         if self.result.kind not in FIT_KINDS:
             return None
-        return allan_minimum(self.result, RATE_UNITS[self.unit] / DEG)
+        return allan_minimum(self.result, self.unit)
 
     def to_document(self, file: str = "", column: str = "") -> dict:
         """Return the analysis as a JSON-ready document.
@@ -186,10 +186,29 @@ PHASE_KINDS = ("tdev", "ttotdev", "mtie", "tierms")
 """Statistics in the phase unit (angle, for a gyro), not the rate unit."""
 
 
+COLUMN_SUFFIXES = {"_dps": "deg/s", "_deg_s": "deg/s", "_rad_s": "rad/s", "_dph": "deg/h", "_g": "g",
+                   "_mps2": "m/s^2", "_m_s2": "m/s^2", "_mg": "mg", "_ug": "ug"}
+"""A column name's ending that says its unit (``gyro_z_dps``, ``fz_g``, ``accelerometer_m_s2``)."""
+
+
+def column_unit(name: str) -> str | None:
+    """Return the unit a column's name states by its ending (`COLUMN_SUFFIXES`), or None.
+
+    Examples
+    --------
+    >>> column_unit("gyro_z_dps"), column_unit("fz_g"), column_unit("gyro_x")
+    ('deg/s', 'g', None)
+    """
+    lower = name.lower()
+    return next((unit for ending, unit in COLUMN_SUFFIXES.items() if lower.endswith(ending)), None)
+
+
 def statistic_unit(kind: str, unit: str) -> str:
     """Return the unit of a statistic of data in rate unit ``unit``: the angle unit for `PHASE_KINDS` (deg/s → deg)."""
     if kind not in PHASE_KINDS:
         return unit
+    if unit.endswith("/s^2"):
+        return unit[:-2]
     return unit[:-2] if unit.endswith("/s") else f"{unit}·s"
 
 
@@ -231,7 +250,9 @@ def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", p
     phase : bool
         The samples are angle (integrated rate).
     unit : str
-        Their rate unit (a key of `tfgyro.units.RATE_UNITS`; angle unit × 1 s with ``phase``).
+        Their unit: a gyro's rate unit (a key of `tfgyro.units.RATE_UNITS`; angle unit × 1 s with
+        ``phase``) or an accelerometer's (`tfgyro.units.ACCELERATION_UNITS`: its noise terms are then
+        the velocity random walk, m/s/√h, the bias instability, µg, …).
     fit_taus : tuple of float, optional
         (min, max) τ of the noise fit, s; by default from 10 τ0.
     column : str, optional
@@ -262,8 +283,9 @@ def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", p
     >>> round(a.noise["angle_random_walk"]["value"] / (0.01 / 10 * 60), 1)  # N = σ/√fs, deg/√h
     1.0
     """
-    if unit not in RATE_UNITS:
-        raise AllanError(f"unknown rate unit '{unit}'; use one of {', '.join(RATE_UNITS)}", parameter="unit")
+    if unit not in RATE_UNITS and unit not in ACCELERATION_UNITS:
+        raise AllanError(f"unknown unit '{unit}'; use a rate unit ({', '.join(RATE_UNITS)}) or an accelerometer's "
+                         f"({', '.join(ACCELERATION_UNITS)})", parameter="unit")
     if not 0.0 < confidence < 1.0:
         raise AllanError(f"confidence level {confidence:g} must lie between 0 and 1 (0.683 for 1σ, 0.95)",
                          parameter="confidence")
@@ -307,7 +329,7 @@ def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", p
             warnings.warn(TfgyroWarning(f"{what}: too few τ values ({result.tau.size}) in the noise fit's range for "
                                         "a noise fit (it needs two); the deviation is given without it"), stacklevel=2)
     if fit is not None:
-        noise = noise_in_field_units(fit, RATE_UNITS[unit] / DEG)
+        noise = noise_in_field_units(fit, unit)
         if fit.points < len(NOISE_TERMS):
             warnings.warn(TfgyroWarning(
                 f"{what}: the noise fit has {fit.points} τ values for {len(NOISE_TERMS)} terms "

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..units import HOUR
+from ..units import ACCELERATION_UNITS, DEG, FIELD_UNITS, RATE_UNITS, from_si
 from .deviations import AllanError, AllanResult
 
 # --- noise identification (five-term model) --------------------------------------------------
@@ -134,41 +134,88 @@ def _log_fit(columns: np.ndarray, avar: np.ndarray, edf: np.ndarray) -> tuple[np
     def residual(p):
         return weight * (np.log(np.maximum(columns @ (p * scale), 1e-300)) - np.log(avar) - offset)
 
+    # tolerances near machine precision: the optimum, not where a default tolerance stopped, so that the
+    # same data in another unit (rad/s against deg/s) give the same terms to ~1e-12
     solved = least_squares(residual, np.where(start > 0, 1.0, 0.0), bounds=(0.0, np.inf), method="trf",
-                           x_scale=1.0)
+                           x_scale=1.0, ftol=1e-15, xtol=1e-15, gtol=1e-15)
     coef = np.where(solved.active_mask != 0, 0.0, solved.x * scale)   # a term held at its bound is zero
     model = np.maximum(columns @ coef, 1e-300)
     return coef, columns * (weight / model)[:, None]
 
 
-def allan_minimum(result: AllanResult, rate_unit_in_dps: float = 1.0) -> dict:
-    """Return the Allan-deviation minimum and the bias instability read from it as σ_min/0.664 (deg/h).
+GYRO_TERMS = {"quantization": ("quantization", "deg"), "angle_random_walk": ("angle_random_walk", "deg/sqrt(h)"),
+              "bias_instability": ("bias_instability", "deg/h"),
+              "rate_random_walk": ("rate_random_walk", "deg/h/sqrt(h)"), "rate_ramp": ("rate_ramp", "deg/h/h")}
+"""A gyro's noise terms as the field names them, and their field units (IEEE Std 952)."""
+ACCELEROMETER_TERMS = {"quantization": ("velocity_quantization", "m/s"),
+                       "angle_random_walk": ("velocity_random_walk", "m/s/sqrt(h)"),
+                       "bias_instability": ("bias_instability", "ug"),
+                       "rate_random_walk": ("acceleration_random_walk", "m/s/h/sqrt(h)"),
+                       "rate_ramp": ("acceleration_ramp", "m/s/h/h")}
+"""The same five terms of an accelerometer (IEEE Std 1293's names): its "angle random walk" is the
+velocity random walk, its rate random walk the acceleration random walk."""
+
+
+def _quantity(unit: str) -> tuple[float, dict, str]:
+    """Return the data unit's factor to SI, the term names and the minimum's unit (a rate or an acceleration unit)."""
+    if unit in RATE_UNITS:
+        return RATE_UNITS[unit], GYRO_TERMS, "deg/h"
+    if unit in ACCELERATION_UNITS:
+        return ACCELERATION_UNITS[unit], ACCELEROMETER_TERMS, "ug"
+    raise AllanError(f"unknown unit '{unit}'; use a rate unit ({', '.join(RATE_UNITS)}) or an acceleration unit "
+                     f"({', '.join(ACCELERATION_UNITS)})", parameter="unit")
+
+
+def term_names(unit: str) -> tuple[str, ...]:
+    """Return the names of the five noise terms for data in ``unit`` (a gyro's or an accelerometer's)."""
+    return tuple(name for name, _ in _quantity(unit)[1].values())
+
+
+def allan_minimum(result: AllanResult, unit: str = "deg/s") -> dict:
+    """Return the Allan-deviation minimum and the bias instability read from it as σ_min/0.664.
 
     This is the conventional reading (IEEE Std 952 C.1). It equals the fitted B only when flicker
-    noise dominates at the minimum; otherwise it is an upper bound of it.
+    noise dominates at the minimum; otherwise it is an upper bound of it. In deg/h for a gyro, µg
+    for an accelerometer (``unit`` is the data's).
     """
+    to_si, _, field = _quantity(unit)
     j = int(np.argmin(result.deviation))
-    sigma = float(result.deviation[j]) * rate_unit_in_dps * HOUR
-    return {"tau_s": float(result.tau[j]), "deviation": {"value": sigma, "unit": "deg/h"},
-            "bias_instability": {"value": sigma / FLICKER_FLOOR, "unit": "deg/h"}}
+    sigma = from_si(float(result.deviation[j]) * to_si, field)
+    return {"tau_s": float(result.tau[j]), "deviation": {"value": sigma, "unit": field},
+            "bias_instability": {"value": sigma / FLICKER_FLOOR, "unit": field}}
 
 
-def noise_in_field_units(fit: NoiseFit, rate_unit_in_dps: float) -> dict:
-    """Return the fit in the field's units, given the data's rate unit in deg/s (1 for deg/s)."""
-    k = rate_unit_in_dps
-    units = {  # name: (unit, factor from (deg/s)·s^p)
-        "quantization": ("deg", k * 1.0),               # Q: angle, r·s
-        "angle_random_walk": ("deg/sqrt(h)", k * math.sqrt(HOUR)),  # r/√Hz = r·√s → deg/√h ×60
-        "bias_instability": ("deg/h", k * HOUR),
-        "rate_random_walk": ("deg/h/sqrt(h)", k * HOUR * math.sqrt(HOUR)),
-        "rate_ramp": ("deg/h/h", k * HOUR * HOUR),
-    }
+def noise_in_field_units(fit: NoiseFit, unit: str = "deg/s") -> dict:
+    """Return the fit in the field's units: a gyro's (deg/√h, deg/h …) or an accelerometer's (m/s/√h, µg …).
+
+    Parameters
+    ----------
+    fit : NoiseFit
+        The fit, in the data's unit.
+    unit : str
+        The data's unit: a key of `tfgyro.units.RATE_UNITS` or `tfgyro.units.ACCELERATION_UNITS`.
+
+    Returns
+    -------
+    dict
+        {term: {value, sigma, unit}} by the field's names (`GYRO_TERMS`, `ACCELEROMETER_TERMS`); the
+        white-noise term also as a noise density (two-sided: the continuous-time density of Kalibr
+        and of most filters; one-sided √2 larger), the bias instability with its Allan floor.
+    """
+    to_si, names, _ = _quantity(unit)
     out = {}
-    for name, (unit, factor) in units.items():
-        out[name] = {"value": fit.values[name] * factor, "unit": unit, "sigma": fit.sigmas[name] * factor}
-    n = fit.values["angle_random_walk"] * k
-    out["angle_random_walk"]["rate_noise_density_one_sided"] = {"value": math.sqrt(2.0) * n, "unit": "deg/s/sqrt(Hz)"}
-    out["angle_random_walk"]["rate_noise_density_two_sided"] = {"value": n, "unit": "deg/s/sqrt(Hz)"}
-    out["bias_instability"]["allan_floor"] = {"value": FLICKER_FLOOR * fit.values["bias_instability"] * k * HOUR,
-                                              "unit": "deg/h", "note": "B = floor/0.664"}
+    for term, (name, field) in names.items():
+        factor = to_si / FIELD_UNITS[field]  # (data unit)·s^p → SI → field unit
+        out[name] = {"value": fit.values[term] * factor, "unit": field, "sigma": fit.sigmas[term] * factor}
+    white, floor = names["angle_random_walk"][0], names["bias_instability"]
+    n = fit.values["angle_random_walk"] * to_si
+    if unit in RATE_UNITS:
+        density = {"value": n / DEG, "unit": "deg/s/sqrt(Hz)"}
+        out[white]["rate_noise_density_one_sided"] = {"value": math.sqrt(2.0) * density["value"], "unit": density["unit"]}
+        out[white]["rate_noise_density_two_sided"] = density
+    else:
+        out[white]["noise_density_one_sided"] = {"value": math.sqrt(2.0) * n, "unit": "m/s^2/sqrt(Hz)"}
+        out[white]["noise_density_two_sided"] = {"value": n, "unit": "m/s^2/sqrt(Hz)"}
+    out[floor[0]]["allan_floor"] = {"value": FLICKER_FLOOR * out[floor[0]]["value"], "unit": floor[1],
+                                    "note": "B = floor/0.664"}
     return out

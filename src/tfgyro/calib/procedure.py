@@ -17,11 +17,9 @@ import numpy as np
 
 from ..errormodel import evaluate, regressors
 from ..exceptions import check_number
-from ..gyrolog import Log, read_log
+from ..gyrolog import Log, open_log, read_log
 from ..io.files import check_complete
-from ..io.formats import STREAMED_FORMATS
-from ..io.logfile import read_metadata
-from ..io.readers import FileColumns
+from ..io.imu import is_robotics_log
 from ..profile import load_profile
 from ..units import ZERO_CELSIUS, G, celsius_to_kelvin, from_si, kelvin_to_celsius
 from .calfile import calibration_document
@@ -43,7 +41,8 @@ def resolve_logs(inputs, stream_folder=None) -> list[Log]:
     ----------
     inputs : iterable
         `Log` objects, log files, or folders (their .parquet and .csv files, sorted, without the
-        held-out ones).
+        held-out ones); a ROS bag or PX4 ULog is read at its only IMU topic (`gyrolog.read_log`: read
+        it so for another).
     stream_folder : str or pathlib.Path, optional
         A temporary folder: text and Parquet logs are then not read into memory but streamed, column
         by column as they are used, into memory-mapped files there (`io.FileColumns`).
@@ -59,8 +58,8 @@ def resolve_logs(inputs, stream_folder=None) -> list[Log]:
         A name that is neither a file nor a folder, or a folder without logs.
     """
     def read(path: Path) -> Log:
-        if stream_folder is not None and path.name.lower().endswith(STREAMED_FORMATS):
-            return Log(FileColumns(path, stream_folder), read_metadata(path), path.name, str(path))
+        if stream_folder is not None:
+            return open_log(path, stream_folder)
         return read_log(path)
 
     out = []
@@ -69,7 +68,7 @@ def resolve_logs(inputs, stream_folder=None) -> list[Log]:
             out.append(item)
             continue
         path = Path(item)
-        if path.is_dir():
+        if path.is_dir() and not is_robotics_log(path):
             check_complete(path)
             found = len(out)
             for q in sorted(path.iterdir()):
@@ -80,7 +79,7 @@ def resolve_logs(inputs, stream_folder=None) -> list[Log]:
             if len(out) == found:
                 raise CalibrationLogError(f"the folder holds no calibration logs ({', '.join(sorted(LOG_SUFFIXES))} "
                                           "files other than held-out ones); it is empty of data", file=path)
-        elif path.is_file():
+        elif path.is_file() or is_robotics_log(path):
             out.append(read(path))
         else:
             raise CalibrationLogError("no such log file or folder", file=path)

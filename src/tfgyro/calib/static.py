@@ -25,6 +25,7 @@ term is reported as not identifiable, with the test that would identify it.
 from __future__ import annotations
 
 import math
+import re
 import tempfile
 import warnings
 from collections import ChainMap
@@ -256,8 +257,13 @@ def _input_axis(input_axis: str | None, gyro_name: str) -> str:
         if input_axis not in AXES:
             raise CalibrationLogError(f"the input axis must be x, y or z, not {input_axis!r}", parameter="input_axis")
         return input_axis
-    last = gyro_name.strip().lower()[-1:]
-    return last if last in AXES else "y"
+    # the axis letter: the name's last (gyro_x, gz) or, before a unit ending, its own word (gyro_z_rad_s)
+    name = gyro_name.strip().lower()
+    words = [w for w in re.split(r"[^a-z0-9]+", name) if w]
+    letters = [w for w in words if w in AXES]
+    if name[-1:] in AXES:
+        return name[-1:]
+    return letters[-1] if len(letters) == 1 else "y"
 
 
 def _check_static(g: np.ndarray, f: np.ndarray, fs: float, where) -> None:

@@ -9,8 +9,8 @@ from pathlib import Path
 import click
 
 from ..allan.kinds import DEVIATIONS
-from ..units import RATE_UNITS
-from .common import check_output, force_option
+from ..units import ACCELERATION_UNITS, RATE_UNITS
+from .common import check_output, check_topic, force_option, robotics_options
 
 
 def _range(text: str) -> tuple[float, float]:
@@ -22,54 +22,87 @@ def _range(text: str) -> tuple[float, float]:
 
 
 @click.command()
-@click.argument("log", type=click.Path(dir_okay=False))
+@click.argument("log", type=click.Path(dir_okay=True))
 @click.option("--column", default=None, help="rate (or angle) column [default: the log's one gyro column]")
+@robotics_options
+@click.option("--axis", type=click.Choice(["x", "y", "z"]), default=None,
+              help="a ROS bag's or ULog's axis (its gyro_AXIS_rad_s column; acc_AXIS_m_s2 with --sensor acc)")
+@click.option("--sensor", type=click.Choice(["gyro", "acc"]), default="gyro", show_default=True,
+              help="with --axis: the gyro or the accelerometer")
 @click.option("--fs", type=float, default=None, help="sample rate, Hz [default: from the time column]")
 @click.option("--phase", is_flag=True, help="the column holds angle (integrated rate), not rate")
 @click.option("--deviation", "kind", type=click.Choice(list(DEVIATIONS)), default="oadev", show_default=True)
 @click.option("--taus", default="octave", show_default=True, help="octave | decade | all | comma list of τ in s")
-@click.option("--units", "unit", type=click.Choice(list(RATE_UNITS)), default="deg/s", show_default=True,
-              help="the column's rate unit (angle unit × 1 s with --phase)")
+@click.option("--units", "unit", type=click.Choice([*RATE_UNITS, *ACCELERATION_UNITS]), default=None,
+              help="the column's unit: a rate (angle unit × 1 s with --phase) or an accelerometer's [from the "
+                   "column's name (…_dps, …_rad_s, …_g, …_m_s2), else deg/s]")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None, help="figure file, .png or .svg")
+@click.option("--kalibr", "kalibr_path", type=click.Path(dir_okay=False), default=None,
+              help="also write Kalibr's imu.yaml: the noise densities of the three gyros and accelerometers")
 @click.option("--fit-taus", default=None, help="τ range of the noise fit, MIN:MAX in s [default: from 10 τ0]")
 @click.option("--confidence", type=click.FloatRange(0.0, 1.0, min_open=True, max_open=True), default=0.683,
               show_default=True, help="two-sided confidence level of the intervals (0.683 is 1σ)")
 @click.option("--bias-removal", is_flag=True, help="htotdev, mtotdev, ttotdev: remove their bias at the identified noise type")
 @click.option("--json", "as_json", is_flag=True, help="print JSON")
 @force_option
-def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, confidence, bias_removal, as_json, force):
-    """Allan-family deviation of a gyro log, and its noise terms (IEEE Std 952 Annex C)."""
-    from ..allan.analysis import FIT_KINDS, analyse, rate_column, statistic_unit
-    from ..gyrolog import Log, read_log
-    from ..io.formats import STREAMED_FORMATS
-    from ..io.logfile import read_metadata
-    from ..io.readers import FileColumns, column_names
+def allan(log, column, topic, instance, axis, sensor, fs, phase, kind, taus, unit, plot_path, kalibr_path, fit_taus,
+          confidence, bias_removal, as_json, force):
+    """Allan-family deviation of a gyro or accelerometer log, and its noise terms (IEEE Std 952 Annex C).
+
+    LOG is a CSV, Parquet, HDF5 or .npy file, a ROS 1 or ROS 2 bag (its sensor_msgs/Imu topic) or a
+    PX4 ULog (sensor_combined, sensor_gyro, sensor_accel).
+    """
+    from ..allan.analysis import FIT_KINDS, analyse, column_unit, rate_column, statistic_unit
+    from ..gyrolog import open_log
+    from ..io.imu import ACC_COLUMNS, GYRO_COLUMNS, is_robotics_log
     from .common import floats
 
     tau_choice = taus if taus in ("octave", "decade", "all") else floats(taus, "--taus")
     if plot_path and not plot_path.lower().endswith((".png", ".svg")):
         raise click.UsageError(f"{plot_path}: the plot must be a .png or .svg file")
-    check_output(plot_path, force, [log])
-    name = rate_column(column_names(log), column, log)
+    if column and axis:
+        raise click.UsageError("give --column or --axis, not both")
+    check_topic([log], topic, instance)
+    for target in (plot_path, kalibr_path):
+        check_output(target, force, [log])
+    robotics = is_robotics_log(log)
+    if robotics and not (column or axis):
+        raise click.UsageError(f"{log}: give --axis x, y or z (the gyro; add --sensor acc for the accelerometer), or "
+                               "--column")
+    if axis:
+        column = (GYRO_COLUMNS if sensor == "gyro" else ACC_COLUMNS)["xyz".index(axis)]
+    fit_range = _range(fit_taus) if fit_taus else None
     with tempfile.TemporaryDirectory(prefix="tfgyro-allan-") as folder:
-        if log.lower().endswith(STREAMED_FORMATS):
-            # streamed into memory-mapped files, column by column as used: bounded memory for any length
-            data = Log(FileColumns(log, folder), read_metadata(log), Path(log).name, log)
-        else:
-            data = read_log(log)
-        result = analyse(data, fs, kind, tau_choice, phase, unit, _range(fit_taus) if fit_taus else None,
-                         column=name, what=log, confidence=confidence, bias_removal=bias_removal)
+        # streamed into memory-mapped files, column by column as used: bounded memory for any length
+        data = open_log(log, folder, topic, instance)
+        name = rate_column(data.columns, column, log)
+        unit = unit or column_unit(name) or "deg/s"
+        result = analyse(data, fs, kind, tau_choice, phase, unit, fit_range, column=name, what=log,
+                         confidence=confidence, bias_removal=bias_removal)
+        noise = None
+        if kalibr_path:
+            from ..allan.kalibr import kalibr_noise
+
+            noise = kalibr_noise(data, fs, fit_range, what=log)
         if plot_path:
             from ..report.allan_figure import plot_allan
 
             plot_allan(result.result, result.low, result.high, result.fit, result.noise, plot_path, unit,
                        title=f"{Path(log).name}: {name}", confidence=confidence)
+        source = data.metadata.get("topic")
+    if noise is not None:
+        from ..io.files import atomic_path
+
+        with atomic_path(Path(kalibr_path)) as tmp:
+            tmp.write_text(noise.to_yaml(f"{log}" + (f" topic {source}" if source else "")), encoding="utf-8")
+        click.echo(f"wrote Kalibr's IMU file {kalibr_path}", err=True)
     out = result.to_document(str(log), name)
     if as_json:
         click.echo(json.dumps(out, indent=1))
         return
     r = result.result
-    click.echo(f"{log}: column {name} ({unit}), {result.samples} samples at {result.fs:g} Hz, {kind}")
+    topic_text = f" topic {source}" if source else ""
+    click.echo(f"{log}{topic_text}: column {name} ({unit}), {result.samples} samples at {result.fs:g} Hz, {kind}")
     value_unit = statistic_unit(kind, unit)
     click.echo(f"  {'tau (s)':>12s} {f'{kind} ({value_unit})':>14s} {'ci low':>12s} {'ci high':>12s} {'terms':>10s}"
                f"   ({confidence:g} confidence)")
@@ -97,10 +130,12 @@ def allan(log, column, fs, phase, kind, taus, unit, plot_path, fit_taus, confide
         click.echo(f"  noise (weighted fit of the five-term Allan variance model, τ from {fit.tau_range[0]:g} "
                    f"to {fit.tau_range[1]:g} s):")
         for key, entry in field.items():
-            click.echo(f"    {key:18s} {entry['value']:.4g} ± {entry['sigma']:.2g} {entry['unit']}")
+            click.echo(f"    {key:24s} {entry['value']:.4g} ± {entry['sigma']:.2g} {entry['unit']}")
         minimum = out["allan_minimum"]
-        click.echo(f"    Allan minimum      {minimum['deviation']['value']:.4g} deg/h at τ = {minimum['tau_s']:g} s: "
-                   f"bias instability read as minimum/0.664 = {minimum['bias_instability']['value']:.4g} deg/h")
-        click.echo(f"    (bias instability B = Allan floor/0.664; ARW N as rate noise density: "
-                   f"{field['angle_random_walk']['rate_noise_density_one_sided']['value']:.3g} deg/s/√Hz one-sided, "
-                   f"{field['angle_random_walk']['rate_noise_density_two_sided']['value']:.3g} two-sided)")
+        floor, instability = minimum["deviation"], minimum["bias_instability"]
+        click.echo(f"    {'Allan minimum':24s} {floor['value']:.4g} {floor['unit']} at τ = {minimum['tau_s']:g} s: "
+                   f"bias instability read as minimum/0.664 = {instability['value']:.4g} {instability['unit']}")
+        white = next(v for k, v in field.items() if k in ("angle_random_walk", "velocity_random_walk"))
+        two, one = (next(v for k, v in white.items() if k.endswith(side)) for side in ("two_sided", "one_sided"))
+        click.echo(f"    (bias instability B = Allan floor/0.664; white noise as a noise density: {two['value']:.3g} "
+                       f"{two['unit']} two-sided (Kalibr's), {one['value']:.3g} one-sided)")

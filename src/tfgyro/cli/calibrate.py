@@ -10,7 +10,7 @@ import click
 from ..device import load_device
 from ..errormodel import TERMS
 from ..units import to_si
-from .common import DEVICE_HELP, Progress, check_output, emit_json, floats, force_option
+from .common import DEVICE_HELP, Progress, check_output, check_topic, emit_json, floats, force_option, robotics_options
 
 
 def _mapping(texts) -> dict:
@@ -37,6 +37,7 @@ def _json_document(path) -> dict | None:
 
 @click.command()
 @click.argument("logs", nargs=-1, required=True)
+@robotics_options
 @click.option("--terms", default="all", show_default=True, help="all | auto (BIC selection) | comma list of terms")
 @click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False), help="calibration file (.json)")
 @click.option("--map", "mapping", multiple=True, help="NAME=COLUMN,… for logs with other column names (repeatable)")
@@ -71,12 +72,36 @@ def _json_document(path) -> dict | None:
               help="a sample far outside its window's spread: refuse the log (naming the rows) or leave its window out")
 @click.option("--json", "as_json", is_flag=True, help="print the calibration file")
 @force_option
-def calibrate(logs, terms, out_path, mapping, fs, profiles, profile_starts, static, input_axis, units, tumble_column,
-              axis, latitude, heading, reference_temperature, noise_text, drop_nonfinite, outliers, as_json, force):
-    """Identify the error model from lab logs (files or folders), with uncertainties and a verdict."""
-    from ..calib import calibrate as run_calibration
+def calibrate(logs, topic, instance, terms, out_path, mapping, fs, profiles, profile_starts, static, input_axis, units,
+              tumble_column, axis, latitude, heading, reference_temperature, noise_text, drop_nonfinite, outliers, as_json,
+              force):
+    """Identify the error model from lab logs (files or folders), with uncertainties and a verdict.
+
+    A ROS bag or PX4 ULog is read at its IMU topic (--topic): map its gyro column, e.g. --map
+    gyro_dps=gyro_z_rad_s --units gyro=rad/s,f=m/s2.
+    """
+    import tempfile
 
     check_output(out_path, force, [*logs, *profiles])
+    check_topic(logs, topic, instance)
+    with tempfile.TemporaryDirectory(prefix="tfgyro-calibrate-") as folder:
+        _calibrate(_opened(logs, folder, topic, instance), terms, out_path, mapping, fs, profiles, profile_starts,
+                   static, input_axis, units, tumble_column, axis, latitude, heading, reference_temperature,
+                   noise_text, drop_nonfinite, outliers, as_json)
+
+
+def _opened(logs, folder, topic, instance) -> list:
+    """Return the logs, each ROS bag or ULog among them read at its topic (the other files are read by calibrate)."""
+    from ..gyrolog import open_log
+    from ..io.imu import is_robotics_log
+
+    return [open_log(log, folder, topic, instance) if is_robotics_log(log) else log for log in logs]
+
+
+def _calibrate(logs, terms, out_path, mapping, fs, profiles, profile_starts, static, input_axis, units, tumble_column,
+               axis, latitude, heading, reference_temperature, noise_text, drop_nonfinite, outliers, as_json) -> None:
+    from ..calib import calibrate as run_calibration
+
     if profile_starts and len(profile_starts) != len(profiles):
         raise click.UsageError(f"{len(profile_starts)} --profile-start for {len(profiles)} --profile: give one start "
                                "per profile, or none")
@@ -145,7 +170,7 @@ def _calibrate_static(logs, out_path, mapping, fs, input_axis, units, latitude, 
         return
     doc = cal.to_document()
     fit = doc["fit"]
-    click.echo(f"static calibration of {doc['device']} from {logs[0]}: {fit['duration_s']:g} s at "
+    click.echo(f"static calibration of {doc['device']} from {getattr(logs[0], 'where', logs[0])}: {fit['duration_s']:g} s at "
                f"{fit['sample_rate_hz']:g} Hz, input axis along the accelerometers' {fit['input_axis']} "
                f"(cos to up {fit['input_axis_vertical_cosine']:+.4f})")
     click.echo(f"  Earth rate on the input axis {fit['earth_rate_deg_h']:+.3f} deg/h at {fit['latitude_deg']:g}° latitude"

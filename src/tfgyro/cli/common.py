@@ -29,7 +29,8 @@ FLAGS = {"units": "--units", "mapping": "--map", "fs": "--fs", "face_seconds": "
          "taus": "--taus", "static_init": "--static-init", "reference_temperature_c": "--reference-temperature",
          "noise_figures": "--noise", "heading": "--heading", "threshold": "--threshold", "recipe": "--recipe",
          "db": "--db", "serial": "--serial", "lot": "--lot", "workers": "--workers", "scheduler": "--scheduler",
-         "sobol_samples": "--sobol-samples", "correlations": "--tolerances"}
+         "sobol_samples": "--sobol-samples", "correlations": "--tolerances", "topic": "--topic",
+         "instance": "--instance"}
 """The flag that sets each library parameter an error names (`TfgyroError.parameter`)."""
 
 
@@ -63,6 +64,24 @@ def emit_json(doc: dict | str, out_path: str | None, as_json: bool) -> bool:
 
 
 force_option = click.option("--force", is_flag=True, help="replace an output that exists")
+
+
+def robotics_options(command):
+    """Add ``--topic`` and ``--instance``: which IMU topic of a ROS bag or PX4 ULog a command reads."""
+    command = click.option("--instance", type=click.IntRange(min=0), default=0, show_default=True,
+                           help="a ULog message's instance (0: the first sensor)")(command)
+    return click.option("--topic", default=None,
+                        help="a ROS bag's sensor_msgs/Imu topic, or a ULog's sensor_combined | sensor_gyro | "
+                             "sensor_accel [the log's only IMU topic]")(command)
+
+
+def check_topic(paths, topic: str | None, instance: int) -> None:
+    """Refuse ``--topic`` / ``--instance`` for logs that are not ROS bags or ULog files."""
+    from ..io.imu import is_robotics_log
+
+    if (topic is not None or instance) and not any(is_robotics_log(p) for p in paths):
+        raise click.UsageError("--topic and --instance choose the IMU topic of a ROS bag (.bag, .mcap, .db3, a "
+                               "ROS 2 bag folder) or a PX4 ULog (.ulg); this log is neither")
 
 
 def _same(a: Path, b: Path) -> bool:

@@ -11,7 +11,7 @@ import numpy as np
 from ..device import load_device
 from ..exceptions import TfgyroError
 from ..units import DEG, G, from_si
-from .common import DEVICE_HELP, check_output, emit_json, floats, force_option
+from .common import DEVICE_HELP, check_output, check_topic, emit_json, floats, force_option, robotics_options
 
 
 def _echo_triad(cal) -> None:
@@ -42,14 +42,15 @@ def triad():
 
 
 @triad.command("ferraris")
-@click.argument("log", type=click.Path(dir_okay=False))
-@click.option("--fs", type=float, required=True, help="sample rate, Hz")
+@click.argument("log", type=click.Path(dir_okay=True))
+@robotics_options
+@click.option("--fs", type=float, default=None, help="sample rate, Hz [from the time column]")
 @click.option("--sections", "sections", required=True,
               help="a column of section labels (x_p … z_a, x_rot …) or a JSON file of {name: {start, end}}")
 @click.option("--angle", type=float, default=360.0, show_default=True, help="rotation angle of each rotation, deg; its sign is the direction of the turns (right-handed about the axis)")
 @click.option("--gravity", type=float, default=G, show_default=True, help="local gravity, m/s²")
-@click.option("--acc-columns", default="acc_x,acc_y,acc_z", show_default=True)
-@click.option("--gyro-columns", default="gyr_x,gyr_y,gyr_z", show_default=True)
+@click.option("--acc-columns", default=None, help="[acc_x,acc_y,acc_z; a ROS bag's or ULog's acc_x_m_s2,…]")
+@click.option("--gyro-columns", default=None, help="[gyr_x,gyr_y,gyr_z; a ROS bag's or ULog's gyro_x_rad_s,…]")
 @click.option("--latitude", type=float, default=None, help="latitude, deg: removes the vertical Earth rate from G")
 @click.option("--bias-instability", type=click.FloatRange(min=0), default=None,
               help="the gyros' bias instability B, deg/h (tfgyro allan): added to the bias uncertainty")
@@ -57,16 +58,24 @@ def triad():
 @click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False), help="residuals per pose (.png/.svg)")
 @click.option("--json", "as_json", is_flag=True)
 @force_option
-def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns, latitude, bias_instability, out_path,
-                   plot_path, as_json, force):
+def triad_ferraris(log, topic, instance, fs, sections, angle, gravity, acc_columns, gyro_columns, latitude,
+                   bias_instability, out_path, plot_path, as_json, force):
     """Six static faces and three rotations of a known angle (Ferraris et al. 1995)."""
-    from ..io.readers import as_numbers, read_table
+    from ..gyrolog import read_log
+    from ..io.imu import ACC_COLUMNS, GYRO_COLUMNS, is_robotics_log
+    from ..io.readers import as_numbers
     from ..triad.ferraris import ferraris
     from ..triad.sections import sections_from_labels, sections_from_ranges
 
+    check_topic([log], topic, instance)
     for target in (out_path, plot_path):
         check_output(target, force, [log, sections])
-    table = read_table(log)
+    robotics = is_robotics_log(log)
+    acc_columns = acc_columns or ",".join(ACC_COLUMNS if robotics else ("acc_x", "acc_y", "acc_z"))
+    gyro_columns = gyro_columns or ",".join(GYRO_COLUMNS if robotics else ("gyr_x", "gyr_y", "gyr_z"))
+    data = read_log(log, topic, instance)
+    table = data.columns
+    fs = data.with_sample_rate(fs).fs if fs is not None else data.fs
 
     def columns(text, flag):
         names = [c.strip() for c in text.split(",")]
@@ -101,7 +110,8 @@ def triad_ferraris(log, fs, sections, angle, gravity, acc_columns, gyro_columns,
             exc.file = where
         raise
     cal.columns = {"acc": [c.strip() for c in acc_columns.split(",")], "gyro": [c.strip() for c in gyro_columns.split(",")]}
-    out = cal.document(data=[str(log)], fs_hz=fs, gravity_m_s2=gravity, latitude_deg=latitude)
+    out = cal.document(data=[str(log) + (f" topic {topic}" if topic else "")], fs_hz=fs, gravity_m_s2=gravity,
+                       latitude_deg=latitude)
     _triad_plot(cal, plot_path, f"Ferraris, {Path(log).name}")
     if emit_json(out, out_path, as_json):
         return
@@ -151,8 +161,11 @@ def triad_simulate(device_name, out_path, truth_path, fs, face_seconds, rate_dps
 
 
 @triad.command("multi-position")
-@click.option("--acc", "acc_path", required=True, type=click.Path(dir_okay=False), help="accelerometer: t x y z")
-@click.option("--gyro", "gyro_path", required=True, type=click.Path(dir_okay=False), help="gyro: t x y z")
+@click.option("--acc", "acc_path", default=None, type=click.Path(dir_okay=False), help="accelerometer: t x y z")
+@click.option("--gyro", "gyro_path", default=None, type=click.Path(dir_okay=False), help="gyro: t x y z")
+@click.option("--log", "log_path", default=None, type=click.Path(dir_okay=True),
+              help="instead of --acc and --gyro: a ROS bag or PX4 ULog (its IMU topic: both sensors)")
+@robotics_options
 @click.option("--fs", type=float, default=None, help="sample rate, Hz [from the timestamps]")
 @click.option("--static-init", type=float, default=50.0, show_default=True, help="initial static period, s")
 @click.option("--gravity", type=float, default=G, show_default=True, help="local gravity, m/s²")
@@ -168,15 +181,23 @@ def triad_simulate(device_name, out_path, truth_path, fs, face_seconds, rate_dps
 @click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False), help="residuals per pose (.png/.svg)")
 @click.option("--json", "as_json", is_flag=True)
 @force_option
-def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, latitude, hold_out, threshold, recipe,
-                         out_path, plot_path, as_json, force):
+def triad_multi_position(acc_path, gyro_path, log_path, topic, instance, fs, static_init, gravity, latitude, hold_out,
+                         threshold, recipe, out_path, plot_path, as_json, force):
     """Hand-placed static poses separated by rotations (Tedaldi, Pretto, Menegatti 2014)."""
     from ..triad.imu_tk import read_imu_tk
     from ..triad.multiposition import multi_position, turn_statistics
 
+    if bool(log_path) == bool(acc_path or gyro_path) or (acc_path is None) != (gyro_path is None):
+        raise click.UsageError("give --acc and --gyro (imu_tk's two t x y z files), or --log (a ROS bag or ULog)")
+    inputs = [log_path] if log_path else [acc_path, gyro_path]
+    check_topic(inputs, topic, instance)
     for target in (out_path, plot_path):
-        check_output(target, force, [acc_path, gyro_path])
-    t, acc, gyro = read_imu_tk(acc_path, gyro_path)
+        check_output(target, force, inputs)
+    if log_path:
+        t, acc, gyro = _imu_samples(log_path, topic, instance)
+        acc_path = log_path
+    else:
+        t, acc, gyro = read_imu_tk(acc_path, gyro_path)
     try:
         cal = multi_position(t, acc, gyro, static_init, gravity, fs, latitude_deg=latitude, hold_out=hold_out,
                              threshold=threshold if threshold == "search" else floats(threshold, "--threshold")[0],
@@ -185,7 +206,7 @@ def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, latitude
         if exc.file is None:
             exc.file = acc_path
         raise
-    out = cal.document(data=[str(acc_path), str(gyro_path)], gravity_m_s2=gravity, latitude_deg=latitude)
+    out = cal.document(data=[str(p) for p in inputs], gravity_m_s2=gravity, latitude_deg=latitude)
     _triad_plot(cal, plot_path, f"multi-position, {Path(acc_path).name}")
     if emit_json(out, out_path, as_json):
         return
@@ -200,3 +221,17 @@ def triad_multi_position(acc_path, gyro_path, fs, static_init, gravity, latitude
                    f"({stats['turns']} turns)")
     for line in cal.not_identifiable:
         click.echo(f"  not identifiable: {line}")
+
+
+def _imu_samples(path, topic, instance):
+    """Return the time (s), accelerometer (m/s²) and gyro (rad/s) samples of a robotics log's IMU topic."""
+    from ..gyrolog import read_log
+    from ..io.imu import ACC_COLUMNS, GYRO_COLUMNS
+
+    data = read_log(path, topic, instance)
+    missing = [c for c in (*ACC_COLUMNS, *GYRO_COLUMNS) if c not in data]
+    if missing:
+        raise click.UsageError(f"{path}: the topic {data.metadata.get('topic')} lacks {', '.join(missing)}; a "
+                               "multi-position calibration needs both sensors (sensor_msgs/Imu, or PX4's sensor_combined)")
+    return (np.asarray(data["time_s"]), np.column_stack([data[c] for c in ACC_COLUMNS]),
+            np.column_stack([data[c] for c in GYRO_COLUMNS]))

@@ -1,0 +1,247 @@
+"""What the readers of robotics logs share: the IMU columns, the topic listing, the column gatherer.
+
+`robotics.read_imu` reads ROS 1 and ROS 2 bags (`rosbag`) and PX4 ULog files (`ulog`).
+
+A robotics log holds many topics; one of them is read, message by message, into the columns of a
+tfgyro log, each value as the message holds it and each column's name stating its unit (ROS's REP
+103 and PX4 both use SI):
+
+- ``time_s``: the sample's own stamp (a ROS message's header stamp, a ULog's sample time) from the
+  first one, s; the first stamp itself is kept in the metadata (``start_stamp_ns``);
+- ``gyro_x_rad_s``, ``gyro_y_rad_s``, ``gyro_z_rad_s``: angular rate, rad/s;
+- ``acc_x_m_s2``, ``acc_y_m_s2``, ``acc_z_m_s2``: specific force (linear acceleration), m/s²;
+- ``temp_c``: the sensor's temperature, °C, where the message has one (PX4's ``sensor_gyro``).
+
+`ImuColumns` gathers the samples in blocks of `BLOCK` rows; given a folder it writes each block
+to a float64 file there and returns the columns memory-mapped, so that a 2-hour, 400 Hz bag costs
+about the memory of one block, not of the log. Stamps must increase: a stamp that repeats or goes
+back is refused with the message's index and both stamps (a bag's messages are read in the order
+they were recorded; the header stamps are the sensor's).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .formats import LogError, check_readable
+
+__all__ = ["IMU_COLUMNS", "GYRO_COLUMNS", "ACC_COLUMNS", "BAG_SUFFIXES", "ULOG_SUFFIXES", "ImuColumns", "ImuTopic",
+           "is_robotics_log", "check_readable_log", "chosen_topic"]
+
+GYRO_COLUMNS = ("gyro_x_rad_s", "gyro_y_rad_s", "gyro_z_rad_s")
+ACC_COLUMNS = ("acc_x_m_s2", "acc_y_m_s2", "acc_z_m_s2")
+IMU_COLUMNS = ("time_s", *GYRO_COLUMNS, *ACC_COLUMNS, "temp_c")
+"""The columns a robotics log is read into (those its messages have), in this order."""
+
+BAG_SUFFIXES = (".bag", ".mcap", ".db3")
+"""A ROS 1 bag (``.bag``), a ROS 2 bag's storage file (``.mcap``, ``.db3``); a ROS 2 bag folder has
+``metadata.yaml``."""
+ULOG_SUFFIXES = (".ulg",)
+
+BLOCK = 1 << 16
+"""Rows gathered before a block is written out."""
+
+
+def is_robotics_log(path: str | Path) -> bool:
+    """Return whether a path is a ROS bag (file or ROS 2 folder) or a PX4 ULog, by its name.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The log.
+
+    Returns
+    -------
+    bool
+        True for ``.bag``, ``.mcap``, ``.db3``, ``.ulg`` and a folder holding ``metadata.yaml``.
+
+    Examples
+    --------
+    >>> is_robotics_log("flight.ulg"), is_robotics_log("static.csv")
+    (True, False)
+    """
+    path = Path(path)
+    if path.is_dir():
+        return (path / "metadata.yaml").is_file()
+    return path.suffix.lower() in (*BAG_SUFFIXES, *ULOG_SUFFIXES)
+
+
+@dataclass(frozen=True)
+class ImuTopic:
+    """A topic of a robotics log, as listed when the one asked for is not there.
+
+    Attributes
+    ----------
+    name : str
+        The topic (``/imu/data``; a ULog message name such as ``sensor_combined``).
+    kind : str
+        Its message type (``sensor_msgs/msg/Imu``; for ULog the message name again).
+    messages : int
+        How many messages it holds (-1 where the format does not say without reading them all).
+    instance : int
+        A ULog message's instance (multi id); 0 for a bag.
+    readable : bool
+        Whether tfgyro reads it as an IMU.
+    """
+
+    name: str
+    kind: str
+    messages: int
+    instance: int = 0
+    readable: bool = False
+
+    def describe(self) -> str:
+        """Return one line: topic, type, count."""
+        count = f"{self.messages} messages" if self.messages >= 0 else "count not read"
+        instance = f" instance {self.instance}" if self.instance else ""
+        return f"{self.name}{instance} ({self.kind}, {count})"
+
+
+def topic_listing(topics: list[ImuTopic]) -> str:
+    """Return what a log holds, IMU topics first, for a message that asks for a topic."""
+    imu = [t.describe() for t in topics if t.readable]
+    other = [t.describe() for t in topics if not t.readable]
+    parts = [f"IMU topics: {'; '.join(imu)}" if imu else "no IMU topic"]
+    if other:
+        parts.append(f"other topics: {'; '.join(other[:12])}{' …' if len(other) > 12 else ''}")
+    return ". ".join(parts)
+
+
+class ImuColumns:
+    """The columns of one topic, gathered block by block: in memory, or into files of a folder.
+
+    Parameters
+    ----------
+    names : tuple of str
+        The columns (of `IMU_COLUMNS`, without ``time_s``: the stamps are given apart).
+    where : str
+        The log and topic, for messages.
+    folder : str or pathlib.Path, optional
+        Write each block to float64 files here and return memory-mapped columns (bounded memory);
+        without it the columns stay in memory.
+    """
+
+    def __init__(self, names: tuple[str, ...], where: str, folder: str | Path | None = None):
+        self.names, self.where = names, where
+        self.folder = None if folder is None else Path(folder)
+        self.block = np.empty((BLOCK, len(names)))
+        self.stamps = np.empty(BLOCK, dtype=np.int64)
+        self.filled = 0
+        self.rows = 0
+        self.first: int | None = None
+        self.last: int | None = None
+        self.kept: list[tuple[np.ndarray, np.ndarray]] = []
+        self.files = None
+        if self.folder is not None:
+            self.files = [open(self.folder / f"{j}.f64", "wb") for j in range(len(names) + 1)]
+
+    def add(self, stamp_ns: int, values) -> None:
+        """Append one sample: its stamp (ns) and its values in the columns' order."""
+        if self.last is not None and stamp_ns <= self.last:
+            what = "repeats" if stamp_ns == self.last else "goes back"
+            raise LogError(f"{self.where}: the stamp of message {self.rows + self.filled + 1} {what} "
+                           f"({stamp_ns} ns after {self.last} ns); stamps must increase, each once: re-stamp or "
+                           "sort the recording", row=self.rows + self.filled + 1)
+        if self.first is None:
+            self.first = stamp_ns
+        self.last = stamp_ns
+        self.stamps[self.filled] = stamp_ns
+        self.block[self.filled] = values
+        self.filled += 1
+        if self.filled == BLOCK:
+            self._flush()
+
+    def add_block(self, stamps_ns: np.ndarray, values: np.ndarray) -> None:
+        """Append many samples at once: (k,) int64 stamps, (k, m) values."""
+        stamps_ns = np.asarray(stamps_ns, dtype=np.int64)
+        if stamps_ns.size == 0:
+            return
+        joined = stamps_ns if self.last is None else np.concatenate([[self.last], stamps_ns])
+        back = np.flatnonzero(np.diff(joined) <= 0)
+        if back.size:
+            k = int(back[0])
+            index = self.rows + self.filled + k + (1 if self.last is None else 0) + 1
+            what = "repeats" if joined[k + 1] == joined[k] else "goes back"
+            raise LogError(f"{self.where}: the stamp of message {index} {what} ({joined[k + 1]} ns after {joined[k]} "
+                           f"ns; {back.size} such messages); stamps must increase, each once: re-stamp or sort the "
+                           "recording", row=index)
+        self._flush()
+        if self.first is None:
+            self.first = int(stamps_ns[0])
+        self.last = int(stamps_ns[-1])
+        self._write(stamps_ns, np.asarray(values, dtype=float))
+
+    def _flush(self) -> None:
+        if self.filled:
+            self._write(self.stamps[:self.filled].copy(), self.block[:self.filled].copy())
+            self.filled = 0
+
+    def _write(self, stamps: np.ndarray, values: np.ndarray) -> None:
+        if self.files is None:
+            self.kept.append((stamps, values))
+        else:
+            self.files[0].write(((stamps - self.first) * 1e-9).tobytes())
+            for j, handle in enumerate(self.files[1:]):
+                handle.write(np.ascontiguousarray(values[:, j]).tobytes())
+        self.rows += stamps.size
+
+    def close(self) -> None:
+        """Close the files, if any (also after an error)."""
+        for handle in self.files or ():
+            handle.close()
+
+    def columns(self) -> dict:
+        """Return {name: (n,) float64} with ``time_s`` first; refuse a topic without messages."""
+        self._flush()
+        self.close()
+        if self.rows == 0:
+            raise LogError(f"{self.where}: the topic holds no messages")
+        names = ("time_s", *self.names)
+        if self.files is None:
+            stamps = np.concatenate([s for s, _ in self.kept])
+            values = np.concatenate([v for _, v in self.kept])
+            out = {"time_s": (stamps - self.first) * 1e-9}
+            out.update({name: np.ascontiguousarray(values[:, j]) for j, name in enumerate(self.names)})
+            return out
+        assert self.folder is not None
+        return {name: np.memmap(self.folder / f"{j}.f64", dtype=np.float64, mode="r", shape=(self.rows,))
+                for j, name in enumerate(names)}
+
+
+def check_readable_log(path: Path) -> None:
+    """Refuse a path that is neither a robotics log file nor a ROS 2 bag folder, naming it."""
+    if path.is_dir():
+        if not (path / "metadata.yaml").is_file():
+            raise LogError("is a folder without metadata.yaml, not a ROS 2 bag; give the bag's folder or its .mcap/.db3 "
+                           "file", file=path)
+        return
+    check_readable(path)
+
+
+def chosen_topic(topics: list[ImuTopic], topic: str | None, instance: int, path: Path) -> ImuTopic:
+    """Return the topic asked for (by default the only IMU topic), or refuse, listing what the log holds."""
+    held = topic_listing(topics)
+    if topic is None:
+        readable = [t for t in topics if t.readable and t.instance == instance]
+        if len(readable) == 1:
+            return readable[0]
+        if not readable and any(t.readable for t in topics):
+            raise LogError(f"no IMU topic has instance {instance}. {held}", file=path, parameter="instance")
+        why = "holds several IMU topics; choose one" if readable else "holds no IMU topic tfgyro reads"
+        raise LogError(f"{why}. {held}", file=path, parameter="topic")
+    named = [t for t in topics if t.name == topic]
+    if not named:
+        raise LogError(f"has no topic {topic!r}. {held}", file=path, parameter="topic")
+    match = [t for t in named if t.instance == instance]
+    if not match:
+        have = ", ".join(str(t.instance) for t in named)
+        raise LogError(f"topic {topic!r} has no instance {instance} (it has {have})", file=path, parameter="instance")
+    if not match[0].readable:
+        raise LogError(f"topic {topic!r} is {match[0].kind}, not an IMU message tfgyro reads. {held}", file=path,
+                       parameter="topic")
+    if match[0].messages == 0:
+        raise LogError(f"topic {topic!r} holds no messages. {held}", file=path, parameter="topic")
+    return match[0]
