@@ -139,15 +139,7 @@ class ImuColumns:
             self.files = [open(self.folder / f"{j}.f64", "wb") for j in range(len(names) + 1)]
 
     def add(self, stamp_ns: int, values) -> None:
-        """Append one sample: its stamp (ns) and its values in the columns' order."""
-        if self.last is not None and stamp_ns <= self.last:
-            what = "repeats" if stamp_ns == self.last else "goes back"
-            raise LogError(f"{self.where}: the stamp of message {self.rows + self.filled + 1} {what} "
-                           f"({stamp_ns} ns after {self.last} ns); stamps must increase, each once: re-stamp or "
-                           "sort the recording", row=self.rows + self.filled + 1)
-        if self.first is None:
-            self.first = stamp_ns
-        self.last = stamp_ns
+        """Append one sample: its stamp (ns) and its values in the columns' order (checked a block at a time)."""
         self.stamps[self.filled] = stamp_ns
         self.block[self.filled] = values
         self.filled += 1
@@ -156,28 +148,31 @@ class ImuColumns:
 
     def add_block(self, stamps_ns: np.ndarray, values: np.ndarray) -> None:
         """Append many samples at once: (k,) int64 stamps, (k, m) values."""
-        stamps_ns = np.asarray(stamps_ns, dtype=np.int64)
+        self._flush()
+        self._checked_write(np.asarray(stamps_ns, dtype=np.int64), np.asarray(values, dtype=float))
+
+    def _flush(self) -> None:
+        if self.filled:
+            filled, self.filled = self.filled, 0
+            self._checked_write(self.stamps[:filled].copy(), self.block[:filled].copy())
+
+    def _checked_write(self, stamps_ns: np.ndarray, values: np.ndarray) -> None:
+        """Refuse the first stamp that repeats or goes back (naming its message), then write the rows."""
         if stamps_ns.size == 0:
             return
         joined = stamps_ns if self.last is None else np.concatenate([[self.last], stamps_ns])
         back = np.flatnonzero(np.diff(joined) <= 0)
         if back.size:
             k = int(back[0])
-            index = self.rows + self.filled + k + (1 if self.last is None else 0) + 1
+            index = self.rows + k + (1 if self.last is None else 0) + 1
             what = "repeats" if joined[k + 1] == joined[k] else "goes back"
             raise LogError(f"{self.where}: the stamp of message {index} {what} ({joined[k + 1]} ns after {joined[k]} "
                            f"ns; {back.size} such messages); stamps must increase, each once: re-stamp or sort the "
                            "recording", row=index)
-        self._flush()
         if self.first is None:
             self.first = int(stamps_ns[0])
         self.last = int(stamps_ns[-1])
-        self._write(stamps_ns, np.asarray(values, dtype=float))
-
-    def _flush(self) -> None:
-        if self.filled:
-            self._write(self.stamps[:self.filled].copy(), self.block[:self.filled].copy())
-            self.filled = 0
+        self._write(stamps_ns, values)
 
     def _write(self, stamps: np.ndarray, values: np.ndarray) -> None:
         if self.files is None:
