@@ -257,13 +257,12 @@ def _input_axis(input_axis: str | None, gyro_name: str) -> str:
         if input_axis not in AXES:
             raise CalibrationLogError(f"the input axis must be x, y or z, not {input_axis!r}", parameter="input_axis")
         return input_axis
-    # the axis letter: the name's last (gyro_x, gz) or, before a unit ending, its own word (gyro_z_rad_s)
+    # the axis letter: the name's last (gyro_x, gz) or, before a unit ending, its one word x, y or z (gyro_z_rad_s)
     name = gyro_name.strip().lower()
-    words = [w for w in re.split(r"[^a-z0-9]+", name) if w]
-    letters = [w for w in words if w in AXES]
     if name[-1:] in AXES:
         return name[-1:]
-    return letters[-1] if len(letters) == 1 else "y"
+    letters = [w for w in re.split(r"[^a-z0-9]+", name) if w in AXES]
+    return letters[0] if len(letters) == 1 else "y"
 
 
 def _check_static(g: np.ndarray, f: np.ndarray, fs: float, where) -> None:

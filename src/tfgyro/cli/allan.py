@@ -138,4 +138,4 @@ def allan(log, column, topic, instance, axis, sensor, fs, phase, kind, taus, uni
         white = next(v for k, v in field.items() if k in ("angle_random_walk", "velocity_random_walk"))
         two, one = (next(v for k, v in white.items() if k.endswith(side)) for side in ("two_sided", "one_sided"))
         click.echo(f"    (bias instability B = Allan floor/0.664; white noise as a noise density: {two['value']:.3g} "
-                       f"{two['unit']} two-sided (Kalibr's), {one['value']:.3g} one-sided)")
+                   f"{two['unit']} two-sided (Kalibr's), {one['value']:.3g} one-sided)")
