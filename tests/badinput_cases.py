@@ -1190,6 +1190,118 @@ def judge(c: Case, code: int, stderr: str, folder: Path, before: set[Path]) -> t
     return "clear", "ok"
 
 
+# --- 9 robotics: ROS bags and PX4 ULog (issue 38) --------------------------------------------------
+
+def _imu(n: int = 2000):
+    """A 10-s, 200 Hz IMU at rest: stamps (ns), gyro (rad/s), accelerometer (m/s²)."""
+    from robotics_files import stamps_ns
+
+    rng = np.random.default_rng(3)
+    return stamps_ns(n, 200.0), rng.normal(0, 0.01, (n, 3)), rng.normal(0, 0.1, (n, 3)) + [0, 0, 9.8]
+
+
+def _bag(folder: Path, storage: str = "ros1", **kw) -> Path:
+    from robotics_files import write_bag
+
+    stamps, gyro, acc = _imu()
+    stamps = kw.pop("stamps", stamps)
+    return write_bag(folder / ("imu.bag" if storage == "ros1" else "imu"), stamps, gyro, acc, storage=storage, **kw)
+
+
+def _ulog(folder: Path, **kw) -> Path:
+    from robotics_files import write_ulog
+
+    stamps, gyro, acc = _imu()
+    return write_ulog(folder / "flight.ulg", (stamps // 1000).astype(np.uint64), gyro,
+                      None if kw.get("message") == "sensor_gyro" else acc, **kw)
+
+
+for _storage in ("ros1", "mcap", "sqlite3"):
+    case(f"allan: a {_storage} bag without the topic asked", "9 robotics",
+         says=("imu", "no topic '/imu/data'", "/imu0 (sensor_msgs/msg/Imu, 2000 messages)",
+               "/imu/temperature (sensor_msgs/msg/Temperature, 20 messages)", "--topic"))(
+        lambda i, f, s=_storage: ["allan", str(_bag(f, s, topic="/imu0")), "--topic", "/imu/data", "--axis", "z"])
+
+    def _truncated(i, f, s=_storage):
+        bag = _bag(f, s)
+        storage_file = bag if s == "ros1" else next(q for q in bag.iterdir() if q.suffix in (".mcap", ".db3"))
+        data = storage_file.read_bytes()
+        storage_file.write_bytes(data[:len(data) // 2])
+        return ["allan", str(bag), "--axis", "z"]
+    case(f"allan: a {_storage} bag cut in half", "9 robotics", says=("imu", "cannot read it as a", "complete"))(_truncated)
+
+case("allan: a bag topic of another message type", "9 robotics",
+     says=("imu.bag", "/imu/temperature", "is sensor_msgs/msg/Temperature, not an IMU message"))(
+    lambda i, f: ["allan", str(_bag(f)), "--topic", "/imu/temperature", "--axis", "z"])
+
+
+@case("allan: a bag with two IMU topics and no --topic", "9 robotics", says=("two.bag", "several IMU topics",
+                                                                               "/left/imu", "/right/imu", "--topic"))
+def _two_imu_topics(inputs, folder):
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    typestore = get_typestore(Stores.ROS1_NOETIC)
+    with Writer(folder / "two.bag") as writer:
+        for topic in ("/left/imu", "/right/imu"):
+            writer.add_connection(topic, "sensor_msgs/msg/Imu", typestore=typestore)
+    return ["allan", str(folder / "two.bag"), "--axis", "x"]
+
+
+case("allan: a bag topic without messages", "9 robotics", says=("two.bag", "/left/imu", "holds no messages"))(
+    lambda i, f: [*_two_imu_topics(i, f)[:2], "--topic", "/left/imu", "--axis", "x"])
+
+
+def _swapped(inputs, folder):
+    stamps = _imu()[0]
+    swapped = stamps.copy()
+    swapped[[700, 701]] = swapped[[701, 700]]     # two messages' header stamps swapped, the bag's own order kept
+    return ["allan", str(_bag(folder, stamps=swapped, receive_ns=stamps)), "--axis", "z"]
+
+
+case("allan: bag header stamps that go back", "9 robotics", says=("imu.bag", "message 702 goes back",
+                                                                   "stamps must increase"))(_swapped)
+
+
+def _repeated(inputs, folder):
+    stamps = _imu()[0].copy()
+    stamps[1500] = stamps[1499]
+    return ["allan", str(_bag(folder, stamps=stamps)), "--axis", "z"]
+
+
+case("allan: a bag header stamp that repeats", "9 robotics", says=("imu.bag", "message 1501 repeats"))(_repeated)
+case("allan: a ULog without the message asked", "9 robotics",
+     says=("flight.ulg", "no topic 'sensor_accel'", "sensor_combined (sensor_combined, 2000 messages)", "vehicle_status"))(
+    lambda i, f: ["allan", str(_ulog(f)), "--topic", "sensor_accel", "--axis", "z"])
+case("allan: a ULog instance that is not there", "9 robotics",
+     says=("flight.ulg", "no IMU topic has instance 1", "--instance"))(
+    lambda i, f: ["allan", str(_ulog(f)), "--axis", "z", "--instance", "1"])
+case("allan: a ULog cut inside a message", "9 robotics", says=("flight.ulg", "cut short"))(
+    lambda i, f: ["allan", str(_ulog(f, truncate_bytes=1000)), "--axis", "z"])
+
+
+@case("allan: a file named .ulg that is not one", "9 robotics", says=("junk.ulg", "cannot read it as a PX4 ULog"))
+def _(inputs, folder):
+    (folder / "junk.ulg").write_bytes(b"not a ulog at all")
+    return ["allan", str(folder / "junk.ulg"), "--axis", "z"]
+
+
+case("allan --kalibr: a gyro-only ULog", "9 robotics",
+     says=("flight.ulg", "needs the three gyro and three accelerometer columns", "acc_x_m_s2"))(
+    lambda i, f: ["allan", str(_ulog(f, message="sensor_gyro")), "--axis", "z", "--kalibr", str(f / "imu.yaml")])
+case("allan: a bag without --axis or --column", "9 robotics", says=("imu.bag", "--axis"))(
+    lambda i, f: ["allan", str(_bag(f))])
+case("allan --topic: a text log", "9 robotics", says=("--topic", "neither"))(
+    lambda i, f: ["allan", str(i.imu_acc), "--topic", "/imu"])
+case("triad multi-position --log: a gyro-only ULog", "9 robotics", says=("flight.ulg", "lacks", "acc_x_m_s2"))(
+    lambda i, f: ["triad", "multi-position", "--log", str(_ulog(f, message="sensor_gyro"))])
+case("triad multi-position: --log with --acc", "9 robotics", says=("--acc", "--log"))(
+    lambda i, f: ["triad", "multi-position", "--log", str(_bag(f)), "--acc", str(i.imu_acc)])
+case("calibrate --static: a bag without the topic asked", "9 robotics", says=("imu.bag", "no topic '/imu'", "--topic"))(
+    lambda i, f: ["calibrate", str(_bag(f)), "--topic", "/imu", "--static", "--latitude", "50", "--out",
+                  str(f / "cal.json")])
+
+
 QUOTED_REASON = re.compile(r"(cannot read it as Parquet|not a readable JSON file|cannot read the device file|"
                            r"as a quantity) \(.*\)$")
 """Where a message ends by quoting a library's own reason (pyarrow's, json's, pint's): its words are the

@@ -210,92 +210,13 @@ def test_ulog_instances_and_the_gyro_message(tmp_path):
     assert first.metadata["stamp_field"] == "timestamp_sample" and first.fs == pytest.approx(400.0)
 
 
-# --- bad input: one clear message, exit 2 ------------------------------------------------------
-
-def _fails(capsys, args, *needles):
-    code = main(args)
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
-    for needle in needles:
-        assert needle in err, (needle, err)
-    return err
-
+# --- bad input (a missing or wrong topic, stamps, truncated bags and ULogs): tests/badinput_cases.py, "9 robotics"
 
 @pytest.fixture(scope="module")
 def small_imu():
     n = 2000
     rng = np.random.default_rng(3)
     return stamps_ns(n, 200.0), rng.normal(0, 0.01, (n, 3)), rng.normal(0, 0.1, (n, 3)) + [0, 0, 9.8]
-
-
-@pytest.mark.parametrize("storage", CONTAINERS)
-def test_a_missing_topic_lists_what_the_bag_holds(storage, small_imu, tmp_path, capsys):
-    bag = write_bag(_bag_path(tmp_path, storage), *small_imu, topic="/imu0", storage=storage)
-    err = _fails(capsys, ["allan", str(bag), "--topic", "/imu/data", "--axis", "z"], "no topic '/imu/data'",
-                 "/imu0 (sensor_msgs/msg/Imu, 2000 messages)", "/imu/temperature (sensor_msgs/msg/Temperature, 20",
-                 "--topic")
-    assert "0 measurements" not in err
-    _fails(capsys, ["allan", str(bag), "--topic", "/imu/temperature", "--axis", "z"],
-           "is sensor_msgs/msg/Temperature, not an IMU message")
-
-
-def test_two_imu_topics_ask_for_one(small_imu, tmp_path, capsys):
-    from rosbags.rosbag1 import Writer
-    from rosbags.typesys import Stores, get_typestore
-
-    typestore = get_typestore(Stores.ROS1_NOETIC)
-    bag = tmp_path / "two.bag"
-    with Writer(bag) as writer:
-        for topic in ("/left/imu", "/right/imu"):
-            writer.add_connection(topic, "sensor_msgs/msg/Imu", typestore=typestore)
-    _fails(capsys, ["allan", str(bag), "--axis", "x"], "several IMU topics", "/left/imu", "/right/imu")
-    _fails(capsys, ["allan", str(bag), "--topic", "/left/imu", "--axis", "x"], "holds no messages")
-
-
-@pytest.mark.parametrize("storage", ("ros1", "mcap"))
-def test_stamps_out_of_order_or_repeated_are_refused(storage, small_imu, tmp_path, capsys):
-    stamps, gyro, acc = small_imu
-    shuffled = stamps.copy()
-    shuffled[[700, 701]] = shuffled[[701, 700]]       # the header stamps of two messages swapped
-    bag = write_bag(_bag_path(tmp_path, storage, "swapped"), shuffled, gyro, acc, receive_ns=stamps, storage=storage)
-    _fails(capsys, ["allan", str(bag), "--axis", "z"], "message 702 goes back", "stamps must increase")
-    repeated = stamps.copy()
-    repeated[1500] = repeated[1499]
-    bag = write_bag(_bag_path(tmp_path, storage, "repeated"), repeated, gyro, acc, storage=storage)
-    _fails(capsys, ["allan", str(bag), "--axis", "z"], "message 1501 repeats")
-
-
-@pytest.mark.parametrize("storage", CONTAINERS)
-def test_a_truncated_bag_is_refused(storage, small_imu, tmp_path, capsys):
-    bag = write_bag(_bag_path(tmp_path, storage), *small_imu, storage=storage)
-    storage_file = bag if storage == "ros1" else next(p for p in bag.iterdir() if p.suffix in (".mcap", ".db3"))
-    data = storage_file.read_bytes()
-    storage_file.write_bytes(data[:len(data) // 2])
-    _fails(capsys, ["allan", str(bag), "--axis", "z"], str(bag), "cannot read it as a")
-
-
-def test_a_ulog_without_the_message_or_cut_short(small_imu, tmp_path, capsys):
-    stamps, gyro, acc = small_imu
-    t_us = (stamps // 1000).astype(np.uint64)
-    ulog = write_ulog(tmp_path / "f.ulg", t_us, gyro, acc)
-    _fails(capsys, ["allan", str(ulog), "--topic", "sensor_accel", "--axis", "z"], "no topic 'sensor_accel'",
-           "sensor_combined (sensor_combined, 2000 messages)", "vehicle_status")
-    _fails(capsys, ["allan", str(ulog), "--axis", "z", "--instance", "1"], "no IMU topic has instance 1")
-    cut = write_ulog(tmp_path / "cut.ulg", t_us, gyro, acc, truncate_bytes=1000)
-    _fails(capsys, ["allan", str(cut), "--axis", "z"], "cut short")
-    (tmp_path / "junk.ulg").write_bytes(b"not a ulog at all")
-    _fails(capsys, ["allan", str(tmp_path / "junk.ulg"), "--axis", "z"], "cannot read it as a PX4 ULog")
-
-
-def test_kalibr_needs_both_sensors_and_topic_needs_a_robotics_log(small_imu, tmp_path, capsys):
-    stamps, gyro, _ = small_imu
-    ulog = write_ulog(tmp_path / "g.ulg", (stamps // 1000).astype(np.uint64), gyro, message="sensor_gyro")
-    _fails(capsys, ["allan", str(ulog), "--axis", "z", "--kalibr", str(tmp_path / "imu.yaml")],
-           "needs the three gyro and three accelerometer columns", "acc_x_m_s2")
-    assert not (tmp_path / "imu.yaml").exists()
-    _fails(capsys, ["allan", str(IMU_TK / "xsens_acc.txt"), "--topic", "/imu"], "--topic and --instance")
-    _fails(capsys, ["allan", str(ulog)], "give --axis")
 
 
 def test_kalibr_random_walk_a_short_record_does_not_resolve(small_imu, tmp_path, capsys):

@@ -167,7 +167,7 @@ class ImuColumns:
             index = self.rows + k + (1 if self.last is None else 0) + 1
             what = "repeats" if joined[k + 1] == joined[k] else "goes back"
             raise LogError(f"{self.where}: the stamp of message {index} {what} ({joined[k + 1]} ns after {joined[k]} "
-                           f"ns; {back.size} such messages); stamps must increase, each once: re-stamp or sort the "
+                           f"ns; {back.size} such message{'s' if back.size > 1 else ''}); stamps must increase, each once: re-stamp or sort the "
                            "recording", row=index)
         if self.first is None:
             self.first = int(stamps_ns[0])
