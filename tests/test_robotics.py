@@ -230,3 +230,27 @@ def test_kalibr_random_walk_a_short_record_does_not_resolve(small_imu, tmp_path,
     text = out.read_text()
     assert "not resolved by this record" in text and "random_walk is not resolved" in err
     assert yaml.safe_load(text)["gyroscope_random_walk"] > 0
+
+
+def test_the_allan_figure_of_an_accelerometer_names_its_terms(small_imu, tmp_path, capsys):
+    """The figure's legend carries the accelerometer's terms in their units (it took a gyro's names)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from tfgyro import analyse
+    from tfgyro.report.allan_figure import draw_allan
+
+    _, _, acc = small_imu
+    a = analyse(acc[:, 2], fs=200.0, unit="m/s^2")
+    fig, ax = plt.subplots()
+    draw_allan(ax, a.result, a.low, a.high, a.fit, a.noise, "m/s^2")
+    labels = [text.get_text() for text in ax.legend().get_texts()]
+    plt.close(fig)
+    assert any(label.startswith("N (VRW)") and label.endswith("m/s/sqrt(h)") for label in labels), labels
+    assert "(m/s^2)" in ax.get_ylabel()
+    bag = write_bag(tmp_path / "imu.bag", *small_imu)
+    assert main(["allan", str(bag), "--axis", "z", "--sensor", "acc", "--plot", str(tmp_path / "acc.png")]) == 0
+    assert (tmp_path / "acc.png").stat().st_size > 10_000
+    capsys.readouterr()

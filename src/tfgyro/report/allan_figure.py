@@ -6,12 +6,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..allan.noise_fit import FLICKER_FLOOR, NOISE_TERMS, noise_model_columns
+from ..allan.noise_fit import FLICKER_FLOOR, NOISE_TERMS, noise_model_columns, term_names
 
 SLOPES = {"quantization": "−1", "angle_random_walk": "−1/2", "bias_instability": "0",
           "rate_random_walk": "+1/2", "rate_ramp": "+1"}
 LABELS = {"quantization": "Q", "angle_random_walk": "N (ARW)", "bias_instability": "B",
-          "rate_random_walk": "K (RRW)", "rate_ramp": "R"}
+          "rate_random_walk": "K (RRW)", "rate_ramp": "R",
+          "velocity_quantization": "Q", "velocity_random_walk": "N (VRW)",
+          "acceleration_random_walk": "K (acceleration RW)", "acceleration_ramp": "R"}
+"""Each term's symbol in the legend: a gyro's names and an accelerometer's (`noise_fit.term_names`)."""
 
 
 def plot_allan(result, low, high, fit, field, path, unit: str = "deg/s", title: str = "",
@@ -39,14 +42,15 @@ def draw_allan(ax, result, low, high, fit, field, unit: str = "deg/s", title: st
     if fit is not None:
         tau = np.geomspace(result.tau[0], result.tau[-1], 200)
         g = noise_model_columns(tau)
-        for j, name in enumerate(NOISE_TERMS):
+        for j, (name, shown) in enumerate(zip(NOISE_TERMS, term_names(unit), strict=True)):
             value = fit.values[name]
             if value <= 0:
                 continue
             line = np.sqrt(g[:, j] * value**2)
-            entry = field[name]
+            entry = field[shown]
             ax.loglog(tau, line, "--", lw=1.0,
-                      label=f"{LABELS[name]}, slope {SLOPES[name]}: {entry['value']:.3g} ± {entry['sigma']:.2g} {entry['unit']}")
+                      label=f"{LABELS[shown]}, slope {SLOPES[name]}: {entry['value']:.3g} ± {entry['sigma']:.2g} "
+                            f"{entry['unit']}")
         total = np.sqrt(g @ np.array([fit.values[n] ** 2 for n in NOISE_TERMS]))
         ax.loglog(tau, total, "-", color="k", lw=0.8, label="sum of the fitted terms")
         if fit.values["bias_instability"] > 0:
