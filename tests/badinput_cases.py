@@ -1302,6 +1302,14 @@ case("calibrate --static: a bag without the topic asked", "9 robotics", says=("i
                   str(f / "cal.json")])
 
 
+case("allan --units: an acceleration unit for a gyro column", "5 units",
+     says=("imu.bag", "gyro_z_rad_s is a rate (rad/s, by its name), not an acceleration in g", "--units rad/s"))(
+    lambda i, f: ["allan", str(_bag(f)), "--axis", "z", "--units", "g"])
+case("allan --units: another rate unit than the column's name", "5 units", expect="warn",
+     says=("gyro_z_rad_s is in rad/s by its name; analysed as deg/s",))(
+    lambda i, f: ["allan", str(_bag(f)), "--axis", "z", "--units", "deg/s"])
+
+
 QUOTED_REASON = re.compile(r"(cannot read it as Parquet|not a readable JSON file|cannot read the device file|"
                            r"as a quantity) \(.*\)$")
 """Where a message ends by quoting a library's own reason (pyarrow's, json's, pint's): its words are the

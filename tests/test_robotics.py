@@ -254,3 +254,4 @@ def test_the_allan_figure_of_an_accelerometer_names_its_terms(small_imu, tmp_pat
     assert main(["allan", str(bag), "--axis", "z", "--sensor", "acc", "--plot", str(tmp_path / "acc.png")]) == 0
     assert (tmp_path / "acc.png").stat().st_size > 10_000
     capsys.readouterr()
+

@@ -203,6 +203,19 @@ def column_unit(name: str) -> str | None:
     return next((unit for ending, unit in COLUMN_SUFFIXES.items() if lower.endswith(ending)), None)
 
 
+def _check_unit_against_name(name: str, unit: str, what: str) -> None:
+    """Refuse a unit of the other quantity than the column's name states; warn where the name says another unit."""
+    named = column_unit(name)
+    if named is None or named == unit:
+        return
+    if (named in RATE_UNITS) != (unit in RATE_UNITS):
+        kind, other = ("a rate", "an acceleration") if named in RATE_UNITS else ("an acceleration", "a rate")
+        raise AllanError(f"column {name} is {kind} ({named}, by its name), not {other} in {unit}",
+                         file=what, column=name, parameter="unit", suggestion=named)
+    warnings.warn(TfgyroWarning(f"{what}: column {name} is in {named} by its name; analysed as {unit}, as asked",
+                                parameter="unit"), stacklevel=3)
+
+
 def statistic_unit(kind: str, unit: str) -> str:
     """Return the unit of a statistic of data in rate unit ``unit``: the angle unit for `PHASE_KINDS` (deg/s → deg)."""
     if kind not in PHASE_KINDS:
@@ -297,6 +310,7 @@ def analyse(data, fs: float | None = None, kind: str = "oadev", taus="octave", p
         _warn_if_moving(data, {}, what)
     if isinstance(data, Mapping):
         name = rate_column(data, column, what)
+        _check_unit_against_name(name, unit, what)
         rate_hz = sample_rate(data, fs, what)
         samples = data[name]
         what = f"{what} column {name}"
