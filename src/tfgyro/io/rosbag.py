@@ -22,9 +22,15 @@ IMU_TYPE = "sensor_msgs/msg/Imu"
 """The message type read (rosbags names ROS 1's ``sensor_msgs/Imu`` the same way)."""
 
 
+STORAGE = {".mcap": "MCAP", ".db3": "sqlite3"}
+
+
 def _kind(path: Path) -> str:
-    if path.is_dir() or path.suffix.lower() in (".mcap", ".db3"):
-        return f"ROS 2 bag ({'folder' if path.is_dir() else path.suffix.lower().lstrip('.')})"
+    """Return what the bag is, for messages and the metadata: ROS 1, or ROS 2 with its storage."""
+    files = [q.suffix.lower() for q in path.iterdir()] if path.is_dir() else [path.suffix.lower()]
+    storage = sorted({STORAGE[s] for s in files if s in STORAGE})
+    if path.is_dir() or storage:
+        return f"ROS 2 bag ({', '.join(storage) or 'no storage file'})"
     return "ROS 1 bag"
 
 
