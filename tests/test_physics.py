@@ -651,3 +651,68 @@ def test_predict_names_a_bad_drive_and_each_input_that_is_not_finite(default_dev
     # a rate of exactly the sense mode's natural frequency is refused, not only one above it
     with pytest.raises(physics.PhysicsError, match="reaches the sense mode's natural frequency"):
         physics.check_conditions(default_device, 0.0, 0.0, default_device.sense_omega0)
+
+
+# --- electrostatic spring softening (docs/physics.md §11) ----------------------------------------
+def _softened(device, share):
+    return device.replace(electrostatic_share=share)
+
+
+def test_without_an_electrostatic_share_the_sense_stiffness_ignores_the_specific_force(default_device):
+    fz = np.linspace(-5 * G, 5 * G, 11)
+    assert default_device.electrostatic_share == 0
+    assert np.all(default_device.sense_stiffness(0.0, fz) == default_device.sense_stiffness(0.0))
+
+
+@pytest.mark.parametrize("share", [0.01, 0.05, 0.2])
+def test_softening_shifts_the_sense_frequency_as_the_section_10_estimate(industrial_device, share):
+    # §10: a share s of k_θ that is electrostatic (∝ 1/gap³) moves f_y by −½·3·s·(u_z/z0) per unit f_z
+    d = _softened(industrial_device, share)
+    h = 1e-3 * G
+    f = np.sqrt(d.sense_stiffness(0.0, np.array([-h, h])) / d.sense_inertia) / (2 * math.pi)
+    slope = (f[1] - f[0]) / (2 * h)
+    u_over_z0 = d.resonator_mass / (d.suspension_stiffness_z * d.sense_gap)
+    assert slope == pytest.approx(-0.5 * 3 * share * u_over_z0 * d.sense_frequency, rel=1e-6)
+    assert slope * G < 0     # softening: f_z closes the gap
+
+
+@pytest.mark.parametrize("share", [0.05, 0.2])
+def test_the_scale_factor_follows_the_sense_compliance_of_the_softened_spring(industrial_device, share):
+    # restated from the parameters: k_θ(f_z) = k_θ0 (1 + s − s (z0/(z0 − u_z))³), |H| = 1/|k_θ − Jω² + i D ω|;
+    # with everything else alike, the softened device's scale factor over the unsoftened one's is |H(f_z)|/|H(0)|
+    soft, hard = _softened(industrial_device, share), _softened(industrial_device, 0.0)
+    k0, j, w, damping = hard.sense_stiffness0, hard.sense_inertia, hard.drive_omega0, hard.sense_damping0
+
+    def compliance(fz):
+        gap = 1 - hard.resonator_mass * fz / (hard.suspension_stiffness_z * hard.sense_gap)
+        return 1 / abs(complex(k0 * (1 + share - share / gap**3) - j * w**2, damping * w))
+
+    rate = math.radians(10.0)
+    for fz in (-2 * G, -G, G, 2 * G):
+        def scale(d):
+            return (physics.output_rate(d, rate, 0, 0, fz) - physics.output_rate(d, -rate, 0, 0, fz)) / (2 * rate)
+        assert scale(soft) / scale(hard) == pytest.approx(compliance(fz) / compliance(0.0), rel=1e-6)
+
+
+def test_the_electrostatic_share_reaches_sf_fz_bias_fz_and_sf_temp_only(industrial_device):
+    hard = physics.predict(_softened(industrial_device, 0.0)).coefficients
+    soft = physics.predict(industrial_device).coefficients     # the shipped 5 %
+    assert industrial_device.electrostatic_share == 0.05
+    # §10's estimate: about 1600 ppm/g more scale factor per g (the split closes as f_z grows)
+    assert (soft["sf_fz"] - hard["sf_fz"]) * G == pytest.approx(1600e-6, rel=0.05)
+    assert abs(soft["bias_fz"] - hard["bias_fz"]) > 1e-3 * abs(hard["bias_fz"])
+    # the suspension's (1 + s)·k_θ0 follows the modulus, the electrodes' spring does not: the split drifts
+    assert soft["sf_temp"] > 2 * hard["sf_temp"] > 0
+    for term in ("bias", "bias_fx", "sf_error"):
+        assert soft[term] == pytest.approx(hard[term], rel=1e-9, abs=1e-15)
+
+
+def test_the_sense_mode_pulls_in_before_the_gap_closes_with_a_large_share(industrial_device):
+    d = _softened(industrial_device, 0.5)
+    # k_θ(f_z) = 0 where (z0/(z0 − u_z))³ = 3: u_z/z0 = 1 − 3^(−1/3) = 0.307, below the third of the gap
+    u_per = d.resonator_mass / (d.suspension_stiffness_z * d.sense_gap)
+    pull_in = (1 - 3 ** (-1 / 3)) / u_per
+    physics.check_conditions(d, 0.0, 0.99 * pull_in, 0.0)
+    with pytest.raises(physics.PhysicsError, match="pulls in") as refused:
+        physics.check_conditions(d, 0.0, 1.01 * pull_in, 0.0)
+    assert refused.value.parameter == "fz"

@@ -376,3 +376,33 @@ def test_bias_instability_has_the_gauss_markov_sums_psd():
         assert abs(ratio - 1.0) < max(0.01, 0.8 / math.sqrt(bins)), (lo, hi, bins, ratio)
     with pytest.raises(RuntimeError):
         noise.sample(10)
+
+
+@pytest.mark.parametrize("drive", DRIVES)
+def test_the_electrodes_spring_from_their_force_gives_predicts_softening(industrial_device, drive):
+    # the simulator takes the sense electrodes' spring from their force on the displaced masses
+    # (sim.tines), the model from the closed form k ∝ 1/gap³: their sf_fz and bias_fz agree, and
+    # the share's own part of them is far larger than the agreement
+    soft = industrial_device.replace(electrostatic_share=0.2)
+    hard = industrial_device.replace(electrostatic_share=0.0)
+    predicted = physics.predict(soft, drive, fz=G).coefficients
+    unsoftened = physics.predict(hard, drive, fz=G).coefficients
+    measured = _coefficients_from_simulation(soft, drive)
+    # the bias is no longer quadratic in f_z (k_θ ∝ 1/gap³): its slope over ±1 g, as predict takes it
+    (up, res_up), (down, res_down) = (measure(soft, fz=1.0 + s, drive=drive) for s in (1.0, -1.0))
+    measured["bias_fz"] = (math.radians(up - down) / (2 * G), math.radians(res_up + res_down) / (2 * G))
+    for term in ("sf_fz", "bias_fz", "sf_temp"):
+        value, resolution = measured[term]
+        share_part = abs(predicted[term] - unsoftened[term])
+        assert abs(value - predicted[term]) <= max(1e-3 * abs(predicted[term]), resolution), (term, value, predicted[term])
+        assert share_part > 20 * max(1e-3 * abs(predicted[term]), resolution), (term, share_part)
+
+
+def test_the_electrodes_spring_from_their_force_is_the_closed_form(industrial_device):
+    from tfgyro.sim.tines import electrode_stiffness
+
+    d = industrial_device
+    fz = np.linspace(-3 * G, 3 * G, 13)
+    closed = d.sense_stiffness(0.0, fz) - (1 + d.electrostatic_share) * d.sense_stiffness0
+    assert np.allclose(electrode_stiffness(d, fz), closed, rtol=1e-9, atol=0)
+    assert np.all(np.diff(electrode_stiffness(d, fz)) < 0)   # the closer the gap, the softer

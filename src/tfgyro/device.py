@@ -82,6 +82,9 @@ PARAMETERS: dict[str, Parameter] = {
     "sense_gap": _P("m", "gap z0 between the masses and the sense electrodes at rest", 0.0, 1.0),
     "resonator_mass": _P("kg", "mass of the whole resonator (masses plus frame), m_resonant of eq. (21)", 0.0, 1.0),
     "pickoff_gain": _P("V/rad", "pick-off and amplifier gain k_c0*k_u from sense angle to voltage", 0.0, 1e15),
+    "electrostatic_share": _P("1", "share s of the sense stiffness k_θ0 that is the sense electrodes' negative "
+                              "electrostatic spring at rest (0: none, the paper's model)", 0.0, 0.5, low_open=False,
+                              optional_default=0.0),
     # Imperfections, PHYSICS §3-§4
     "com_offset_x": _P("m", "resonator centre-of-mass offset along X, Δx of eq. (5)", -1.0, 1.0),
     "com_offset_z": _P("m", "resonator centre-of-mass offset along Z, Δz of eq. (5)", -1.0, 1.0),
@@ -139,6 +142,7 @@ class Device:
     sense_gap: float
     resonator_mass: float
     pickoff_gain: float
+    electrostatic_share: float
     com_offset_x: float
     com_offset_z: float
     mass_mismatch: float
@@ -223,10 +227,22 @@ class Device:
         a, b = self.temperature_factors(dT)
         return self.drive_stiffness0 * a * b
 
-    def sense_stiffness(self, dT):
-        """k_θ = k_θ0 (1 + αΔT)(1 + βΔT)³, N·m/rad (eq. 17)."""
+    def sense_stiffness(self, dT, fz=0.0):
+        """k_θ, N·m/rad: the suspension's k_θ0 (1 + s)(1 + αΔT)(1 + βΔT)³ (eq. 17) less the electrodes' spring.
+
+        The net k_θ0 = J_y ω_y0² at rest is what the sense frequency states; a share s of it is the
+        electrodes' negative spring, so the suspension alone is (1 + s) k_θ0 and follows the modulus
+        and the expansion. The electrostatic spring ∝ 1/gap³ (a parallel-plate force ∝ 1/gap²) does
+        not follow the modulus; f_z closes the gap by u_z = M_res f_z/k_z (eq. 21's deflection), so it
+        is s k_θ0 (z0/(z0 − u_z))³ (docs/physics.md §11). ``fz`` in m/s².
+        """
         a, b = self.temperature_factors(dT)
-        return self.sense_stiffness0 * a * b**3
+        s = self.electrostatic_share
+        return self.sense_stiffness0 * ((1.0 + s) * a * b**3 - s / self.gap_closing(fz) ** 3)
+
+    def gap_closing(self, fz):
+        """(z0 − u_z)/z0: the sense gap under f_z (m/s²) over the gap at rest, u_z = M_res f_z/k_z (eq. 21)."""
+        return 1.0 - self.resonator_mass * np.asarray(fz, dtype=float) / (self.suspension_stiffness_z * self.sense_gap)
 
     def lambda_rate(self, dT):
         """λ_ω: sense inertia added per Ω², kg·m²·s² (eq. 22, corrected; see docs/physics.md).

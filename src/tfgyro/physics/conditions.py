@@ -58,6 +58,10 @@ def check_conditions(device: Device, fx: float | np.ndarray, fz: float | np.ndar
         raise PhysicsError(f"a specific force f_z of {fz_max / G:.4g} g deflects the resonator by a third of the sense "
                            f"gap or more (at {limit:.4g} g eq. (21)'s pick-off gain 1 + λ_fz·f_z falls to zero; the "
                            f"masses touch the electrodes at {3 * limit:.4g} g)", parameter="fz")
+    if device.electrostatic_share > 0 and device.sense_stiffness(0.0, fz_max) <= 0:
+        raise PhysicsError(f"a specific force f_z of {fz_max / G:.4g} g closes the sense gap until the electrodes' "
+                           f"spring (electrostatic_share = {device.electrostatic_share:g} at rest) cancels the "
+                           "suspension's: the sense mode pulls in", parameter="fz")
     fx_max = float(np.max(np.abs(fx)))
     if fx_max / device.drive_omega0 ** 2 >= device.drive_amplitude:
         limit = device.drive_amplitude * device.drive_omega0 ** 2 / G

@@ -116,13 +116,14 @@ def drive_state(device: Device, dT=0.0, drive: str = "pll"):
 
 
 # --- sense mode, eqs. (2)-(4) --------------------------------------------------------------------
-def sense_compliance(device: Device, omega, dT=0.0, rate=0.0):
+def sense_compliance(device: Device, omega, dT=0.0, rate=0.0, fz=0.0):
     """H(ω) = 1/(k_θ − J_θ ω² + i D_y ω), rad/(N·m): sense response to a torque at ω (eq. 2).
 
     General mode-split form; at ω = ω_y it is −i Q_y/k_θ, the matched case of eq. (3). J_θ and k_θ
-    follow temperature (eqs. 17, 19) and J_θ the rate (eq. 22).
+    follow temperature (eqs. 17, 19), J_θ the rate (eq. 22), and k_θ the specific force f_z through
+    the electrodes' spring (`Device.sense_stiffness`).
     """
-    k = device.sense_stiffness(dT)
+    k = device.sense_stiffness(dT, fz)
     inertia = device.sense_inertia_at(dT, rate)
     return 1.0 / (k - inertia * omega**2 + 1j * device.sense_damping(dT) * omega)
 
@@ -133,16 +134,16 @@ def coriolis_gain(device: Device, omega, amplitude, dT=0.0, lever_arm_expands: b
 
 
 def mechanical_sensitivity(device: Device, dT=0.0, rate=0.0, drive: str = "pll",
-                           lever_arm_expands: bool = False):
+                           lever_arm_expands: bool = False, fz=0.0):
     """Sense-angle amplitude per unit input rate, G_c |H(ω)|, rad per rad/s (eq. 3, general)."""
     omega, amplitude = drive_state(device, dT, drive)
     return (coriolis_gain(device, omega, amplitude, dT, lever_arm_expands)
-            * np.abs(sense_compliance(device, omega, dT, rate)))
+            * np.abs(sense_compliance(device, omega, dT, rate, fz)))
 
 
 def sensitivity(device: Device, dT=0.0, fz=0.0, rate=0.0, drive: str = "pll", lever_arm_expands: bool = False):
     """Open-loop sensitivity S = Δu/Ω = k_c k_u G_c |H(ω)|, V per rad/s (eq. 4, general form)."""
-    return device.pickoff_gain_at(dT, fz) * mechanical_sensitivity(device, dT, rate, drive, lever_arm_expands)
+    return device.pickoff_gain_at(dT, fz) * mechanical_sensitivity(device, dT, rate, drive, lever_arm_expands, fz)
 
 
 def sensitivity_eq4(device: Device) -> float:
@@ -192,8 +193,7 @@ def feedthrough_coupling(device: Device) -> float:
 
 def feedthrough_gap_factor(device: Device, fz=0.0):
     """z0/(z0 − M_res f_z/k_z): the coupling capacitance across the sense gap as f_z closes it (eq. 21's deflection)."""
-    return 1.0 / (1.0 - device.resonator_mass * np.asarray(fz, dtype=float)
-                  / (device.suspension_stiffness_z * device.sense_gap))
+    return 1.0 / device.gap_closing(fz)
 
 
 # --- the steady-state output ---------------------------------------------------------------------
@@ -221,14 +221,14 @@ def sense_phasors(device: Device, rate, dT=0.0, fx=0.0, fz=0.0, drive: str = "pl
     """Pick-off voltage phasor of each torque source at the drive frequency (PHYSICS §4)."""
     rate, dT, fx, fz = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (rate, dT, fx, fz)))
     omega, amplitude = drive_state(device, dT, drive)
-    compliance = sense_compliance(device, omega, dT, rate)
+    compliance = sense_compliance(device, omega, dT, rate, fz)
     gain = device.pickoff_gain_at(dT, fz)
     coriolis_torque = 1j * coriolis_gain(device, omega, amplitude, dT, lever_arm_expands) * rate
     quadrature_torque = device.quadrature_stiffness(dT) * amplitude
     anisodamping_torque = 1j * omega * device.anisodamping(dT) * amplitude
     # f_z on masses at ±(l0 + x(t)) with m_R − m_L = δm: the part at ω is −δm f_z x(t).
     mismatch_torque = -device.mass_difference * fz * amplitude
-    tilt = disturbance_torque(device, fx, fz, dT) / device.sense_stiffness(dT)
+    tilt = disturbance_torque(device, fx, fz, dT) / device.sense_stiffness(dT, fz)
     pickoff_lever = device.lever_arm * device.temperature_factors(dT)[1]
     reference = coriolis_phase(device) + device.demodulation_phase_at(dT)
     # the drive signal, in the phase of the drive force F = (k_x − m ω² + i D_x ω)·X (at resonance, ẋ's)

@@ -47,7 +47,7 @@ from ..profile import Profile, ProfileError, check_temperatures
 from ..units import G, kelvin_to_celsius
 from . import kernels as K
 from .noise import NoiseConfig, OutputNoise, electronic_arw
-from .tines import sense_gap, specific_force_torque
+from .tines import electrode_stiffness, sense_gap, specific_force_torque
 
 METHODS = ("carrier", "envelope")
 MIN_SAMPLES_PER_CYCLE = 8
@@ -106,7 +106,9 @@ def block_inputs(device: Device, drive: str, rate, force, temperature, noise: No
     return BlockInputs(
         omega=omega, force=amp,
         kx=device.drive_stiffness(dT), dx=device.drive_damping(dT),
-        ktheta=device.sense_stiffness(dT), inertia=device.sense_inertia_at(dT, rate), dy=dy,
+        # the suspension (the net spring at rest plus what the electrodes take off) and the electrodes' spring
+        ktheta=(device.sense_stiffness(dT) + device.electrostatic_share * device.sense_stiffness0
+                + electrode_stiffness(device, fz)), inertia=device.sense_inertia_at(dT, rate), dy=dy,
         # Coriolis 4 m l0 Ω ẋ (masses at ±(l0 + x): the x ẋ part is at 2ω and is left out) + D_xy ẋ
         cv=4.0 * device.proof_mass * lever * rate + device.anisodamping(dT),
         # k_xy x, and the specific force's torque on the tines at their displaced positions

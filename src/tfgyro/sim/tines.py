@@ -17,7 +17,9 @@ frame does not move along X (the torsion beams hold it). The torque about Y is �
 metre of x(t).
 
 The sense electrodes face the resonator across the gap z0; the deflection u_z closes it (the sign
-under which eq. 21's pick-off gain grows with f_z).
+under which eq. 21's pick-off gain grows with f_z). Each electrode lies under one mass, at its lever
+arm, and pulls it across its own gap with a parallel-plate force ∝ 1/gap²: the torque of the pair
+at a sense angle θ, differentiated in θ, is the electrodes' (negative) spring on the sense mode.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import numpy as np
 
 from ..device import Device
 
-__all__ = ["sense_gap", "specific_force_torque"]
+__all__ = ["electrode_stiffness", "sense_gap", "specific_force_torque"]
 
 
 def specific_force_torque(device: Device, fx, fz, dT=0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -89,3 +91,35 @@ def sense_gap(device: Device, fz) -> np.ndarray:
         (n,) z0 − u_z, m.
     """
     return device.sense_gap - _deflection(device, fz)
+
+
+def electrode_stiffness(device: Device, fz) -> np.ndarray:
+    """Return the sense electrodes' spring on the sense mode, −dM_e/dθ at θ = 0, from their force on the bodies.
+
+    A rotation θ about Y moves the mass at x = ±l0 by ∓l0·θ along Z, so the gaps under the right and
+    left masses are g ∓ l0·θ, g = z0 − u_z. Each electrode pulls its mass towards it with F = C/gap²;
+    the torque about Y is M_e = −Σ x F_z = l0·C·(1/(g − l0θ)² − 1/(g + l0θ)²). C is set by the
+    device's share at rest: the spring there is −s·k_θ0. The derivative is taken as a central
+    difference over ±1e-6 of the gap (its error ∝ (l0·δθ/g)² ≈ 1e-12).
+
+    Parameters
+    ----------
+    device : Device
+    fz : array_like
+        (n,) specific force along Z, m/s².
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) stiffness, N·m/rad (≤ 0: the electrodes soften the sense mode).
+    """
+    l0, z0 = device.lever_arm, device.sense_gap
+    # at rest −dM_e/dθ = −4 l0² C/z0³: C from −s·k_θ0
+    pull = device.electrostatic_share * device.sense_stiffness0 * z0**3 / (4.0 * l0**2)
+    gap = sense_gap(device, fz)
+    step = 1e-6 * gap / l0
+
+    def torque(theta):
+        return l0 * pull * (1.0 / (gap - l0 * theta) ** 2 - 1.0 / (gap + l0 * theta) ** 2)
+
+    return -(torque(step) - torque(-step)) / (2.0 * step)
