@@ -1310,6 +1310,68 @@ case("allan --units: another rate unit than the column's name", "5 units", expec
     lambda i, f: ["allan", str(_bag(f)), "--axis", "z", "--units", "deg/s"])
 
 
+# --- 10 diagnosis: a unit's and a lot's (issue 37) -----------------------------------------------------
+def _tolerance_file(folder, text):
+    path = folder / "tol.toml"
+    path.write_text(text)
+    return path
+
+
+def _shipped_tolerances():
+    from tfgyro.fleet import shipped_file
+
+    return str(shipped_file("tolerances.toml"))
+
+
+case("diagnose: a calibration of another device", "10 diagnosis",
+     says=("is of device 'default', the diagnosis assumes 'matched'", "--device"))(
+    lambda i, f: ["diagnose", str(i.cal), "--device", "matched"])
+case("diagnose: tolerances naming an unknown parameter", "10 diagnosis",
+     says=("tol.toml", "'sense_gapp' is not a device parameter", "did you mean 'sense_gap'"))(
+    lambda i, f: ["diagnose", str(i.cal), "--tolerances",
+                  str(_tolerance_file(f, 'sense_gapp = {dist = "normal", relative_sigma = 0.01}\n'))])
+case("diagnose: a coefficient without sigma", "10 diagnosis", says=("bad_cal.json", "'sf_fz' has no uncertainty"))(
+    lambda i, f: ["diagnose", str(cal_file(f, lambda d: d["coefficients"]["sf_fz"].__setitem__("sigma", 0.0),
+                                           inputs=i))])
+case("diagnose: a normal tolerance wider than the parameter's range", "10 diagnosis",
+     says=("tol.toml", "'proof_mass'", "narrow it or bound it with a uniform"))(
+    lambda i, f: ["diagnose", str(i.cal), "--tolerances",
+                  str(_tolerance_file(f, 'proof_mass = {dist = "normal", relative_sigma = 0.5}\n'))])
+case("diagnose: tolerances that do not hold the device's own value", "10 diagnosis",
+     says=("tol.toml", "'sense_gap' is uniform over [1.9, 2.1] um", "1.5 um of device 'industrial'"))(
+    lambda i, f: ["diagnose", str(cal_file(f, lambda d: d.__setitem__("device", "industrial"), inputs=i)),
+                  "--device", "industrial", "--tolerances",
+                  str(_tolerance_file(f, Path(_shipped_tolerances()).read_text()))])
+case("diagnose: a calibration with none of the modelled coefficients", "10 diagnosis",
+     says=("bad_cal.json", "none of the coefficients the model predicts"))(
+    lambda i, f: ["diagnose", str(cal_file(f, lambda d: d.__setitem__(
+        "coefficients", {"sf_asym": d["coefficients"]["sf_asym"]}), inputs=i))])
+case("fleet diagnose: a lot the store does not hold", "10 diagnosis", says=("lot 'nope'", "--lot"))(
+    lambda i, f: ["fleet", "diagnose", "--db", f"sqlite:///{_store_with_one(i, f)}", "--lot", "nope", "--quiet"])
+case("fleet report --diagnosis: a file that is no lot's diagnosis", "10 diagnosis",
+     says=("d.json", "not a lot's diagnosis's JSON", "tfgyro fleet diagnose --out FILE"))(
+    lambda i, f: ["fleet", "report", "--db", f"sqlite:///{_store_with_one(i, f)}", "--lot", "L", "--diagnosis",
+                  str(_json_file(f / "d.json", {"units": 3})), "--out", str(f / "fleet.html")])
+case("report --tolerances without the device and spec it needs", "10 diagnosis",
+     says=("--tolerances", "give --device and --spec"))(
+    lambda i, f: ["report", "--cal", str(i.cal), "--tolerances", _shipped_tolerances(), "--out", str(f / "r")])
+
+
+def _store_with_one(inputs, folder):
+    from tfgyro.calib import Calibration
+    from tfgyro.store import Store
+
+    path = folder / "s.db"
+    with Store(f"sqlite:///{path}") as store:
+        store.add(Calibration.from_file(inputs.cal), "L-1", lot="L")
+    return path
+
+
+def _json_file(path, doc):
+    path.write_text(json.dumps(doc))
+    return path
+
+
 QUOTED_REASON = re.compile(r"(cannot read it as Parquet|not a readable JSON file|cannot read the device file|"
                            r"as a quantity) \(.*\)$")
 """Where a message ends by quoting a library's own reason (pyarrow's, json's, pint's): its words are the

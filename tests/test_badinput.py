@@ -57,7 +57,7 @@ def test_every_refusal_has_its_recorded_message():
 
 def test_the_cases_cover_every_class_of_the_issue():
     classes = {c.klass.split()[0] for c in CASES}
-    assert classes == {str(k) for k in range(1, 10)}   # issue 20's eight, and 9: ROS bags and ULog (issue 38)
+    assert classes == {str(k) for k in range(1, 11)}   # issue 20's eight, 9: ROS bags and ULog (issue 38), 10: diagnosis (37)
     assert len(CASES) >= 200
 
 

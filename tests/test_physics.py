@@ -688,10 +688,11 @@ def test_the_scale_factor_follows_the_sense_compliance_of_the_softened_spring(in
         return 1 / abs(complex(k0 * (1 + share - share / gap**3) - j * w**2, damping * w))
 
     rate = math.radians(10.0)
+    def scale(d, fz):
+        return (physics.output_rate(d, rate, 0, 0, fz) - physics.output_rate(d, -rate, 0, 0, fz)) / (2 * rate)
+
     for fz in (-2 * G, -G, G, 2 * G):
-        def scale(d):
-            return (physics.output_rate(d, rate, 0, 0, fz) - physics.output_rate(d, -rate, 0, 0, fz)) / (2 * rate)
-        assert scale(soft) / scale(hard) == pytest.approx(compliance(fz) / compliance(0.0), rel=1e-6)
+        assert scale(soft, fz) / scale(hard, fz) == pytest.approx(compliance(fz) / compliance(0.0), rel=1e-6)
 
 
 def test_the_electrostatic_share_reaches_sf_fz_bias_fz_and_sf_temp_only(industrial_device):

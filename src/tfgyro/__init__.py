@@ -32,6 +32,7 @@ if TYPE_CHECKING:
         compensate_file,
     )
     from .device import Device, DeviceError, load_device, shipped_devices
+    from .diagnosis import Diagnosis, DiagnosisError, diagnose
     from .errormodel import TERMS
     from .exceptions import TfgyroError, TfgyroWarning
     from .gyrolog import Log, read_log
@@ -61,6 +62,9 @@ _EXPORTS = {
     "calibrate": ".calib",
     "compensate_file": ".calib",
     "Device": ".device",
+    "Diagnosis": ".diagnosis",
+    "DiagnosisError": ".diagnosis",
+    "diagnose": ".diagnosis",
     "DeviceError": ".device",
     "load_device": ".device",
     "shipped_devices": ".device",
@@ -110,12 +114,14 @@ __all__ = [
     "allan_deviation", "AllanResult", "fit_noise", "NoiseFit", "analyse", "AllanAnalysis",
     # triads
     "ferraris", "multi_position", "TriadCalibration",
+    # diagnosis
+    "diagnose", "Diagnosis",
     # report
     "build_report", "run_demo",
     # errors
     "TfgyroError", "DeviceError", "UnitError", "ProfileError", "SimulationError", "LogError", "TimeBaseError",
     "CalibrationLogError", "CalibrationFileError", "CompensationError", "AllanError", "TriadError", "PhysicsError",
-    "TfgyroWarning",
+    "DiagnosisError", "TfgyroWarning",
 ]
 
 

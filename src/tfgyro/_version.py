@@ -3,4 +3,4 @@
 Read by the build, by the files tfgyro writes and by ``tfgyro --version``, which need not import the library.
 """
 
-__version__ = "0.10.0"
+__version__ = "0.11.0"

@@ -59,6 +59,25 @@ def rounded(value: float, sigma: float | None = None, unit: str = "") -> str:
     return f"({value / scale:.1f} ± {sigma / scale:.1f})e{power:+03d}{tail}"
 
 
+def rounded_interval(low: float, high: float, sigma: float) -> str:
+    """Return ``[low, high]`` rounded as `rounded` rounds a value with this σ.
+
+    Examples
+    --------
+    >>> rounded_interval(19.2912, 20.2977, 0.26)
+    '[19.29, 20.30]'
+    >>> rounded_interval(-0.00198, 0.00194, 0.001)
+    '[-0.0020, 0.0019]'
+    """
+    def one(value):
+        text = rounded(value, sigma)
+        if text.startswith("("):   # a shared power of ten: (v ± s)e±p
+            mantissa, power = text[1:].split(")", 1)
+            return f"{mantissa.split(' ± ')[0]}{power}"
+        return text.split(" ± ")[0]
+    return f"[{one(low)}, {one(high)}]"
+
+
 def short_repr(kind: str, /, **fields) -> str:
     """Return ``Kind(key=value, …)``, cut to stay under `REPR_LIMIT` characters."""
     text = f"{kind}(" + ", ".join(f"{k}={v!r}" for k, v in fields.items()) + ")"

@@ -89,12 +89,43 @@ FIELD_UNITS: dict[str, float] = {
     "V/(rad/s)": 1.0,
     "mV/(deg/s)": 1e-3 / DEG,
     "rad/(rad/s)": 1.0,
+    "um": 1e-6,
+    "mrad": 1e-3,
+    "Hz": 1.0,
+    "N/m": 1.0,
 }
 """Multiply a value in the key's unit by this factor to get SI (rad/s, K differences, m/s², …).
 
 Temperatures (``degC``) appear here only as differences; absolute temperatures cross the edge
 through `celsius_to_kelvin` / `kelvin_to_celsius`.
 """
+
+PARAMETER_FIELD_UNITS: dict[str, str] = {"m": "um", "rad/s": "deg/s", "rad": "mrad", "1": "1", "Hz": "Hz",
+                                         "N/m": "N/m"}
+"""The field unit a device parameter of each SI unit (`tfgyro.device.PARAMETERS`) is shown in."""
+
+
+def parameter_in_field_unit(value, si_unit: str):
+    """Return ``(value, unit)``: an SI value of a device parameter in its field unit (`PARAMETER_FIELD_UNITS`).
+
+    Parameters
+    ----------
+    value : float or numpy.ndarray
+        In ``si_unit``.
+    si_unit : str
+        The parameter's SI unit, as `tfgyro.device.PARAMETERS` spells it; one without a field unit is kept.
+
+    Examples
+    --------
+    >>> parameter_in_field_unit(1.5e-6, "m")
+    (1.5, 'um')
+    """
+    unit = PARAMETER_FIELD_UNITS.get(si_unit)
+    if unit is None:
+        return value, si_unit
+    shown = from_si(value, unit)
+    return (round(shown, 12) if isinstance(shown, float) else shown), unit
+
 
 def to_si(value, unit: str):
     """Convert ``value`` given in the field unit ``unit`` (a key of `FIELD_UNITS`) to SI.

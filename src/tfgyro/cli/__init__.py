@@ -22,6 +22,7 @@ from .allan import allan
 from .calibrate import calibrate, campaign, compensate, export_c
 from .common import hint
 from .device import device, predict
+from .diagnose import diagnose
 from .fleet import fleet
 from .report import demo, report
 from .simulate import profile_command, simulate
@@ -41,7 +42,7 @@ def cli():
 
 
 for command in (device, predict, simulate, profile_command, allan, calibrate, campaign, compensate, export_c, demo,
-                report, triad, store, fleet):
+                report, triad, store, fleet, diagnose):
     cli.add_command(command)
 
 

@@ -30,7 +30,7 @@ FLAGS = {"units": "--units", "mapping": "--map", "fs": "--fs", "face_seconds": "
          "noise_figures": "--noise", "heading": "--heading", "threshold": "--threshold", "recipe": "--recipe",
          "db": "--db", "serial": "--serial", "lot": "--lot", "workers": "--workers", "scheduler": "--scheduler",
          "sobol_samples": "--sobol-samples", "correlations": "--tolerances", "topic": "--topic",
-         "instance": "--instance"}
+         "instance": "--instance", "device": "--device", "diagnosis": "--diagnosis"}
 """The flag that sets each library parameter an error names (`TfgyroError.parameter`)."""
 
 

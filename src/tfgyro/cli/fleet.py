@@ -13,7 +13,8 @@ TOL_HELP = "fabrication tolerances (.toml) [default: the shipped tolerances of t
 SPEC_HELP = "limits per coefficient (.toml) [default: the shipped spec]"
 
 
-def _tolerances(device_name, path):
+def tolerances_of(device_name, path):
+    """Return the tolerances of a device: a file's, or the shipped ones."""
     from ..device import load_device
     from ..fleet import load_tolerances, shipped_file
 
@@ -48,7 +49,7 @@ def fleet_design(device_name, tol_path, spec_path, units, seed, drive, sobol_sam
     from ..fleet import design
 
     check_output(out_path, force, [p for p in (tol_path, spec_path) if p])
-    result = design(_tolerances(device_name, tol_path), _spec(spec_path), units, seed, drive, sobol_samples)
+    result = design(tolerances_of(device_name, tol_path), _spec(spec_path), units, seed, drive, sobol_samples)
     doc = result.to_json_dict()
     if emit_json(doc, out_path, as_json):
         return
@@ -88,7 +89,7 @@ def fleet_calibrate(device_name, tol_path, units, seed, workers, scheduler, url,
     from ..fleet.line import run_line
     from ..store import Store
 
-    tolerances = _tolerances(device_name, tol_path)
+    tolerances = tolerances_of(device_name, tol_path)
     bar = Progress(f"lot {lot}", quiet or as_json, delay=0.0)
     with Store(url) as store:
         try:
@@ -112,6 +113,22 @@ def fleet_calibrate(device_name, tol_path, units, seed, workers, scheduler, url,
         click.echo(f"  failed {failure['serial']}: {failure['error']}")
 
 
+def _json_input(path, what: str, made_by: str, key: str):
+    """Return a JSON input of the report (None without a path), refusing one that is not what it should be."""
+    from ..exceptions import TfgyroError
+
+    if not path:
+        return None
+    try:
+        with open(path, encoding="utf-8") as handle:
+            doc = json.load(handle)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise TfgyroError(f"cannot read the {what}'s JSON ({exc})", file=path) from None
+    if not isinstance(doc, dict) or not isinstance(doc.get(key), (dict, list)):
+        raise TfgyroError(f"not a {what}'s JSON ({made_by}): no '{key}'", file=path)
+    return doc
+
+
 @fleet.command("report")
 @click.option("--db", "url", default=DEFAULT_URL, show_default=True, help="the calibration store")
 @click.option("--lot", required=True, help="the lot")
@@ -119,27 +136,20 @@ def fleet_calibrate(device_name, tol_path, units, seed, workers, scheduler, url,
 @click.option("--spec", "spec_path", type=click.Path(dir_okay=False), default=None, help=SPEC_HELP)
 @click.option("--design", "design_path", type=click.Path(dir_okay=False), default=None,
               help="a design run's JSON (tfgyro fleet design --out): its Sobol indices go in the report")
+@click.option("--diagnosis", "diagnosis_path", type=click.Path(dir_okay=False), default=None,
+              help="the lot's diagnosis JSON (tfgyro fleet diagnose --out): its parameter shifts go in the report")
 @click.option("--json", "as_json", is_flag=True, help="print the summary as JSON")
 @force_option
-def fleet_report_command(url, lot, out_path, spec_path, design_path, as_json, force):
+def fleet_report_command(url, lot, out_path, spec_path, design_path, diagnosis_path, as_json, force):
     """Write a lot's report: histograms against the spec, predicted against identified, yield, outliers."""
-    from ..exceptions import TfgyroError
     from ..fleet.report import fleet_report
     from ..store import Store
 
-    check_output(out_path, force, [p for p in (spec_path, design_path) if p])
-    design = None
-    if design_path:
-        try:
-            with open(design_path, encoding="utf-8") as handle:
-                design = json.load(handle)
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise TfgyroError(f"cannot read the design run's JSON ({exc})", file=design_path) from None
-        if not isinstance(design, dict) or not isinstance(design.get("sensitivity"), dict):
-            raise TfgyroError("not a design run's JSON (tfgyro fleet design --out FILE): no 'sensitivity'",
-                              file=design_path)
+    check_output(out_path, force, [p for p in (spec_path, design_path, diagnosis_path) if p])
+    design = _json_input(design_path, "design run", "tfgyro fleet design --out FILE", "sensitivity")
+    diagnosis = _json_input(diagnosis_path, "lot's diagnosis", "tfgyro fleet diagnose --out FILE", "shift")
     with Store(url) as store:
-        summary = fleet_report(store, lot, out_path, _spec(spec_path), design)
+        summary = fleet_report(store, lot, out_path, _spec(spec_path), design, diagnosis)
     if as_json:
         click.echo(json.dumps(summary, indent=1))
         return
@@ -147,4 +157,60 @@ def fleet_report_command(url, lot, out_path, spec_path, design_path, as_json, fo
     click.echo(f"wrote {out_path}: lot {lot}, {summary['units']} units, {yield_text}, {summary['outliers']} outliers")
 
 
-__all__ = ["fleet"]
+@fleet.command("diagnose")
+@click.option("--db", "url", default=DEFAULT_URL, show_default=True, help="the calibration store")
+@click.option("--lot", required=True, help="the lot")
+@click.option("--device", "device_name", default="default", show_default=True, help=DEVICE_HELP + ": the design")
+@click.option("--tolerances", "tol_path", type=click.Path(dir_okay=False), default=None, help=TOL_HELP + ": the priors")
+@click.option("--drive", type=click.Choice(["open-loop", "pll", "pll-agc"]), default="pll", show_default=True)
+@click.option("--workers", type=int, default=2, show_default=True, help="worker processes of the embedded cluster")
+@click.option("--scheduler", default=None, help="address of a running Dask scheduler (tcp://HOST:8786) to use instead")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="seed of the sampling checks")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False), default=None, help="also write the JSON here")
+@click.option("--json", "as_json", is_flag=True, help="print JSON")
+@click.option("--quiet", is_flag=True, help="no progress bar")
+@force_option
+def fleet_diagnose(url, lot, device_name, tol_path, drive, workers, scheduler, seed, out_path, as_json, quiet, force):
+    """Diagnose every unit of a lot on Dask: the lot's shift of each parameter from its design, the units that stand out."""
+    from ..fleet.diagnose import diagnose_lot
+    from ..store import Store
+
+    check_output(out_path, force, [p for p in (tol_path,) if p])
+    tolerances = tolerances_of(device_name, tol_path)
+    bar = Progress(f"lot {lot}", quiet or as_json, delay=0.0)
+    with Store(url) as store:
+        try:
+            result = diagnose_lot(store, lot, tolerances, drive, workers, scheduler, seed,
+                                  progress=lambda done, total: bar(done / total))
+        finally:
+            bar.close()
+    doc = result.to_json_dict()
+    if emit_json(doc, out_path, as_json):
+        return
+    level = f"{100 * doc['level']:g} %"
+    click.echo(f"lot {lot}: {doc['units']} units of {doc['device']} diagnosed on {doc['workers']} workers in "
+               f"{doc['wall_seconds']:.1f} s ({doc['laplace_units']} by Laplace, the rest sampled)")
+    click.echo(f"\n  {'parameter':26s} {'design':>11s} {'lot shift':>11s} {level + ' interval':>26s} {'in prior σ':>11s}  unit")
+    for s in doc["shift"]:
+        if not s["informed_units"]:
+            click.echo(f"  {s['name']:26s} {s['design']:11.5g} {'':>11s} {'no unit informs it':>26s}")
+            continue
+        flag = "  found" if s["found"] else ""
+        click.echo(f"  {s['name']:26s} {s['design']:11.5g} {s['shift']:+11.3g} "
+                   f"{'[' + format(s['interval'][0], '+.3g') + ', ' + format(s['interval'][1], '+.3g') + ']':>26s} "
+                   f"{s['shift_scores']:+6.2f}±{s['sigma_scores']:<4.2f}  {s['unit']}{flag}")
+    identified = ", ".join(f"{name} in {n}" for name, n in doc["identified_in_units"].items()) or "none"
+    click.echo(f"\n  identified one by one: {identified} of {doc['units']} units")
+    for unit in doc["stand_out"]:
+        click.echo(f"  stands out: {unit['serial']} (p = {unit['p_value']:.2g}; {unit['parameter']} "
+                   f"{unit['deviation_scores']:+.1f} σ from the lot)")
+    for unit in doc["not_explained"]:
+        click.echo(f"  not explained by the model: {unit['serial']} (p = {unit['p_value']:.2g})")
+    if "coverage" in doc:
+        c = doc["coverage"]
+        ident = "none identified" if c["identified"] is None else f"{100 * c['identified']:.1f} %"
+        click.echo(f"  against the drawn truth: the {level} intervals hold it in {100 * c['all']:.1f} % of all "
+                   f"(unit, parameter) pairs, {ident} of the {c['identified_pairs']} identified ones")
+
+
+__all__ = ["fleet", "tolerances_of"]

@@ -45,10 +45,13 @@ def demo(device_name, seed, quick, out_dir, force):
 @click.option("--fs", type=float, default=None, help="sample rate, Hz, of logs without a time column")
 @click.option("--pdf", "pdf_path", default=None, type=click.Path(dir_okay=False),
               help="also print the certificate to this PDF (headless Chromium, A4)")
+@click.option("--tolerances", "tol_path", default=None, type=click.Path(dir_okay=False),
+              help="the design's tolerances (.toml): a unit that fails a limit gets a 'Likely causes' section "
+                   "(needs --device and --spec)")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="output folder")
 @click.option("--force", is_flag=True, help="write into a folder that is not empty")
 def report(cal_path, logs, heldout_paths, device_name, truth_path, static_path, spec_path, serial, fs, pdf_path,
-           out_dir, force):
+           tol_path, out_dir, force):
     """Build the calibration certificate, report.html (and --pdf), from any calibration and logs."""
     from ..calib import Calibration
     from ..calib.compensation import compensate_streamed
@@ -69,6 +72,14 @@ def report(cal_path, logs, heldout_paths, device_name, truth_path, static_path, 
         held.metadata["role"] = "heldout"
         loaded.append(held)
     device = load_device(device_name) if device_name else None
+    diagnosis = None
+    if tol_path:
+        from ..diagnosis import diagnose
+        from ..fleet import load_tolerances
+
+        if device is None or spec is None:
+            raise click.UsageError("--tolerances diagnoses a unit that fails its spec: give --device and --spec too")
+        diagnosis = diagnose(cal, load_tolerances(tol_path, device), source=cal_path)
     if pdf_path:
         check_output(pdf_path, force, [cal_path, *logs, *heldout_paths, *([static_path] if static_path else [])],
                      created=out_dir)
@@ -78,6 +89,7 @@ def report(cal_path, logs, heldout_paths, device_name, truth_path, static_path, 
         static = compensate_streamed(static_path, cal, scratch, fs)[0] if static_path else None
         prepare_folder(folder, force)
         shown = build_report(folder / "report.html", cal, loaded, device, truth, static,
-                             paper_figure=device is not None, spec=spec, serial=serial, pdf=pdf_path)
+                             paper_figure=device is not None, spec=spec, serial=serial, pdf=pdf_path,
+                             diagnosis=diagnosis)
     click.echo(f"wrote {folder / 'report.html'}" + (f" and {pdf_path}" if pdf_path else "") +
                (f"; verdict {shown['verdict']}" if shown["verdict"] else ""), err=True)

@@ -4,7 +4,9 @@
 - `load_spec`, `Spec`: limits per coefficient (`tfgyro.report.spec`, shared with a unit's certificate);
 - `design`: Monte Carlo of a lot's predicted coefficients, yield, Sobol indices (`design`);
 - `run_line`: every unit's simulated lab campaign and calibration on Dask, into the store (`line`);
-- `fleet_report`: a lot's report from the store (`report`).
+- `fleet_report`: a lot's report from the store (`report`);
+- `diagnose_lot`: every unit of a lot diagnosed on Dask, the lot's parameter shifts (`diagnose`);
+- `cluster`: the Dask cluster the line and the diagnosis run on (`cluster`).
 
 The shipped defaults beside this module are what `shipped_file` returns: ``tolerances.toml`` and
 ``spec.toml`` (a lot's design spec) are the CLI's defaults; a unit's acceptance spec is
@@ -16,10 +18,11 @@ from pathlib import Path
 
 from ..report.spec import Limit, Spec, SpecError, load_spec
 from .design import Design, design, predict_lot
+from .diagnose import LotDiagnosis, diagnose_lot
 from .tolerances import Tolerance, ToleranceError, Tolerances, load_tolerances
 
 __all__ = ["Design", "design", "predict_lot", "Limit", "Spec", "SpecError", "load_spec", "Tolerance", "Tolerances",
-           "ToleranceError", "load_tolerances", "shipped_file"]
+           "ToleranceError", "load_tolerances", "shipped_file", "LotDiagnosis", "diagnose_lot"]
 
 
 def shipped_file(name: str) -> Path:

@@ -20,6 +20,7 @@ from ..device import Device
 from ..display import html_table, short_repr
 from ..exceptions import TfgyroError
 from ..units import from_si
+from .cluster import cluster
 from .tolerances import Tolerances
 
 __all__ = ["UnitTask", "LineResult", "calibrate_unit", "run_line", "serial_of", "HELDOUT_WINDOW_S"]
@@ -27,24 +28,6 @@ __all__ = ["UnitTask", "LineResult", "calibrate_unit", "run_line", "serial_of", 
 HELDOUT_WINDOW_S = 1.0
 """The held-out check compares 1-s means of the output with the truth, before and after compensation."""
 COVERAGE_SIGMAS = 3.0
-SCHEDULER_TIMEOUT_S = 20.0
-"""How long to wait for a scheduler that accepts the connection to answer."""
-
-
-def _probe(address: str) -> None:
-    """Refuse at once a scheduler address that nothing listens on (Dask would retry until its timeout)."""
-    import socket
-    from urllib.parse import urlsplit
-
-    parts = urlsplit(address if "://" in address else f"tcp://{address}")
-    if parts.scheme not in ("tcp", "tls") or not parts.hostname or not parts.port:
-        raise TfgyroError(f"'{address}' is not a scheduler address; give tcp://HOST:PORT", parameter="scheduler")
-    try:
-        socket.create_connection((parts.hostname, parts.port), timeout=5.0).close()
-    except OSError as exc:
-        raise TfgyroError(f"cannot reach the Dask scheduler {address} ({exc.strerror or exc}); start it with "
-                          "`dask scheduler`, or leave --scheduler out for the embedded cluster",
-                          parameter="scheduler") from None
 
 
 def serial_of(lot: str, index: int) -> str:
@@ -261,12 +244,10 @@ def run_line(tolerances: Tolerances, units: int, seed: int, lot: str, store, wor
     """
     from datetime import UTC, datetime
 
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import as_completed
 
     if isinstance(units, bool) or not isinstance(units, (int, np.integer)) or units < 1:
         raise TfgyroError(f"a lot needs at least one unit (got {units!r})", parameter="units")
-    if scheduler is None and (not isinstance(workers, int) or workers < 1):
-        raise TfgyroError(f"at least one worker is needed (got {workers!r})", parameter="workers")
     if not lot or not lot.strip():
         raise TfgyroError("a lot needs a name", parameter="lot")
     created = created or datetime.now(UTC).isoformat(timespec="seconds")
@@ -275,22 +256,8 @@ def run_line(tolerances: Tolerances, units: int, seed: int, lot: str, store, wor
     todo = [t for t in tasks if t.serial not in existing]
     skipped = [t.serial for t in tasks if t.serial in existing]
     start = time.perf_counter()
-    cluster = None
-    if scheduler is not None:
-        _probe(scheduler)
-    try:
-        if scheduler is None:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
-            client = Client(cluster)
-        else:
-            client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
-    except (OSError, TimeoutError) as exc:
-        raise TfgyroError(f"cannot reach the Dask scheduler {scheduler} ({exc})", parameter="scheduler") from None
     stored, failed, results = [], [], []
-    ready = 0.0
-    try:
-        n_workers = len(client.scheduler_info(n_workers=-1)["workers"])
-        ready = time.perf_counter() - start
+    with cluster(workers, scheduler) as (client, n_workers, ready):
         futures = {client.submit(calibrate_unit, task, key=f"tfgyro-unit-{task.serial}-{task.seed}", pure=False,
                                  retries=2): task for task in todo}
         done = len(skipped)
@@ -312,10 +279,6 @@ def run_line(tolerances: Tolerances, units: int, seed: int, lot: str, store, wor
             done += 1
             if progress:
                 progress(done, len(tasks))
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
     order = {t.serial: i for i, t in enumerate(tasks)}
     results.sort(key=lambda r: order[r["serial"]])
     failed.sort(key=lambda f: order[f["serial"]])

@@ -94,7 +94,41 @@ def _predicted_identified(table: dict) -> bytes | None:
     return figure_png(fig)
 
 
-def fleet_report(store, lot: str, out: str | Path, spec: Spec | None = None, design: dict | None = None) -> dict:
+def _parameter_shifts(report: Report, diagnosis: dict, lot: str) -> None:
+    if diagnosis.get("lot") != lot:
+        raise TfgyroError(f"the diagnosis is of lot '{diagnosis.get('lot')}', the report of lot '{lot}'; diagnose this "
+                          "lot (tfgyro fleet diagnose --out)", parameter="diagnosis")
+    level = f"{100 * diagnosis['level']:g} %"
+    report.heading("Parameter shifts (diagnosis)")
+    rows, classes = [], []
+    for row in diagnosis["shift"]:
+        if not row["informed_units"]:
+            rows.append([row["name"], f"{row['design']:.5g}", "", "no unit informs it", "", row["unit"], "0"])
+            classes.append(["", "", "", "muted", "", "", ""])
+            continue
+        rows.append([row["name"], f"{row['design']:.5g}", f"{row['shift']:+.3g}",
+                     f"[{row['interval'][0]:+.3g}, {row['interval'][1]:+.3g}]",
+                     f"{row['shift_scores']:+.2f} ± {row['sigma_scores']:.2f}", row["unit"],
+                     str(row["informed_units"])])
+        classes.append(["", "", "fail" if row["found"] else "", "", "", "", ""])
+    report.table(["parameter", "design", "lot shift", f"{level} interval", "in prior σ", "unit", "units informed"],
+                 rows, table_id="shifts", classes=classes)
+    found = [row["name"] for row in diagnosis["shift"] if row["found"]]
+    report.paragraph(
+        f"Each unit's calibration diagnosed against the design's tolerances ({diagnosis['units']} units); each "
+        "parameter's shift taken as if it alone had moved, from the units the calibration informs on it. "
+        + (f"Found (the {level} interval excludes zero): {', '.join(found)}. " if found else
+           "No parameter's shift is found: the lot is as designed in what its calibrations show. ")
+        + "Parameters seen only together (a group, such as the suspension and the gap through sf_fz) share "
+        "one cause: a shift found for one may be the other's.")
+    if diagnosis.get("stand_out"):
+        report.table(["serial", "p value", "parameter", "from the lot (σ)"],
+                     [[u["serial"], f"{u['p_value']:.2g}", u["parameter"], f"{u['deviation_scores']:+.1f}"]
+                      for u in diagnosis["stand_out"]], table_id="stand-out")
+
+
+def fleet_report(store, lot: str, out: str | Path, spec: Spec | None = None, design: dict | None = None,
+                 diagnosis: dict | None = None) -> dict:
     """Write a lot's report as one self-contained HTML file.
 
     Parameters
@@ -109,6 +143,9 @@ def fleet_report(store, lot: str, out: str | Path, spec: Spec | None = None, des
         Limits per coefficient: drawn on the histograms, and the lot's yield against them.
     design : dict, optional
         A design run's JSON (`Design.to_json_dict`): its Sobol indices are shown.
+    diagnosis : dict, optional
+        The lot's diagnosis (`LotDiagnosis.to_json_dict`): the lot's shift of each parameter from its
+        design, the units that stand out.
 
     Returns
     -------
@@ -191,6 +228,10 @@ def fleet_report(store, lot: str, out: str | Path, spec: Spec | None = None, des
     else:
         report.paragraph("No unit lies beyond the outlier score (modified z > 3.5) in any coefficient."
                          if n >= 3 else "Fewer than 3 units: no outlier test.")
+
+    if diagnosis:
+        _parameter_shifts(report, diagnosis, lot)
+        summary["shifts_found"] = [row["name"] for row in diagnosis["shift"] if row["found"]]
 
     if design and design.get("sensitivity"):
         report.heading("Sensitivity (design run)")

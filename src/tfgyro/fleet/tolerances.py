@@ -22,12 +22,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.special import ndtr
+from scipy.special import ndtr, ndtri
 
 from ..device import PARAMETERS, Device, DeviceError, validate
 from ..exceptions import TfgyroError
 from ..io.tomlfile import read_toml_file
-from ..units import UnitError, parse_quantity
+from ..units import UnitError, parameter_in_field_unit, parse_quantity
 
 __all__ = ["Tolerance", "Tolerances", "ToleranceError", "load_tolerances"]
 
@@ -64,6 +64,13 @@ class Tolerance:
         if self.dist == "normal":
             return self.a + self.b * z
         return self.a + (self.b - self.a) * ndtr(z)
+
+    def normal_score(self, values) -> np.ndarray:
+        """Return the standard-normal scores of ``values`` (SI, any shape): the inverse of `from_normal_score`."""
+        values = np.asarray(values, dtype=float)
+        if self.dist == "normal":
+            return (values - self.a) / self.b
+        return ndtri(np.clip((values - self.a) / (self.b - self.a), 0.0, 1.0))
 
     def salib(self) -> tuple[list[float], str]:
         """Return (bounds, dist) as SALib's problem dictionary spells them."""
@@ -249,6 +256,14 @@ def load_tolerances(path: str | Path, device: Device) -> Tolerances:
     if not entries:
         raise ToleranceError(f"{where}: no tolerances; give at least one, e.g. com_offset_x = "
                              "{dist = \"normal\", sigma = \"0.1 um\"}")
+    for t in entries:
+        value = float(getattr(device, t.parameter))
+        if t.dist == "uniform" and not t.a <= value <= t.b:
+            si_unit = PARAMETERS[t.parameter].unit
+            (low, high, own), unit = parameter_in_field_unit(np.array([t.a, t.b, value]), si_unit)
+            raise ToleranceError(f"{where}: '{t.parameter}' is uniform over [{low:g}, {high:g}] {unit}, which does not "
+                                 f"hold the {own:g} {unit} of device '{device.name}'; give tolerances of this device",
+                                 parameter=t.parameter)
     names = [t.parameter for t in entries]
     tolerances = Tolerances(device, entries, _correlation(correlations, names, where), where)
     tolerances.lot({t.parameter: np.array([t.from_normal_score(np.zeros(1))[0]]) for t in entries})

@@ -20,7 +20,15 @@ from .._version import __version__
 from ..calib.logs import to_si
 from ..calib.windows import windows
 from . import figures
-from .certificate import SIGNIFICANCE, UNCERTAIN_Z, coefficient_entries, condition_rows, identity_rows, spec_check
+from .certificate import (
+    SIGNIFICANCE,
+    UNCERTAIN_Z,
+    cause_rows,
+    coefficient_entries,
+    condition_rows,
+    identity_rows,
+    spec_check,
+)
 from .html import Report
 from .validation import BLOCK_WINDOWS, validate
 
@@ -72,8 +80,25 @@ def _noise(static):
     return figures.allan(raw, comp, static.fs)
 
 
+def _likely_causes(report: Report, doc: dict, failed: list[str]) -> None:
+    report.heading("Likely causes", anchor="causes")
+    rows = cause_rows(doc, failed)
+    fit = doc["fit"]
+    if rows:
+        report.table(["parameter", "design ± prior σ", "found ± σ", "from design (prior σ)", "unit", "carried by"],
+                     rows, table_id="causes", classes=[["text", "", "", "", "", "text"]] * len(rows))
+    report.paragraph(
+        f"The device's parameters that explain the identified coefficients ({doc['method']}; the design's tolerances "
+        f"as priors). Listed are those the calibration identifies, their posterior σ at most half the prior's, "
+        f"furthest from design first; a group is a combination of parameters seen only together. "
+        + ("None is identified: the coefficients do not point at a physical cause. " if not rows else "")
+        + ("The model does not explain these coefficients (χ² p value "
+           f"{fit['p_value']:.2g}): the causes are the nearest the design's parameters come. " if not fit["explained"]
+           else "") + "tfgyro diagnose CAL.json gives every parameter.")
+
+
 def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_figure: bool = True, spec=None,
-                 serial: str | None = None, pdf=None) -> dict:
+                 serial: str | None = None, pdf=None, diagnosis=None) -> dict:
     """Write the calibration certificate to ``out`` (and ``pdf``); return the numbers it shows.
 
     Parameters
@@ -100,6 +125,8 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
         The unit's serial number.
     pdf : str or pathlib.Path, optional
         Also print the certificate to this PDF (headless Chromium, A4).
+    diagnosis : tfgyro.diagnosis.Diagnosis, optional
+        The unit's diagnosis: a unit that fails a limit gets a "Likely causes" section from it.
 
     Returns
     -------
@@ -151,6 +178,9 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
                          f"limit within {UNCERTAIN_Z} σ of the value (its 95 % interval crosses the limit). A term "
                          "dropped by BIC is checked at zero; a term not identified, or a residual the held-out log "
                          "cannot give, is not verified, and the verdict is then INCOMPLETE unless a limit failed.")
+    if check is not None and check.verdict == "FAIL" and diagnosis is not None:
+        _likely_causes(report, diagnosis.to_json_dict(), [r.quantity for r in check.rows if r.result.startswith("fail")])
+        shown["causes"] = diagnosis.identified
 
     report.heading("Coefficients", new_page=True, anchor="coefficients")
     header, rows, classes = coefficient_rows(entries, predicted is not None, truth is not None)

@@ -16,6 +16,7 @@ from datetime import UTC, datetime
 import numpy as np
 
 from .._version import __version__
+from ..display import rounded
 from ..errormodel import TERMS
 from ..units import from_si
 
@@ -244,3 +245,36 @@ def spec_check(spec, entries: list[Entry], residuals: dict | None) -> SpecCheck:
         check.rows.append(SpecRow(f"residual: {limit.term}", limit.text(), f"{from_si(value, limit.unit):.4g} {limit.unit}",
                                   _judge(limit, value, math.nan)))
     return check
+
+
+def cause_rows(diagnosis: dict, failed_terms: list[str]) -> list[list[str]]:
+    """Return the "likely causes" table: the parameters the calibration identifies, furthest from design first.
+
+    Parameters
+    ----------
+    diagnosis : dict
+        A diagnosis (`tfgyro.diagnosis.Diagnosis.to_json_dict`).
+    failed_terms : list of str
+        The coefficients whose limits failed: a parameter carried by one is marked.
+
+    Returns
+    -------
+    list of list of str
+        parameter, design ± prior σ, found (value ± σ), deviation in prior σ, unit, carried by.
+    """
+    rows = []
+    for p in diagnosis["parameters"]:
+        if not p["identified"]:
+            continue
+        deviation = (p["value"] - p["design"]) / p["prior_sigma"]
+        carriers = ", ".join(f"{t} (failed)" if t in failed_terms else t for t in p["carriers"])
+        rows.append((abs(deviation), [p["name"], rounded(p["design"], p["prior_sigma"]), rounded(p["value"], p["sigma"]),
+                                      f"{deviation:+.1f}", p["unit"], carriers]))
+    for k, group in enumerate(diagnosis["groups"]):
+        for c in group["combinations"]:
+            terms = " + ".join(f"{w:.2f}·{name}" for name, w in c["weights"].items())
+            carriers = ", ".join(f"{t} (failed)" if t in failed_terms else t for t in c["carriers"])
+            rows.append((abs(c["value"]), [f"group {k + 1}: {terms}", "0 ± 1 prior σ",
+                                           rounded(c["value"], c["sigma"]), f"{c['value']:+.1f}", "prior σ", carriers]))
+    rows.sort(key=lambda r: -r[0])
+    return [r for _, r in rows]

@@ -349,6 +349,22 @@ class Store:
                                                    "p_value": row.p_value, "verdict": row.verdict}
         return list(out.values())
 
+    def lot_calibrations(self, lot: str) -> list[tuple[str, Calibration]]:
+        """Return the latest calibration of every unit of a lot, as ``(serial, Calibration)``, sorted by serial.
+
+        The stored files themselves, checked again (their correlations included), as a lot's diagnosis needs them.
+        """
+        self._ready(create=False)
+        order = sa.func.row_number().over(partition_by=calibrations.c.serial,
+                                          order_by=(calibrations.c.created_at.desc(), calibrations.c.id.desc()))
+        ranked = (sa.select(calibrations.c.serial, calibrations.c.document, order.label("rank"))
+                  .join(units, units.c.serial == calibrations.c.serial).where(units.c.lot == lot).subquery())
+        query = sa.select(ranked.c.serial, ranked.c.document).where(ranked.c.rank == 1).order_by(ranked.c.serial)
+        with self._connect() as conn:
+            rows = conn.execute(query).all()
+        return [(row.serial, Calibration.from_document(json.loads(row.document), source=f"{self.shown} unit {row.serial}"))
+                for row in rows]
+
     def history(self, serial: str) -> list[dict]:
         """Return one unit's calibrations, oldest first.
 

@@ -1,0 +1,300 @@
+"""The diagnosis against physics it does not share code with: a grid posterior, the drawn truth of simulated lots."""
+
+import copy
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+from conftest import adis16405_log
+
+from tfgyro.calib import Calibration
+from tfgyro.calib.calibration import Coefficient
+from tfgyro.cli import main
+from tfgyro.diagnosis import DiagnosisError, diagnose
+from tfgyro.fleet import diagnose_lot, load_tolerances, shipped_file
+from tfgyro.fleet.line import run_line
+from tfgyro.physics import coefficients
+from tfgyro.store import Store
+from tfgyro.units import DEG
+
+COVERAGE_UNITS = 200
+SHIFT_UNITS = 40
+
+
+@pytest.fixture(scope="module")
+def tolerances(default_device):
+    return load_tolerances(shipped_file("tolerances.toml"), default_device)
+
+
+@pytest.fixture(scope="module")
+def lab_calibration(default_device):
+    """A quick simulated lab campaign of the default device itself, calibrated."""
+    from tfgyro.calib import calibrate
+    from tfgyro.workflows.campaign import run_campaign
+
+    return calibrate(run_campaign(default_device, seed=3, quick=True).fit_logs)
+
+
+def _only(cal: Calibration, terms) -> Calibration:
+    doc = copy.deepcopy(cal.to_document())
+    doc["coefficients"] = {t: v for t, v in doc["coefficients"].items() if t in terms}
+    return Calibration(doc, source="subset")
+
+
+def _two_parameter_tolerances(tmp_path, default_device):
+    path = tmp_path / "two.toml"
+    path.write_text('quadrature_rate = {dist = "normal", mean = "0 deg/s", sigma = "20 deg/s"}\n'
+                    'demodulation_phase_error = {dist = "normal", mean = "0 mrad", sigma = "5 mrad"}\n')
+    return load_tolerances(path, default_device)
+
+
+def _grid_posterior(tol, cal, terms, centre, half_width, n=241):
+    """Mean and σ of each of the two scores by quadrature of prior × likelihood on a grid (no diagnosis code)."""
+    axes = [np.linspace(c - h, c + h, n) for c, h in zip(centre, half_width, strict=True)]
+    zq, zp = np.meshgrid(*axes, indexing="ij")
+    q = tol.entries[0].from_normal_score(zq.ravel())
+    phi = tol.entries[1].from_normal_score(zp.ravel())
+    lot = dataclasses.replace(tol.device, quadrature_rate=q, demodulation_phase_error=phi)
+    predicted, _ = coefficients(lot, "pll", 0.0)
+    y = np.array([cal.coefficients[t].si for t in terms])
+    sigma = np.array([cal.coefficients[t].sigma_si for t in terms])
+    corr = np.array([[cal.summary["correlation"][a][b] for b in terms] for a in terms])
+    inv = np.linalg.inv(corr * np.outer(sigma, sigma))
+    r = np.stack([predicted[t] for t in terms], axis=1) - y
+    log_post = -0.5 * np.einsum("ni,ij,nj->n", r, inv, r) - 0.5 * (zq.ravel() ** 2 + zp.ravel() ** 2)
+    w = np.exp(log_post - log_post.max())
+    w /= w.sum()
+    means = np.array([w @ zq.ravel(), w @ zp.ravel()])
+    sds = np.sqrt(np.array([w @ (zq.ravel() - means[0]) ** 2, w @ (zp.ravel() - means[1]) ** 2]))
+    return means, sds
+
+
+def test_the_posterior_is_the_grid_posterior_where_laplace_holds(tmp_path, default_device, lab_calibration):
+    tol = _two_parameter_tolerances(tmp_path, default_device)
+    terms = ["bias", "bias_temp"]
+    d = diagnose(_only(lab_calibration, terms), tol)
+    assert d.posterior.laplace
+    means, sds = _grid_posterior(tol, lab_calibration, terms, d.posterior.mean, 8 * d.posterior.sigma)
+    assert np.allclose(d.posterior.mean, means, atol=0.05 * sds)   # the mode beside the mean: 0.02 σ of skew
+    assert np.allclose(d.posterior.sigma, sds, rtol=0.02)
+    # the device itself is 20 deg/s and 5 mrad: 1 prior σ each
+    for j, truth in enumerate((1.0, 1.0)):
+        assert d.posterior.low[j] < truth < d.posterior.high[j]
+    assert d.identified == ["quadrature_rate", "demodulation_phase_error"]
+
+
+def test_the_sampling_check_catches_a_product_only_the_bias_carries(tmp_path, default_device, lab_calibration):
+    # bias alone sees about q·φ: a curved ridge in (q, φ), far from Gaussian; the check must say so,
+    # and its sampled moments are the grid's
+    tol = _two_parameter_tolerances(tmp_path, default_device)
+    d = diagnose(_only(lab_calibration, ["bias"]), tol)
+    assert not d.posterior.laplace
+    means, sds = _grid_posterior(tol, lab_calibration, ["bias"], [0.0, 0.0], [6.0, 6.0], n=401)
+    # two branches of a hyperbola, (+, +) and (−, −): the grid's mean is at the origin, its σ about 1.2
+    assert np.allclose(means, 0.0, atol=1e-6) and np.all(sds > 1.0)
+    effective = d.posterior.check["wide_effective_samples"]
+    assert effective > 100
+    # within 3.5 of the sampling's own standard errors, σ/√n for the mean and σ/√(2n) for σ
+    assert np.all(np.abs(d.posterior.mean - means) < 3.5 * sds / math.sqrt(effective))
+    assert np.all(np.abs(d.posterior.sigma / sds - 1) < 3.5 / math.sqrt(2 * effective))
+    assert d.identified == []
+
+
+def test_a_unit_of_the_design_identifies_quadrature_and_phase_and_groups_the_gap_with_the_suspension(
+        tolerances, lab_calibration):
+    d = diagnose(lab_calibration, tolerances)
+    by_name = {p["name"]: p for p in d.to_json_dict()["parameters"]}
+    assert set(d.identified) == {"quadrature_rate", "demodulation_phase_error"}
+    q = by_name["quadrature_rate"]
+    assert q["unit"] == "deg/s" and q["interval"][0] < 20.0 < q["interval"][1]
+    assert "bias_temp" in q["carriers"]
+    # sf_fz = 3 M/(z0 k_z)·…: the calibration sees the product, so z0 and k_z are one group with one combination
+    group = d.groups[0]
+    assert set(group["parameters"]) == {"suspension_stiffness_z", "sense_gap"}
+    assert len(group["combinations"]) == 1 and group["combinations"][0]["carriers"] == ["sf_fz"]
+    assert by_name["sense_gap"]["value"] is None and by_name["sense_gap"]["group"] == 0
+    # the mass mismatch reaches bias_fz at 0.04 deg/h/g per 1e-3: far below its σ, so the prior stands
+    assert by_name["mass_mismatch"]["sigma_ratio"] > 0.95 and not by_name["mass_mismatch"]["identified"]
+    assert d.explained
+
+
+def test_a_calibration_of_another_device_a_coefficient_without_sigma_are_refused(tolerances, lab_calibration):
+    doc = lab_calibration.to_document()
+    other = Calibration({**doc, "device": "industrial"}, source="other.json")
+    with pytest.raises(DiagnosisError, match="is of device 'industrial', the diagnosis assumes 'default'"):
+        diagnose(other, tolerances)
+    doc = copy.deepcopy(doc)
+    doc["coefficients"]["sf_fz"]["sigma"] = 0.0
+    with pytest.raises(DiagnosisError, match="'sf_fz' has no uncertainty") as refused:
+        diagnose(Calibration(doc, source="nosigma.json"), tolerances)
+    assert refused.value.term == "sf_fz"
+
+
+def test_the_real_adis16405_bias_is_not_explained_by_the_default_design(tolerances):
+    # a real recording: the ADIS16405's static bias (about -1000 deg/h, device 'unknown') is not what
+    # the default TFG's tolerances can make; the diagnosis says so rather than naming causes
+    from tfgyro.calib.static import calibrate_static
+    from tfgyro.gyrolog import read_log
+
+    log = read_log(adis16405_log())
+    cal = calibrate_static(log, 51.08, mapping={"gyro_dps": "gyro_z", "fx_g": "acc_x", "fy_g": "acc_y",
+                                                "fz_g": "acc_z"}, fs=100.0)
+    d = diagnose(cal, tolerances)
+    assert d.observation.terms == ("bias",)
+    assert not d.explained and d.posterior.p_value < 1e-3
+    assert d.identified == []
+
+
+# --- lots from the simulated line, with their drawn parameters in the store ---------------------
+@pytest.fixture(scope="module")
+def lot_store(tmp_path_factory, tolerances):
+    url = f"sqlite:///{tmp_path_factory.mktemp('diag') / 'line.db'}"
+    shifted = tmp_path_factory.mktemp("shifted") / "shifted.toml"
+    text = shipped_file("tolerances.toml").read_text()
+    shifted.write_text(text.replace('quadrature_rate        = {dist = "normal", mean = "0 deg/s"',
+                                    'quadrature_rate        = {dist = "normal", mean = "60 deg/s"'))
+    shifted_tol = load_tolerances(shifted, tolerances.device)
+    assert shifted_tol.entries[-1].a == pytest.approx(60 * DEG)   # 3 of its 20 deg/s
+    with Store(url) as store:
+        run_line(tolerances, COVERAGE_UNITS, 21, "design", store, quick=True, created="2026-12-22T00:00:00+00:00")
+        run_line(shifted_tol, SHIFT_UNITS, 22, "shifted", store, quick=True, created="2026-12-22T00:00:00+00:00")
+    return url
+
+
+@pytest.fixture(scope="module")
+def design_lot(lot_store, tolerances):
+    with Store(lot_store) as store:
+        return diagnose_lot(store, "design", tolerances, seed=1)
+
+
+def test_the_intervals_cover_the_drawn_parameters_at_their_level_over_200_units(design_lot):
+    coverage = design_lot.coverage()
+    assert len(design_lot.units) == COVERAGE_UNITS
+    assert coverage["level"] == 0.95
+    # 95 % intervals, 2 identified parameters × 200 units: binomial σ 1.1 %, the band is ±4 % (≈ 3.5 σ)
+    assert coverage["identified_pairs"] >= 2 * COVERAGE_UNITS
+    assert 0.91 <= coverage["identified"] <= 0.99
+    assert 0.93 <= coverage["all"] <= 0.97     # 1800 pairs, σ 0.5 %
+    for name in ("quadrature_rate", "demodulation_phase_error"):
+        row = coverage["parameters"][name]
+        assert row["identified_units"] == COVERAGE_UNITS
+        assert 0.90 <= row["identified_covered"] / row["identified_units"] <= 1.0
+
+
+def _true_shift(store_url, lot, tolerances):
+    with Store(store_url) as store:
+        truth = store.truth(lot)
+    return {t.parameter: float(np.mean([t.normal_score(u["parameters"][t.parameter]) for u in truth.values()]))
+            for t in tolerances.entries}
+
+
+def test_a_lot_as_designed_shows_no_shift_beyond_its_interval(design_lot, lot_store, tolerances):
+    truth = _true_shift(lot_store, "design", tolerances)
+    for row in design_lot.shift:
+        if row["informed_units"]:
+            # the target is the lot's own mean of the drawn scores; 3.3 σ is the 99.9 % band
+            assert abs(row["shift_scores"] - truth[row["name"]]) < 3.3 * row["sigma_scores"], row
+
+
+def test_a_parameter_shifted_for_the_whole_lot_is_found_as_the_lots_shift(lot_store, tolerances):
+    with Store(lot_store) as store:
+        result = diagnose_lot(store, "shifted", tolerances, seed=2)
+    truth = _true_shift(lot_store, "shifted", tolerances)
+    rows = {r["name"]: r for r in result.shift}
+    q = rows["quadrature_rate"]
+    assert q["found"] and q["shift_scores"] > 2.0
+    assert abs(q["shift_scores"] - truth["quadrature_rate"]) < 3.3 * q["sigma_scores"]
+    assert q["interval"][0] < truth["quadrature_rate"] * 20.0 < q["interval"][1]    # deg/s
+    for name, row in rows.items():
+        if name != "quadrature_rate" and row["informed_units"]:
+            assert abs(row["shift_scores"] - truth[name]) < 3.3 * row["sigma_scores"], row
+
+
+def test_a_unit_far_from_its_lot_stands_out_by_the_parameter_that_moved(lot_store, tolerances, default_device):
+    from tfgyro.calib import calibrate
+    from tfgyro.workflows.campaign import run_campaign
+
+    odd = default_device.replace(quadrature_rate=-60 * DEG,   # 6 prior σ below the lot
+                                 demodulation_phase_error=0.0, com_offset_x=0.0,
+                                 com_offset_z=0.0)
+    cal = calibrate(run_campaign(odd, seed=9, quick=True).fit_logs)
+    with Store(lot_store) as store:
+        store.add(cal, "shifted-odd", lot="shifted")
+        result = diagnose_lot(store, "shifted", tolerances, seed=2, workers=1)
+    flagged = {u["serial"]: u for u in result.stand_out}
+    assert "shifted-odd" in flagged and flagged["shifted-odd"]["parameter"] == "quadrature_rate"
+    assert len(flagged) <= 2
+
+
+def test_the_same_seed_gives_the_same_bits_on_one_worker_or_two(lot_store, tolerances):
+    with Store(lot_store) as store:
+        one = diagnose_lot(store, "design", tolerances, seed=4, workers=1)
+        two = diagnose_lot(store, "design", tolerances, seed=4, workers=2)
+    a, b = one.to_json_dict(), two.to_json_dict()
+    for doc in (a, b):
+        doc.pop("wall_seconds"), doc.pop("workers")
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+    assert all(np.array_equal(u.posterior.mean, v.posterior.mean) for u, v in zip(one.units, two.units, strict=True))
+
+
+def test_the_commands_print_and_write_json(lot_store, tmp_path, capsys, lab_calibration):
+    cal_path = tmp_path / "cal.json"
+    lab_calibration.to_file(cal_path)
+    assert main(["diagnose", str(cal_path), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["device"] == "default" and {p["name"] for p in doc["parameters"]} >= {"quadrature_rate"}
+    assert main(["diagnose", str(cal_path)]) == 0
+    text = capsys.readouterr().out
+    assert "quadrature_rate" in text and "identified (by bias, bias_temp)" in text
+    assert main(["fleet", "diagnose", "--db", lot_store, "--lot", "design", "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "against the drawn truth" in text and "no unit informs it" in text
+    assert main(["fleet", "diagnose", "--db", lot_store, "--lot", "nope", "--quiet"]) == 2
+    assert "lot 'nope' has no calibrations" in capsys.readouterr().err
+
+
+def test_a_diagnosis_shows_itself_briefly(tolerances, lab_calibration):
+    d = diagnose(lab_calibration, tolerances)
+    assert len(repr(d)) < 300 and "Diagnosis(" in repr(d)
+    assert "<table>" in d._repr_html_()
+    assert math.isfinite(d.posterior.p_value)
+    assert isinstance(lab_calibration.coefficients["bias"], Coefficient)
+
+
+def test_a_unit_that_fails_a_limit_gets_its_likely_causes_on_the_certificate(tmp_path, capsys, lab_calibration):
+    cal_path = tmp_path / "cal.json"
+    lab_calibration.to_file(cal_path)
+    tight = tmp_path / "tight.toml"
+    tight.write_text('bias = {max_abs = "100 deg/h"}\n')        # the unit's -306 deg/h fails it
+    loose = tmp_path / "loose.toml"
+    loose.write_text('bias = {max_abs = "2000 deg/h"}\n')
+    tol = str(shipped_file("tolerances.toml"))
+    base = ["report", "--cal", str(cal_path), "--device", "default", "--tolerances", tol]
+    assert main([*base, "--spec", str(tight), "--out", str(tmp_path / "fail")]) == 0
+    html = (tmp_path / "fail" / "report.html").read_text()
+    assert "Likely causes" in html and 'id="causes"' in html
+    causes = html[html.index('id="causes"'):html.index("</table>", html.index('id="causes"'))]
+    assert "quadrature_rate" in causes and "bias (failed)" in causes
+    assert main([*base, "--spec", str(loose), "--out", str(tmp_path / "pass")]) == 0
+    assert "Likely causes" not in (tmp_path / "pass" / "report.html").read_text()
+    assert main(["report", "--cal", str(cal_path), "--tolerances", tol, "--out", str(tmp_path / "x")]) == 2
+    assert "give --device and --spec" in capsys.readouterr().err
+
+
+def test_the_fleet_report_shows_the_lots_parameter_shifts(lot_store, tmp_path, capsys):
+    diag = tmp_path / "diag.json"
+    assert main(["fleet", "diagnose", "--db", lot_store, "--lot", "shifted", "--quiet", "--out", str(diag)]) == 0
+    capsys.readouterr()
+    out = tmp_path / "fleet.html"
+    assert main(["fleet", "report", "--db", lot_store, "--lot", "shifted", "--diagnosis", str(diag), "--out",
+                 str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert "quadrature_rate" in summary["shifts_found"]
+    html = out.read_text()
+    table = html[html.index('id="shifts"'):html.index("</table>", html.index('id="shifts"'))]
+    assert "quadrature_rate" in table and "no unit informs it" in table
+    assert main(["fleet", "report", "--db", lot_store, "--lot", "design", "--diagnosis", str(diag), "--out",
+                 str(tmp_path / "other.html")]) == 2
+    assert "the diagnosis is of lot 'shifted'" in capsys.readouterr().err
