@@ -1357,6 +1357,33 @@ case("report --tolerances without the device and spec it needs", "10 diagnosis",
     lambda i, f: ["report", "--cal", str(i.cal), "--tolerances", _shipped_tolerances(), "--out", str(f / "r")])
 
 
+# a certificate's lab file (issue 34): every field it must state, refused by name
+def _lab_file(folder, edit):
+    from tfgyro.report.lab import example_lab_file
+
+    path = folder / "lab.toml"
+    path.write_text(edit(example_lab_file().read_text()))
+    return path
+
+
+for _label, _edit, _says in (
+        ("without the signatory's role", lambda t: t.replace('role = "Head of the inertial laboratory"', ""),
+         ("lab.toml", "[signatory] needs 'role'")),
+        ("with a due date that is no date", lambda t: t.replace('due         = "2027-03-15"', 'due = "next spring"'),
+         ("lab.toml", "equipment 2.due = 'next spring' is not a date", "YYYY-MM-DD")),
+        ("without the rate table's accuracy", lambda t: re.sub(r"rate_accuracy .*\n", "", t),
+         ("lab.toml", "[uncertainty] needs 'rate_accuracy'")),
+        ("with a temperature accuracy in deg/s", lambda t: t.replace('"0.1 degC"', '"0.1 deg/s"'),
+         ("lab.toml", "uncertainty.temperature_accuracy")),
+        ("with a guard band of 5 U", lambda t: t.replace("guard_band_u = 1.0", "guard_band_u = 5"),
+         ("lab.toml", "guard_band_u")),
+        ("without reference equipment", lambda t: re.sub(r"\[\[equipment\]\][^\[]*", "", t),
+         ("lab.toml", "reference equipment"))):
+    case(f"report --lab: a lab file {_label}", "4 domain", says=_says)(
+        lambda i, f, edit=_edit: ["report", "--cal", str(i.cal), "--lab", str(_lab_file(f, edit)), "--out",
+                                  str(f / "r")])
+
+
 def _store_with_one(inputs, folder):
     from tfgyro.calib import Calibration
     from tfgyro.store import Store

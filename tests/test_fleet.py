@@ -27,7 +27,7 @@ from tfgyro.cli import main
 from tfgyro.errormodel import TERMS
 from tfgyro.fleet import SpecError, ToleranceError, design, load_spec, load_tolerances, predict_lot, shipped_file
 from tfgyro.fleet.line import run_line
-from tfgyro.fleet.report import fleet_report
+from tfgyro.fleet.report import fleet_report, lot_table
 from tfgyro.report.browser import dump_dom
 from tfgyro.report.spec import SI_UNITS
 from tfgyro.store import Store
@@ -398,6 +398,21 @@ def test_the_lot_report_renders_in_headless_chromium(line_lot, tmp_path, capsys)
                  "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["units"] == 3 and 0 <= summary["yield"] <= 1 and summary["coverage_3sigma"] > 0.8
+    # each histogram's axis covers its data; a limit beyond it is listed as an arrow, not drawn; one legend entry each
+    with Store(url) as store:
+        _, lot = lot_table(store, "L1")
+    panels = summary["histograms"]
+    assert panels.pop("legend") in (["identified values"], ["identified values", "spec limit"])
+    for term, panel in panels.items():
+        values = lot[term]["value"]
+        low, high = panel["axis"]
+        assert low < values.min() and values.max() < high, term
+        assert all(low <= v <= high for v in panel["limits_drawn"])
+        assert all(not low <= v <= high for v in panel["limits_off_axis"])
+    assert any(panel["limits_off_axis"] for panel in panels.values())    # the shipped spec is wide against 3 units
+    page_text = out.read_text()
+    sobol = re.search(r'<table id="sobol">(.*?)</table>', page_text, re.S).group(1)
+    assert sobol.count("<th ") == 3 and "0.00 ± 0.00" not in sobol
     page = out.read_text()
     for table in ("yield", "coefficients", "truth", "sobol"):
         assert f'id="{table}"' in page

@@ -2,6 +2,7 @@
 
 import hashlib
 import json
+import math
 import re
 import shutil
 import subprocess
@@ -46,9 +47,14 @@ class Tables(HTMLParser):
             self.cell += data
 
 
-SECTIONS = ("Identity", "Test conditions", "Specification", "Coefficients", "Validation on the held-out logs",
-            "The calibration data", "Noise", "Where the paper's model holds")
-FIGURES = 9   # correlation, held-out bias and scale factor, SF(T), rate-table residuals, bias(f), ramp, Allan, paper
+REPORT_SECTIONS = ("Identity", "Method and conditions", "Specification", "Coefficients",
+                   "Validation on the held-out logs", "The calibration data", "Noise", "Appendix: uncertainty budgets")
+"""A report without a lab file."""
+SECTIONS = ("Laboratory and customer", *REPORT_SECTIONS[:2], "Reference equipment and traceability",
+            *REPORT_SECTIONS[2:7], "Authorised signatory", REPORT_SECTIONS[7])
+"""The demo's certificate (the example lab)."""
+FIGURES = 8   # correlation, held-out bias and scale factor, SF(T), rate-table residuals, bias(f), ramp, Allan
+EARTH_RATE_DEG_H = 15.041067   # 7.292115e-5 rad/s
 
 
 @pytest.fixture(scope="module")
@@ -64,24 +70,51 @@ def tables(path) -> dict:
     return parser.tables
 
 
-def test_the_coefficients_are_the_calibration_files(demo):
+def test_the_coefficients_are_the_calibration_files_rounded_to_their_expanded_uncertainty(demo):
     summary = tables(demo / "report.html")["summary"]
     header, rows = summary[0], {r[0]: r for r in summary[1:]}
-    assert header[:5] == ["coefficient", "value", "± σ", "unit", "significant"]
-    assert header[5:] == ["predicted", "(identified − predicted)/σ", "truth", "(identified − truth)/σ"]
+    assert header == ["coefficient", "value", "U", "k", "unit", "significant", "predicted",
+                      "(identified − predicted)/σ"]          # no truth on a certificate
+    doc = json.loads((demo / "calibration.json").read_text())
+    for name, entry in doc["coefficients"].items():
+        row = rows[name]
+        U, k = float(row[2]), float(row[3])
+        # two significant digits of U, the value rounded at U's second digit
+        assert len(re.sub(r"e[-+]\d+$", "", row[2]).replace(".", "").lstrip("0")) == 2, row[2]
+        assert abs(float(row[1]) - entry["value"]) <= 0.5 * 10 ** (math.floor(math.log10(U)) - 1) * 1.0001, name
+        assert U >= 0.95 * k * entry["sigma"] and 1.96 <= k < 2.0, name    # ν_eff ≈ 840 windows less 13 terms
+        assert row[4] == entry["unit"].replace("degC", "°C")
+        p = doc["fit"]["p_values"][name]
+        assert row[5].startswith("yes" if p < 0.05 else "no"), (name, row[5], p)
+
+
+def test_the_bias_budget_is_the_fit_and_the_labs_type_b_inputs_recomputed(demo):
+    # JCGM 100 §5.1.2 by hand, from the calibration file and the example lab's bounds (rectangular: a/√3)
+    doc = json.loads((demo / "calibration.json").read_text())["coefficients"]
+    temperature = abs(doc["bias_temp"]["value"]) * 0.1 / math.sqrt(3)
+    tilt = EARTH_RATE_DEG_H * math.radians(0.005) / math.sqrt(3)
+    latitude = EARTH_RATE_DEG_H * math.cos(math.radians(45)) * math.radians(0.01) / math.sqrt(3)
+    u = math.sqrt(doc["bias"]["sigma"] ** 2 + temperature**2 + tilt**2 + latitude**2)
+    budget = [r for r in tables(demo / "report.html")["budget"][1:] if r[0] == "bias"]
+    assert [r[2] for r in budget[:-1]] == ["A", "B", "B", "B"]
+    assert float(budget[-1][3]) == pytest.approx(u, rel=0.03)     # shown to 2 digits
+    U = float(tables(demo / "report.html")["summary"][1][2])
+    assert U == pytest.approx(1.963 * u, rel=0.03)   # t(0.975, 840) = 1.963
+
+
+def test_the_simulation_check_holds_the_truth_and_the_paper_apart(demo):
+    page = (demo / "report.html").read_text()
+    assert "truth" not in tables(demo / "report.html")["summary"][0] and "Where the paper" not in page
+    check = tables(demo / "simulation_check.html")["truth"]
+    header, rows = check[0], {r[0]: r for r in check[1:]}
+    assert header[-2:] == ["truth", "(identified − truth)/σ"]
     doc = json.loads((demo / "calibration.json").read_text())
     truth = json.loads((demo / "logs" / "truth.json").read_text())["coefficients"]
     for name, entry in doc["coefficients"].items():
-        row = rows[name]
-        assert float(row[1]) == pytest.approx(entry["value"], rel=1e-5), name
-        assert float(row[2]) == pytest.approx(entry["sigma"], rel=1e-2), name
-        assert row[3] == entry["unit"]
-        p = doc["fit"]["p_values"][name]
-        assert row[4].startswith("yes" if p < 0.05 else "no"), (name, row[4], p)
         true = truth[name]["value"] if name in truth else 0.0
-        assert float(row[7]) == pytest.approx(true, rel=1e-3, abs=1e-12)
-        # the distance to the truth in σ, recomputed from the file
-        assert float(row[8]) == pytest.approx((entry["value"] - true) / entry["sigma"], abs=0.006), name
+        assert float(rows[name][-2]) == pytest.approx(true, rel=1e-3, abs=1e-12)
+        assert float(rows[name][-1]) == pytest.approx((entry["value"] - true) / entry["sigma"], abs=0.006), name
+    assert "Where the paper&#x27;s model holds" in (demo / "simulation_check.html").read_text()
 
 
 def test_every_section_and_figure_renders_in_headless_chromium(demo):
@@ -90,6 +123,7 @@ def test_every_section_and_figure_renders_in_headless_chromium(demo):
     assert sizes, "the page did not finish loading"
     figures = [tuple(map(int, s.split("x"))) for s in sizes.group(1).split(",")]
     assert len(figures) == FIGURES and all(w > 100 and h > 100 for w, h in figures)
+    assert re.search(r'<h1>Calibration certificate No\. TFG-\d{8}-[0-9A-F]{8}</h1>', dom)
     for title in SECTIONS:
         assert f"<h2>{title.replace(chr(39), '&#x27;')}</h2>" in dom or f"<h2>{title}</h2>" in dom, title
     assert re.search(r'id="verdict">Verdict: (PASS|FAIL|INCOMPLETE) against unit_spec.toml', dom)
@@ -97,7 +131,7 @@ def test_every_section_and_figure_renders_in_headless_chromium(demo):
     assert "http://" not in page and "https://" not in page  # self-contained: nothing fetched
 
 
-def test_the_pdf_is_a4_with_every_section_the_verdict_and_no_figure_split(demo):
+def test_the_pdf_is_a4_with_every_section_a_header_and_page_x_of_y_on_each_page_and_no_figure_split(demo):
     pdf = demo / "report.pdf"
     info = subprocess.run(["pdfinfo", str(pdf)], capture_output=True, text=True, check=True).stdout
     width, height = map(float, re.search(r"Page size:\s+([\d.]+) x ([\d.]+) pts", info).groups())
@@ -107,22 +141,70 @@ def test_the_pdf_is_a4_with_every_section_the_verdict_and_no_figure_split(demo):
     for title in SECTIONS:
         assert title in text, title
     assert re.search(r"Verdict: (PASS|FAIL|INCOMPLETE) against unit_spec.toml", text)
+    number = re.search(r"Calibration certificate No\. (TFG-\d{8}-[0-9A-F]{8})", text).group(1)
+    sheets = text.split("\f")[:pages]
+    for k, sheet in enumerate(sheets, 1):
+        assert f"page {k} of {pages}" in sheet and number in sheet.splitlines()[0], k
+        assert "The results relate only to the item calibrated." in sheet, k
+    # no number broken across lines: no line ends inside a number or its exponent
+    broken = [line for line in text.splitlines() if re.search(r"(\d[eE][-+]?|\d\.|±)\s*$", line)]
+    assert not broken, broken[:3]
     # each figure is one image on one page: a figure split across pages would be one image on two
     listing = subprocess.run(["pdfimages", "-list", str(pdf)], capture_output=True, text=True, check=True).stdout
     images = [line.split() for line in listing.splitlines()[2:] if line.strip()]
     objects = [(int(cols[0]), int(cols[10])) for cols in images]
     assert len({obj for _, obj in objects}) == len(objects) == FIGURES
-    # sections start on new pages: the figures spread over most of them
-    assert pages >= 8 and len({page for page, _ in objects}) >= 7
+    # no page left half empty by a section break: every page but the last is filled with text or a figure
+    with_figure = {page for page, _ in objects}
+    for k, sheet in enumerate(sheets[:-1], 1):
+        assert k in with_figure or len([line for line in sheet.splitlines() if line.strip()]) >= 30, k
+    assert pages <= 10
+
+
+def test_a_missing_lab_field_is_refused_by_name(demo, tmp_path, capsys):
+    from tfgyro.report.lab import example_lab_file
+
+    text = example_lab_file().read_text()
+    for field, edit in (("signatory.role", lambda t: t.replace('role = "Head of the inertial laboratory"', "")),
+                        ("uncertainty.rate_accuracy", lambda t: re.sub(r"rate_accuracy .*\n", "", t)),
+                        ("equipment 2.due", lambda t: t.replace('due         = "2027-03-15"', 'due = "next spring"'))):
+        lab = tmp_path / f"{field}.toml"
+        lab.write_text(edit(text))
+        assert main(["report", "--cal", str(demo / "calibration.json"), "--lab", str(lab),
+                     "--out", str(tmp_path / field)]) == 2
+        err = capsys.readouterr().err
+        assert str(lab) in err and (field.split(".")[1] in err), err
+        assert not (tmp_path / field).exists()
+
+
+def test_a_report_without_a_lab_says_it_is_no_certificate_and_numbers_differ_between_calibrations(demo, tmp_path):
+    from tfgyro import Calibration
+    from tfgyro.report.lab import example_lab_file, load_lab
+
+    cal = Calibration.from_file(demo / "calibration.json")
+    from tfgyro.report.build import build_report
+
+    shown = build_report(tmp_path / "r.html", cal)
+    assert shown["number"] is None and "not a certificate" in (tmp_path / "r.html").read_text()
+    lab = load_lab(example_lab_file())
+    doc = cal.to_document()
+    doc["created"] = "2026-01-01T00:00:00+00:00"
+    other = Calibration(doc)
+    from datetime import date
+
+    assert lab.certificate_number(cal, date(2026, 12, 22)) != lab.certificate_number(other, date(2026, 12, 22))
 
 
 def test_the_spec_table_and_verdict_follow_the_limits(demo):
     spec = tables(demo / "report.html")["spec"]
     rows = {r[0]: r for r in spec[1:]}
     doc = json.loads((demo / "calibration.json").read_text())["coefficients"]
-    # simple acceptance, checked against the file: |value| ≤ the limit
+    summary = {r[0]: r for r in tables(demo / "report.html")["summary"][1:]}
+    # guarded acceptance (ILAC-G8, the example lab's w = 1·U), checked against the file: |value| + U ≤ the limit
     for term, limit in (("bias", 2000.0), ("bias_fz", 20.0), ("sf_temp", 100.0)):
-        assert rows[term][3].startswith("pass" if abs(doc[term]["value"]) <= limit else "fail"), term
+        U = float(summary[term][2])
+        assert rows[term][3] == ("pass" if abs(doc[term]["value"]) + U <= limit else "fail"), term
+        assert rows[term][4].startswith("guard band w = ")
     for name in ("bias", "scale_factor", "nonlinearity", "rms_1s", "rms_100s"):
         assert f"residual: {name}" in rows
     dom = (demo / "report.html").read_text()
@@ -183,7 +265,7 @@ def test_a_term_dropped_by_bic_reads_so_and_only_verdicts_read_not_identified(de
     assert all(status[t] == "dropped by BIC" for t in dropped)
     assert "not identified" not in status.values()
     rows = {r[0]: r for r in tables(tmp_path / "r.html")["summary"][1:]}
-    assert rows[dropped[0]][1] == "dropped by BIC" and "BIC" in rows[dropped[0]][4]
+    assert rows[dropped[0]][1] == "dropped by BIC" and "BIC" in rows[dropped[0]][5]
     # one soak and no tumble: the temperature and f terms cannot be identified, and the verdict names the test
     one = [read_log(logs / "rate_table_+25C.parquet")]
     cal = calibrate(one)
@@ -268,8 +350,9 @@ def test_a_certificate_from_a_users_own_logs_with_arbitrary_names(demo, tmp_path
                  "--serial", "SN-0042", "--pdf", str(pdf), "--out", str(tmp_path / "r")])
     assert code == 0, capsys.readouterr().err
     page = (tmp_path / "r" / "report.html").read_text()
-    for title in SECTIONS:
+    for title in REPORT_SECTIONS:
         assert title.replace("'", "&#x27;") in page, title
+    assert "Laboratory and customer" not in page and not (tmp_path / "r" / "simulation_check.html").exists()
     found = tables(tmp_path / "r" / "report.html")
     identity = {r[0]: r[1] for r in found["identity"][1:]}
     assert identity["serial number"] == "SN-0042"
@@ -312,3 +395,54 @@ def test_a_report_made_by_the_library_names_no_command_line_flag(demo, tmp_path)
     text = (tmp_path / "r.html").read_text(encoding="utf-8")
     assert "Verdict: none" in text
     assert not re.search(r"(?<![\w-])--[a-z][a-z-]+", re.sub(r"<style.*?</style>|<script.*?</script>", "", text, flags=re.S))
+
+
+def test_k_is_the_t_distribution_at_the_welch_satterthwaite_degrees_of_freedom(demo):
+    # 6 windows, 2 fitted terms: ν_A = 4; the type B inputs add (bias_temp·δT)² etc. with ν = ∞
+    from tfgyro import Calibration
+    from tfgyro.report.lab import example_lab_file, load_lab
+    from tfgyro.report.uncertainty import budget
+
+    doc = json.loads((demo / "calibration.json").read_text())
+    doc["coefficients"] = {"bias": {"value": 100.0, "unit": "deg/h", "sigma": 10.0},
+                           "bias_temp": {"value": 30.0, "unit": "deg/h/degC", "sigma": 0.1}}
+    doc["fit"]["windows"] = 6
+    b = budget(Calibration(doc), load_lab(example_lab_file()))["bias"]
+    u_b = 30.0 * 0.1 / math.sqrt(3)                      # bias_temp·δT, the largest type B input
+    u = math.sqrt(10.0**2 + u_b**2 + (EARTH_RATE_DEG_H * math.radians(0.005) / math.sqrt(3)) ** 2
+                  + (EARTH_RATE_DEG_H * math.cos(math.radians(45)) * math.radians(0.01) / math.sqrt(3)) ** 2)
+    assert b.u == pytest.approx(u, rel=1e-9)
+    assert b.dof == pytest.approx(u**4 / (10.0**4 / 4), rel=1e-9)     # Welch–Satterthwaite
+    assert 4.2 < b.dof < 4.3
+    # t(0.975) from the published table: 2.776 at ν = 4, 2.571 at ν = 5; ν_eff = 4.24 lies between
+    assert 2.571 < b.k < 2.776
+    assert b.shown() == f"{100.0:.0f} ± {round(b.expanded):.0f} deg/h"
+
+
+def test_a_real_recordings_certificate_has_no_simulation_section(tmp_path, capsys):
+    # the ADIS16405's static log (a real recording, no truth): the certificate of its calibration
+    from conftest import adis16405_log
+
+    from tfgyro.calib.static import calibrate_static
+    from tfgyro.gyrolog import read_log
+    from tfgyro.report.lab import example_lab_file
+
+    log = read_log(adis16405_log())
+    cal = calibrate_static(log, 51.08, mapping={"gyro_dps": "gyro_z", "fx_g": "acc_x", "fy_g": "acc_y",
+                                                "fz_g": "acc_z"}, fs=100.0)
+    cal_path = tmp_path / "adis.json"
+    cal.to_file(cal_path)
+    pdf = tmp_path / "adis.pdf"
+    assert main(["report", "--cal", str(cal_path), "--lab", str(example_lab_file()), "--serial", "ADIS-1",
+                 "--pdf", str(pdf), "--out", str(tmp_path / "r")]) == 0, capsys.readouterr().err
+    page = (tmp_path / "r" / "report.html").read_text()
+    assert not (tmp_path / "r" / "simulation_check.html").exists()
+    assert "truth" not in tables(tmp_path / "r" / "report.html")["summary"][0] and "Where the paper" not in page
+    for title in ("Laboratory and customer", "Reference equipment and traceability", "Authorised signatory",
+                  "Appendix: uncertainty budgets"):
+        assert title in page
+    text = subprocess.run(["pdftotext", "-layout", str(pdf), "-"], capture_output=True, text=True, check=True).stdout
+    sheets = [s for s in text.split("\f") if s.strip()]
+    assert all(f"page {k} of {len(sheets)}" in s for k, s in enumerate(sheets, 1))
+    bias = {r[0]: r for r in tables(tmp_path / "r" / "report.html")["summary"][1:]}["bias"]
+    assert bias[4] == "deg/h" and float(bias[2]) >= 1.96 * cal.coefficients["bias"].sigma * 0.95

@@ -78,6 +78,17 @@ def rounded_interval(low: float, high: float, sigma: float) -> str:
     return f"[{one(low)}, {one(high)}]"
 
 
+def shown_unit(unit: str) -> str:
+    """Return a unit as a reader writes it: °C, not the files' degC.
+
+    Examples
+    --------
+    >>> shown_unit("ppm/degC")
+    'ppm/°C'
+    """
+    return unit.replace("degC", "°C")
+
+
 def short_repr(kind: str, /, **fields) -> str:
     """Return ``Kind(key=value, …)``, cut to stay under `REPR_LIMIT` characters."""
     text = f"{kind}(" + ", ".join(f"{k}={v!r}" for k, v in fields.items()) + ")"

@@ -45,13 +45,16 @@ def demo(device_name, seed, quick, out_dir, force):
 @click.option("--fs", type=float, default=None, help="sample rate, Hz, of logs without a time column")
 @click.option("--pdf", "pdf_path", default=None, type=click.Path(dir_okay=False),
               help="also print the certificate to this PDF (headless Chromium, A4)")
+@click.option("--lab", "lab_path", default=None, type=click.Path(dir_okay=False),
+              help="the laboratory's file (.toml; example: src/tfgyro/report/example_lab.toml): makes the report a "
+                   "certificate (ISO/IEC 17025 §7.8) with its type B uncertainties and decision rule")
 @click.option("--tolerances", "tol_path", default=None, type=click.Path(dir_okay=False),
               help="the design's tolerances (.toml): a unit that fails a limit gets a 'Likely causes' section "
                    "(needs --device and --spec)")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="output folder")
 @click.option("--force", is_flag=True, help="write into a folder that is not empty")
 def report(cal_path, logs, heldout_paths, device_name, truth_path, static_path, spec_path, serial, fs, pdf_path,
-           tol_path, out_dir, force):
+           lab_path, tol_path, out_dir, force):
     """Build the calibration certificate, report.html (and --pdf), from any calibration and logs."""
     from ..calib import Calibration
     from ..calib.compensation import compensate_streamed
@@ -72,6 +75,11 @@ def report(cal_path, logs, heldout_paths, device_name, truth_path, static_path, 
         held.metadata["role"] = "heldout"
         loaded.append(held)
     device = load_device(device_name) if device_name else None
+    lab = None
+    if lab_path:
+        from ..report.lab import load_lab
+
+        lab = load_lab(lab_path)
     diagnosis = None
     if tol_path:
         from ..diagnosis import diagnose
@@ -90,6 +98,6 @@ def report(cal_path, logs, heldout_paths, device_name, truth_path, static_path, 
         prepare_folder(folder, force)
         shown = build_report(folder / "report.html", cal, loaded, device, truth, static,
                              paper_figure=device is not None, spec=spec, serial=serial, pdf=pdf_path,
-                             diagnosis=diagnosis)
+                             diagnosis=diagnosis, lab=lab)
     click.echo(f"wrote {folder / 'report.html'}" + (f" and {pdf_path}" if pdf_path else "") +
                (f"; verdict {shown['verdict']}" if shown["verdict"] else ""), err=True)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .._version import __version__
+from ..display import shown_unit
 from ..errormodel import TERMS
 from ..exceptions import TfgyroError
 from ..report.html import Report, figure_png, pyplot
@@ -44,29 +45,82 @@ def lot_table(store, lot: str) -> tuple[list[str], dict]:
 
 
 
-def _histograms(table: dict, spec: Spec | None) -> bytes:
+SOBOL_THRESHOLD = 0.05
+"""The Sobol table shows a parameter whose total index ST reaches 0.05 for some coefficient; the rest are summed."""
+
+
+def _histograms(table: dict, spec: Spec | None) -> tuple[bytes, dict]:
+    """Return each coefficient's histogram on an axis that covers its data (a spec limit off it an arrow with its value).
+
+    The second value says what each panel shows: {term: {"axis": [low, high], "limits_drawn": [...],
+    "limits_off_axis": [...]}}, field units, and ``legend``: the legend's entries.
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    from matplotlib.ticker import MaxNLocator
+
     plt = pyplot()
     terms = list(table)
     cols = 3
     rows = math.ceil(len(terms) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(11, 2.6 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(11, 2.7 * rows), squeeze=False)
     limits = {limit.term: limit for limit in spec.limits} if spec else {}
+    drawn_limit = False
+    info: dict = {}
     for ax, term in zip(axes.flat, terms, strict=False):
         unit = TERMS[term].unit
         values = table[term]["value"][np.isfinite(table[term]["value"])]
-        ax.hist(values, bins=max(5, min(40, int(math.sqrt(len(values))) * 2)), color="#4c72b0", alpha=0.85)
+        low, high = (float(np.min(values)), float(np.max(values))) if values.size else (0.0, 1.0)
+        pad = 0.08 * ((high - low) or abs(high) or 1.0)
+        ax.hist(values, bins=max(5, min(40, int(math.sqrt(len(values))) * 2)), range=(low - pad, high + pad),
+                color="#4c72b0", alpha=0.85)
+        ax.set_xlim(low - pad, high + pad)
+        panel = info[term] = {"axis": [low - pad, high + pad], "limits_drawn": [], "limits_off_axis": []}
         if term in limits:
             for bound in (limits[term].low, limits[term].high):
-                if math.isfinite(bound):
-                    ax.axvline(from_si(bound, unit), color="#c44e52", lw=1.5, ls="--", label="spec limit")
-            ax.legend(fontsize=7, loc="upper right")
+                if not math.isfinite(bound):
+                    continue
+                at = float(from_si(bound, unit))
+                if low - pad <= at <= high + pad:
+                    ax.axvline(at, color="#c44e52", lw=1.5, ls="--")
+                    drawn_limit = True
+                    panel["limits_drawn"].append(at)
+                else:   # off the axis: an arrow at the edge, towards it, with its value
+                    right = at > high
+                    panel["limits_off_axis"].append(at)
+                    ax.annotate(f"limit {at:.4g} {'→' if right else '←'}", xy=(0.98 if right else 0.02, 0.9),
+                                xycoords="axes fraction", ha="right" if right else "left", va="top", fontsize=7,
+                                color="#c44e52")
         ax.set_title(term, fontsize=9)
-        ax.set_xlabel(unit, fontsize=8)
+        ax.set_xlabel(shown_unit(unit), fontsize=8)
+        ax.xaxis.set_major_locator(MaxNLocator(4))
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 4), useOffset=False)
         ax.tick_params(labelsize=7)
     for ax in list(axes.flat)[len(terms):]:
         ax.axis("off")
-    fig.tight_layout()
-    return figure_png(fig)
+    handles: list = [Patch(color="#4c72b0", alpha=0.85, label="identified values")]
+    if drawn_limit:
+        handles.append(Line2D([], [], color="#c44e52", lw=1.5, ls="--", label="spec limit"))
+    fig.legend(handles=handles, loc="lower right", fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    info["legend"] = [h.get_label() for h in handles]
+    return figure_png(fig), info
+
+
+def _sobol_rows(sensitivity: dict) -> tuple[list[str], list[list], list[str]]:
+    """Return the Sobol table: per coefficient the parameters whose ST reaches `SOBOL_THRESHOLD`, the others' ST summed."""
+    parameters = list(next(iter(sensitivity.values())))
+    rows, quiet = [], set(parameters)
+    for term, by in sensitivity.items():
+        ranked = sorted((p for p in parameters if by[p]["ST"] >= SOBOL_THRESHOLD), key=lambda p: -by[p]["ST"])
+        if not ranked:
+            continue
+        quiet -= set(ranked)
+        rest = sum(by[p]["ST"] for p in parameters if p not in ranked)
+        rows.append([term, "; ".join(f"{p} {by[p]['ST']:.2f} ± {by[p]['ST_conf']:.2f}" for p in ranked),
+                     f"{rest:.2f}"])
+    return ["coefficient", f"parameters with ST ≥ {SOBOL_THRESHOLD:g} (ST ± 95 %)", "the others, ΣST"], rows, \
+        [p for p in parameters if p in quiet]
 
 
 def _predicted_identified(table: dict) -> bytes | None:
@@ -84,7 +138,7 @@ def _predicted_identified(table: dict) -> bytes | None:
         pad = 0.05 * (high - low or abs(high) or 1.0)
         ax.plot([low - pad, high + pad], [low - pad, high + pad], color="#555", lw=0.8, label="identified = predicted")
         ax.set_title(term, fontsize=9)
-        ax.set_xlabel(f"predicted, {TERMS[term].unit}", fontsize=8)
+        ax.set_xlabel(f"predicted, {shown_unit(TERMS[term].unit)}", fontsize=8)
         ax.set_ylabel("identified", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.legend(fontsize=6, loc="upper left")
@@ -125,6 +179,30 @@ def _parameter_shifts(report: Report, diagnosis: dict, lot: str) -> None:
         report.table(["serial", "p value", "parameter", "from the lot (σ)"],
                      [[u["serial"], f"{u['p_value']:.2g}", u["parameter"], f"{u['deviation_scores']:+.1f}"]
                       for u in diagnosis["stand_out"]], table_id="stand-out")
+
+
+def _yield_in_words(table: dict, spec: Spec, failures: dict) -> str:
+    """Say what limits the yield: the limit failing most units, and each unit's calibration noise against the window."""
+    parts = []
+    for limit in spec.limits:
+        if limit.term not in table or not (math.isfinite(limit.low) or math.isfinite(limit.high)):
+            continue
+        unit = TERMS[limit.term].unit
+        half = from_si((limit.high - limit.low) / 2 if math.isfinite(limit.low) and math.isfinite(limit.high)
+                       else abs(limit.high if math.isfinite(limit.high) else limit.low), unit)
+        sigma = float(np.nanmedian(table[limit.term]["sigma"]))
+        parts.append((sigma / half if half > 0 else math.inf, limit.term, sigma, half, unit))
+    if not parts:
+        return ""
+    worst = max(failures.items(), key=lambda kv: kv[1].sum()) if failures else None
+    lead = (f"The limit that fails most units is {worst[0]} ({int(worst[1].sum())} units). " if worst and worst[1].sum()
+            else "No limit fails a unit. ")
+    noisiest = max(parts)
+    ratio, term, sigma, half, unit = noisiest
+    verdict = ("so the yield is set by the units' physics, not by the calibration's noise" if ratio < 0.1 else
+               "so part of the yield is the calibration's noise, not the units' physics")
+    return (lead + f"A unit's calibration noise is at most {100 * ratio:.2g} % of a limit's half-width "
+            f"({term}: σ {sigma:.3g} against {half:.3g} {shown_unit(unit)}), {verdict}.")
 
 
 def fleet_report(store, lot: str, out: str | Path, spec: Spec | None = None, design: dict | None = None,
@@ -174,7 +252,7 @@ def fleet_report(store, lot: str, out: str | Path, spec: Spec | None = None, des
                          f"{100 * passed.mean():.1f} %. The identified coefficients are checked, not the predictions.")
         report.table(["limit", "units failing", "fraction", "median σ of a unit", "unit"],
                      [[limit.text(), int(failures[limit.term].sum()), f"{100 * failures[limit.term].mean():.2f} %",
-                       f"{np.nanmedian(table[limit.term]['sigma']):.3g}", TERMS[limit.term].unit]
+                       f"{np.nanmedian(table[limit.term]['sigma']):.3g}", shown_unit(TERMS[limit.term].unit)]
                       for limit in spec.limits if limit.term in failures], table_id="yield")
         unresolved = [limit.term for limit in spec.limits if limit.term in table and math.isfinite(limit.high)
                       and np.nanmedian(table[limit.term]["sigma"]) > from_si(limit.high - max(limit.low, -limit.high),
@@ -183,6 +261,7 @@ def fleet_report(store, lot: str, out: str | Path, spec: Spec | None = None, des
             report.paragraph(f"The campaign identifies {', '.join(unresolved)} with a σ wider than half the spec's "
                              "window: such a unit fails or passes on its noise, not its physics. A longer campaign "
                              "(longer dwells, more positions) would resolve it.")
+        report.paragraph(_yield_in_words(table, spec, failures))
         if missing:
             report.paragraph(f"Not calibrated in this lot, so not checked: {', '.join(missing)}.")
     else:
@@ -193,11 +272,13 @@ def fleet_report(store, lot: str, out: str | Path, spec: Spec | None = None, des
     for term, entry in table.items():
         v = entry["value"][np.isfinite(entry["value"])]
         rows.append([term, f"{np.mean(v):.4g}", f"{np.std(v, ddof=1) if len(v) > 1 else 0.0:.3g}",
-                     f"{np.median(entry['sigma']):.3g}", f"{np.min(v):.4g}", f"{np.max(v):.4g}", TERMS[term].unit])
+                     f"{np.median(entry['sigma']):.3g}", f"{np.min(v):.4g}", f"{np.max(v):.4g}", shown_unit(TERMS[term].unit)])
     report.table(["coefficient", "lot mean", "lot std", "median σ of a unit", "min", "max", "unit"], rows,
                  table_id="coefficients")
-    report.figure(_histograms(table, spec), "Each coefficient's distribution over the lot (identified values); "
-                  "dashed: the spec's limits.")
+    histograms, summary["histograms"] = _histograms(table, spec)
+    report.figure(histograms, "Each coefficient's distribution over the lot (identified values), on an "
+                  "axis that covers them; dashed: a spec limit, an arrow: a limit beyond the axis, with its value.",
+                  tall=True)
 
     truth_terms = [t for t in table if np.isfinite(table[t]["truth"]).any()]
     coverage = None
@@ -208,7 +289,8 @@ def fleet_report(store, lot: str, out: str | Path, spec: Spec | None = None, des
         coverage = float(np.mean(np.abs(z) <= 3.0)) if z.size else None
         figure = _predicted_identified(table)
         if figure is not None:
-            report.figure(figure, "Each unit's identified coefficient (± 3σ) against the one its physics predicts.")
+            report.figure(figure, "Each unit's identified coefficient (± 3σ) against the one its physics predicts.",
+                          tall=True)
         report.table(["coefficient", "mean (identified − predicted)/σ", "std of it", "within 3σ"],
                      [[t, f"{np.nanmean(d):.2f}", f"{np.nanstd(d):.2f}", f"{100 * np.nanmean(np.abs(d) <= 3):.1f} %"]
                       for t in truth_terms
@@ -238,11 +320,11 @@ def fleet_report(store, lot: str, out: str | Path, spec: Spec | None = None, des
         report.paragraph(f"Sobol indices of the design run ({design.get('units')} units, tolerances "
                          f"{design.get('tolerances')}): S1 the share of a coefficient's variance a parameter causes "
                          "alone, ST with its interactions, each ± its 95 % interval.")
-        sens = design["sensitivity"]
-        parameters = list(next(iter(sens.values())))
-        report.table(["coefficient"] + [f"{p} S1 / ST" for p in parameters],
-                     [[term] + [f"{sens[term][p]['S1']:.2f}±{sens[term][p]['S1_conf']:.2f} / "
-                                f"{sens[term][p]['ST']:.2f}±{sens[term][p]['ST_conf']:.2f}" for p in parameters]
-                      for term in sens], table_id="sobol")
+        header, rows, quiet = _sobol_rows(design["sensitivity"])
+        report.table(header, rows, table_id="sobol", classes=[["", "text", ""]] * len(rows))
+        report.paragraph(f"Per coefficient, the parameters whose total index ST reaches {SOBOL_THRESHOLD:g} (± its "
+                         "95 % interval), the largest first; the others' ST summed. A coefficient no parameter drives "
+                         f"that far is left out." + (f" Below the threshold everywhere: {', '.join(quiet)}." if quiet
+                                                     else ""))
     report.write(out)
     return summary

@@ -5,12 +5,22 @@
 by headless Chromium. Every figure and table is drawn from the `Log` objects and the `Calibration`
 it is given. Which figure a log gets follows its test kind (`Log.test`: its metadata, else what its
 columns show), never its file name. The held-out logs are those whose metadata say
-``role = "heldout"``. Truth columns appear only when a truth calibration is given (simulated data).
+``role = "heldout"``.
+
+With a lab file (`lab.load_lab`) the page is a calibration certificate as ISO/IEC 17025 §7.8 asks:
+the laboratory, a unique number, the customer, the item, the dates, the method and conditions, every
+coefficient with its expanded uncertainty U and coverage factor k (`uncertainty.budget`, an
+appendix per coefficient), the reference equipment and traceability, the decision rule (ILAC-G8,
+guarded acceptance) with the statement of conformity, and the authorised signatory. Each printed
+page carries the number and "page x of y". Without one it is a calibration report, and says so.
+The truth of a simulated campaign and the paper's model never enter it: they go into a separate
+``simulation_check.html`` beside it, written only for simulated data.
 """
 
 from __future__ import annotations
 
 import math
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +29,8 @@ from .. import physics
 from .._version import __version__
 from ..calib.logs import to_si
 from ..calib.windows import windows
+from ..display import rounded, shown_unit
+from ..units import to_si as to_si_field
 from . import figures
 from .certificate import (
     SIGNIFICANCE,
@@ -30,6 +42,7 @@ from .certificate import (
     spec_check,
 )
 from .html import Report
+from .uncertainty import COVERAGE, budget
 from .validation import BLOCK_WINDOWS, validate
 
 __all__ = ["build_report", "coefficient_rows"]
@@ -39,13 +52,17 @@ def _number(value: float, digits: str = ".4g") -> str:
     return f"{value:{digits}}" if math.isfinite(value) else "—"
 
 
-def coefficient_rows(entries, with_prediction: bool, with_truth: bool) -> tuple[list[str], list[list], list[list]]:
+def coefficient_rows(entries, with_prediction: bool, with_truth: bool, budgets: dict | None = None
+                     ) -> tuple[list[str], list[list], list[list]]:
     """Return the coefficient table: header, rows and each cell's CSS class.
 
-    A term the fit kept gets its value, σ, significance (p of the t test that it is zero) and its
-    distance to the prediction and to the truth in σ; a term without a value says why.
+    With ``budgets`` (`uncertainty.budget`) a term the fit kept gets its value rounded to its expanded
+    uncertainty U (two significant digits), U and k; without, its value and σ. Then its significance
+    (p of the t test that it is zero) and its distance to the prediction and to the truth in σ; a term
+    without a value says why.
     """
-    header = ["coefficient", "value", "± σ", "unit", "significant"] + \
+    spread = ["value", "U", "k"] if budgets else ["value", "± σ"]
+    header = ["coefficient", *spread, "unit", "significant"] + \
              (["predicted", "(identified − predicted)/σ"] if with_prediction else []) + \
              (["truth", "(identified − truth)/σ"] if with_truth else [])
     rows, classes = [], []
@@ -53,11 +70,17 @@ def coefficient_rows(entries, with_prediction: bool, with_truth: bool) -> tuple[
         if e.status == "identified":
             p = f"p = {e.p_value:.2g}" if e.p_value > 0 else "p < 1e-300"
             flag = f"{'yes' if e.significant else 'no'}, {p}" if math.isfinite(e.p_value) else "p not recorded"
-            row = [e.term, _number(e.value, ".6g"), _number(e.sigma, ".3g"), e.unit, flag]
-            cells = ["", "", "", "", "pass" if e.significant else "muted"]
+            if budgets:
+                b = budgets[e.term]
+                value_text, u_text = _split(rounded(e.value, b.expanded))
+                numbers = [value_text, u_text, f"{b.k:.2f}"]
+            else:
+                numbers = [_number(e.value, ".6g"), _number(e.sigma, ".3g")]
+            row = [e.term, *numbers, shown_unit(e.unit), flag]
+            cells = [""] * (len(numbers) + 2) + ["pass" if e.significant else "muted"]
         else:
-            row = [e.term, e.status, "", e.unit, e.reason]
-            cells = ["", "muted", "", "", "text"]
+            row = [e.term, e.status, *[""] * (len(spread) - 1), shown_unit(e.unit), e.reason]
+            cells = ["", "muted", *[""] * (len(spread) - 1), "", "text"]
         if with_prediction:
             row += [_number(e.predicted, ".4g"), _number(e.z_predicted, "+.2f")]
             cells += ["", ""]
@@ -67,6 +90,16 @@ def coefficient_rows(entries, with_prediction: bool, with_truth: bool) -> tuple[
         rows.append(row)
         classes.append(cells)
     return header, rows, classes
+
+
+def _split(text: str) -> tuple[str, str]:
+    """``"v ± u"`` or ``"(v ± u)e-05"`` → (v, u), each with its power of ten."""
+    if text.startswith("("):
+        inner, power = text[1:].split(")", 1)
+        v, u = inner.split(" ± ")
+        return f"{v}{power}", f"{u}{power}"
+    v, u = text.split(" ± ")
+    return v, u
 
 
 def _noise(static):
@@ -98,7 +131,7 @@ def _likely_causes(report: Report, doc: dict, failed: list[str]) -> None:
 
 
 def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_figure: bool = True, spec=None,
-                 serial: str | None = None, pdf=None, diagnosis=None) -> dict:
+                 serial: str | None = None, pdf=None, diagnosis=None, lab=None, issued: datetime | None = None) -> dict:
     """Write the calibration certificate to ``out`` (and ``pdf``); return the numbers it shows.
 
     Parameters
@@ -113,12 +146,14 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
     device : tfgyro.device.Device, optional
         For the identity, the predicted column and the paper comparison.
     truth : tfgyro.calib.Calibration, optional
-        The truth of a simulated campaign.
+        The truth of a simulated campaign: it goes into ``simulation_check.html`` beside ``out``, never
+        into the certificate.
     static : Log, optional
         A compensated static log (``gyro_dps``, ``gyro_comp_dps``, ``time_s``; ``rate_true_dps`` where
         known) for the noise section.
     paper_figure : bool
-        Draw the paper comparison (needs ``device``; simulates 1.5 s at the carrier rate).
+        Draw the paper comparison in the simulation check (needs ``device`` and ``truth``; simulates
+        1.5 s at the carrier rate).
     spec : tfgyro.report.spec.Spec, optional
         The specification; its verdict stands at the top.
     serial : str, optional
@@ -127,13 +162,19 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
         Also print the certificate to this PDF (headless Chromium, A4).
     diagnosis : tfgyro.diagnosis.Diagnosis, optional
         The unit's diagnosis: a unit that fails a limit gets a "Likely causes" section from it.
+    lab : tfgyro.report.lab.Lab, optional
+        The laboratory (`lab.load_lab`): with one the page is a certificate (§7.8), its type B
+        uncertainties in every U and its guard band in the decision rule.
+    issued : datetime, optional
+        The date of issue (now by default).
 
     Returns
     -------
     dict
         ``entries`` (the coefficients), ``validation`` (the held-out logs' residuals or None), ``noise``
         (raw and compensated noise terms, where a static log is given), ``verdict`` (PASS, FAIL,
-        INCOMPLETE, or None without a spec) and ``spec`` (its rows).
+        INCOMPLETE, or None without a spec), ``spec`` (its rows), ``budgets`` ({term: `Budget`}),
+        ``number`` (the certificate's, or None) and ``simulation_check`` (its path, or None).
 
     Examples
     --------
@@ -142,15 +183,27 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
     predicted = physics.predict(device, "pll", device.reference_temperature, 0.0, 0.0, 0.0).coefficients \
         if device is not None else None
     entries = coefficient_entries(cal, predicted, truth)
+    budgets = budget(cal, lab)
+    guards = {t: lab.guard_band * to_si_field(b.expanded, b.unit) for t, b in budgets.items()} if lab else None
     heldout = [log for log in logs if log.metadata.get("role") == "heldout"]
     validation = validate(heldout, cal) if heldout else None
-    check = spec_check(spec, entries, validation.residuals() if validation else None) if spec is not None else None
+    check = spec_check(spec, entries, validation.residuals() if validation else None, guards) if spec is not None \
+        else None
+    issued = issued or datetime.now(UTC)
+    number = lab.certificate_number(cal, issued.date()) if lab else None
     shown = {"entries": entries, "validation": validation, "verdict": check.verdict if check else None,
-             "spec": check.rows if check else None}
+             "spec": check.rows if check else None, "budgets": budgets, "number": number, "simulation_check": None}
     noise_png, noise = _noise(static) if static is not None else (None, None)
 
-    title = f"Calibration certificate: {cal.device}" + (f", serial {serial}" if serial else "")
-    report = Report(title, f"calibration {cal.source}, created {cal.created}; tfgyro {__version__}")
+    item = f"{cal.device}" + (f", serial {serial}" if serial else "")
+    if lab is not None:
+        title = f"Calibration certificate No. {number}"
+        page_header = f"{lab.name} · Calibration certificate No. {number} · {item}"
+    else:
+        title = f"Calibration report: {item}"
+        page_header = f"Calibration report: {item} (no laboratory file: not a certificate)"
+    report = Report(title, f"{item}; calibration {Path(str(cal.source)).name}, created {cal.created}; "
+                    f"tfgyro {__version__}", header=page_header, footer=RELATES_ONLY)
     if check is not None:
         failed = sum(r.result.startswith("fail") for r in check.rows)
         unverified = sum(r.result == "not verified" for r in check.rows)
@@ -159,14 +212,37 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
     else:
         report.verdict("Verdict: none (no specification given: a SPEC.toml of limits gives one, docs/report.md)", "NONE")
 
+    if lab is not None:
+        report.heading("Laboratory and customer", anchor="laboratory")
+        lab_rows: list[list] = [["certificate number", number], ["laboratory", lab.name], ["address", lab.address],
+                ["accreditation", lab.accreditation], ["customer", lab.customer],
+                ["customer's address", lab.customer_address], ["date of calibration", str(cal.created)[:10]],
+                ["date of issue", issued.date().isoformat()],
+                ["authorised signatory", f"{lab.signatory}, {lab.signatory_role}"]]
+        report.table(["field", "value"], lab_rows, table_id="laboratory", classes=[["", "text"]] * len(lab_rows))
+    else:
+        report.paragraph("No laboratory file was given (a lab's TOML file, docs/report.md): this is a calibration "
+                         "report, not a certificate. It names no laboratory, customer or signatory, and its "
+                         "expanded uncertainties hold the fit's type A part alone.")
     report.heading("Identity", anchor="identity")
     identity = identity_rows(cal, device, serial)
     report.table(["field", "value"], identity, table_id="identity", classes=[["", "text"]] * len(identity))
-    report.heading("Test conditions", anchor="conditions")
+    report.heading("Method and conditions", anchor="conditions")
+    if lab is not None:
+        report.paragraph(f"Method: {lab.method}.")
+        report.paragraph(f"Environmental conditions: {lab.environment}.")
     report.table(["log", "test", "duration", "rates", "temperature", "f_x", "f_z", "sample rate", "origin"],
                  condition_rows(logs), table_id="conditions")
     report.paragraph("Rates are the true (table) rates; a static log's rate is Earth's. Held-out logs are not "
                      "fitted: they check the result (\"Validation on the held-out logs\").")
+    if lab is not None:
+        report.heading("Reference equipment and traceability", anchor="equipment")
+        report.table(["identifier", "equipment", "calibrated", "calibration due", "certificate"],
+                     [[e.id, e.description, e.calibrated, e.due, e.certificate] for e in lab.equipment],
+                     table_id="equipment", classes=[["", "text", "", "", ""]] * len(lab.equipment))
+        overdue = lab.overdue(issued.date())
+        report.paragraph(lab.traceability + (f" Calibration overdue on the date of issue: {', '.join(overdue)}."
+                                             if overdue else " Every reference was within its calibration interval."))
 
     if check is not None:
         report.heading("Specification", anchor="specification")
@@ -174,17 +250,33 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
                      [[r.quantity, r.limit, r.value, r.result, r.note] for r in check.rows], table_id="spec",
                      classes=[["", "", "", "fail" if r.result.startswith("fail") else
                                ("muted" if r.result == "not verified" else "pass"), "text"] for r in check.rows])
-        report.paragraph(f"Decision rule: simple acceptance, a value inside its limits passes. 'Uncertain' marks a "
-                         f"limit within {UNCERTAIN_Z} σ of the value (its 95 % interval crosses the limit). A term "
-                         "dropped by BIC is checked at zero; a term not identified, or a residual the held-out log "
-                         "cannot give, is not verified, and the verdict is then INCOMPLETE unless a limit failed.")
+        if lab is not None and lab.guard_band > 0:
+            report.paragraph(f"Decision rule (ILAC-G8:09/2019, guarded acceptance): a coefficient conforms when it lies "
+                             f"inside its limits by at least the guard band w = {lab.guard_band:g}·U, U its expanded "
+                             f"uncertainty (k for about {100 * COVERAGE:g} %); the probability of a false accept is then "
+                             "below 2.5 %. A term dropped by BIC is checked at zero; a term not identified, or a "
+                             "residual the held-out log cannot give, is not verified.")
+        else:
+            report.paragraph(f"Decision rule: simple acceptance (ILAC-G8, w = 0), a value inside its limits passes. "
+                             f"'Uncertain' marks a limit within {UNCERTAIN_Z} σ of the value (its 95 % interval "
+                             "crosses the limit). A term dropped by BIC is checked at zero; a term not identified, or "
+                             "a residual the held-out log cannot give, is not verified, and the verdict is then "
+                             "INCOMPLETE unless a limit failed.")
+        statement = {"PASS": "conforms to", "FAIL": "does not conform to",
+                     "INCOMPLETE": "cannot be stated to conform to"}[check.verdict]
+        report.paragraph(f"Statement of conformity: the item {statement} {Path(check.source).name} under this "
+                         "decision rule.")
     if check is not None and check.verdict == "FAIL" and diagnosis is not None:
         _likely_causes(report, diagnosis.to_json_dict(), [r.quantity for r in check.rows if r.result.startswith("fail")])
         shown["causes"] = diagnosis.identified
 
-    report.heading("Coefficients", new_page=True, anchor="coefficients")
-    header, rows, classes = coefficient_rows(entries, predicted is not None, truth is not None)
-    report.table(header, rows, table_id="summary", classes=classes)
+    report.heading("Coefficients", anchor="coefficients")
+    header, coefficient_table, classes = coefficient_rows(entries, predicted is not None, False, budgets)
+    report.table(header, coefficient_table, table_id="summary", classes=classes)
+    report.paragraph(f"U = k·u is the expanded uncertainty for a coverage of about {100 * COVERAGE:g} %: u combines "
+                     "the fit's standard error (type A)" + (" with the laboratory's type B inputs" if lab else "") +
+                     ", k is the t distribution's at the Welch–Satterthwaite degrees of freedom, and the value is "
+                     "rounded to U's second significant digit. The appendix gives each coefficient's budget.")
     fit = cal.summary
     report.paragraph(f"Significance: the two-sided t test of 'the coefficient is zero'; significant where p < "
                      f"{SIGNIFICANCE:g}. A term that is not significant is consistent with zero at that level. "
@@ -197,7 +289,7 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
                       "weakly and their σ grow together.")
 
     if validation is not None:
-        report.heading("Validation on the held-out logs", new_page=True, anchor="validation")
+        report.heading("Validation on the held-out logs", anchor="validation")
         report.paragraph(f"{validation.source}: {validation.settled_seconds:.0f} s of settled 1 s windows the fit "
                          f"never saw" + (f" ({validation.stepped} window across a temperature step left out)"
                                          if validation.stepped else "") + ".")
@@ -209,7 +301,8 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
         instability = noise["compensated"].get("bias_instability") if noise else None
         if instability is not None and not figures.supported(instability):
             instability = None
-        report.paragraph("σ is the scatter of the held-out windows about their mean. Between logs the bias also "
+        report.paragraph("σ is the standard error of the mean of the held-out windows (their scatter over √n), "
+                         "as in the figures. Between logs the bias also "
                          "wanders by the gyro's bias instability" +
                          (f" (B = {instability['value']:.3g} deg/h on the static log)" if instability else "") +
                          ", which no σ here includes: a bias left of a few B is that wander, not a model error. So is a "
@@ -235,7 +328,7 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
     rate_parts = [windows(to_si(log)) for log in by_kind.get("rate_table", [])]
     significant = {e.term for e in entries if e.significant}
     if rate_parts or by_kind.get("tumble") or by_kind.get("thermal_ramp"):
-        report.heading("The calibration data", new_page=True, anchor="data")
+        report.heading("The calibration data", anchor="data")
     if rate_parts:
         report.figure(figures.sf_vs_temperature(rate_parts, cal), title="Scale factor versus temperature", caption="Scale-factor error of each rate-table run against "
                       "the calibrated model (ppm against °C).")
@@ -255,7 +348,7 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
                       "deg/h) through the thermal ramp; dashed: temperature (°C).")
 
     if noise_png is not None and noise is not None:
-        report.heading("Noise", new_page=True, anchor="noise")
+        report.heading("Noise", anchor="noise")
         summary = noise
         report.figure(noise_png, "Overlapping Allan deviation (deg/s) of the raw and compensated static log, with the "
                       "supported noise terms of the compensated log (± σ) and the 68.3 % confidence band.")
@@ -273,16 +366,64 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
                          "a static log at one temperature compensation removes the constant bias, which the Allan "
                          "deviation does not see: the noise left is the gyro's own.")
         shown["noise"] = summary
-    if paper_figure and device is not None:
-        report.heading("Where the paper's model holds", new_page=True, anchor="paper")
-        png, ours, paper = figures.paper_comparison(device)
-        report.figure(png, "Simulated response to a 20 g step of f_z against tfgyro's steady state and the "
-                      "paper's eq. (12) (docs/physics.md §9).")
-        report.paragraph(f"After the sense mode's ringing the simulation settles at {ours:.3g} deg/h, tfgyro's "
-                         f"prediction, not at the paper's {paper:.3g} deg/h.")
+    if lab is not None:
+        report.heading("Authorised signatory", anchor="signatory")
+        report.table(["", ""], [["name", lab.signatory], ["role", lab.signatory_role],
+                                ["date of issue", issued.date().isoformat()], ["signature", " " * 40]],
+                     table_id="signatory", classes=[["", "text"]] * 4)
+        report.paragraph(f"{RELATES_ONLY} This certificate shall not be reproduced except in full without the "
+                         "written approval of the laboratory.")
+    report.heading("Appendix: uncertainty budgets", anchor="budget")
+    _budgets(report, budgets, lab)
     report.write(out)
+    if truth is not None:
+        shown["simulation_check"] = _simulation_check(Path(out).with_name("simulation_check.html"), cal, entries,
+                                                      device, predicted is not None, paper_figure, number)
     if pdf is not None:
         from .browser import print_pdf
 
         print_pdf(out, pdf)
     return shown
+
+
+RELATES_ONLY = "The results relate only to the item calibrated."
+
+
+def _budgets(report: Report, budgets: dict, lab) -> None:
+    report.paragraph("Each coefficient's standard uncertainty u combines its sources in quadrature (JCGM 100:2008, "
+                     "§5.1.2); a type B input enters through the sensitivity shown, at the calibrated values. ν is "
+                     "the degrees of freedom (type B inputs are stated bounds: ∞); ν_eff is Welch–Satterthwaite's.")
+    rows = []
+    for b in budgets.values():
+        for source, kind, u_i, dof, how in b.rows:
+            rows.append([b.term, source, kind, f"{u_i:.2g}", "∞" if math.isinf(dof) else f"{dof:.0f}", how,
+                         shown_unit(b.unit)])
+        rows.append([b.term, "combined: u; ν_eff; k; U = k·u", "", f"{b.u:.2g}",
+                     "∞" if math.isinf(b.dof) else f"{b.dof:.0f}", f"k = {b.k:.2f}; U = {b.expanded:.2g}",
+                     shown_unit(b.unit)])
+    report.table(["coefficient", "source", "type", "u", "ν", "sensitivity", "unit"], rows, table_id="budget",
+                 classes=[["", "text", "", "", "", "text", ""]] * len(rows))
+    if lab is None:
+        report.paragraph("No laboratory file: no type B input is known, and the budget is the fit's alone.")
+
+
+def _simulation_check(path: Path, cal, entries, device, with_prediction: bool, paper_figure: bool,
+                      number: str | None) -> Path:
+    """Write the simulation check beside the certificate: the truth columns and the paper's model."""
+    title = "Simulation check" + (f" for certificate No. {number}" if number else "")
+    page = Report(title, "simulated data: the campaign's truth beside the identified coefficients; not part of "
+                  "the certificate", header=title, footer="Simulated data only; not a calibration result.")
+    page.heading("Identified against the truth", anchor="truth")
+    header, rows, classes = coefficient_rows(entries, with_prediction, True)
+    page.table(header, rows, table_id="truth", classes=classes)
+    page.paragraph("The truth is the simulated device's own coefficients (physics.predict at the reference "
+                   "conditions); (identified − truth)/σ tests the calibration's σ.")
+    if paper_figure and device is not None:
+        page.heading("Where the paper's model holds", anchor="paper")
+        png, ours, paper = figures.paper_comparison(device)
+        page.figure(png, "Simulated response to a 20 g step of f_z against tfgyro's steady state and the "
+                    "paper's eq. (12) (docs/physics.md §9).")
+        page.paragraph(f"After the sense mode's ringing the simulation settles at {ours:.3g} deg/h, tfgyro's "
+                       f"prediction, not at the paper's {paper:.3g} deg/h.")
+    page.write(path)
+    return path

@@ -196,14 +196,16 @@ class SpecCheck:
         return "PASS"
 
 
-def _judge(limit, value_si: float, sigma_si: float) -> str:
+def _judge(limit, value_si: float, sigma_si: float, guard_si: float | None = None) -> str:
+    if guard_si is not None:   # ILAC-G8 guarded acceptance: inside the limits by the guard band
+        return "pass" if limit.low + guard_si <= value_si <= limit.high - guard_si else "fail"
     inside = not bool(limit.fails([value_si])[0])
     margin = min(abs(value_si - limit.low), abs(value_si - limit.high))
     uncertain = math.isfinite(sigma_si) and sigma_si > 0 and margin < UNCERTAIN_Z * sigma_si
     return ("pass" if inside else "fail") + (" (uncertain)" if uncertain else "")
 
 
-def spec_check(spec, entries: list[Entry], residuals: dict | None) -> SpecCheck:
+def spec_check(spec, entries: list[Entry], residuals: dict | None, guards: dict | None = None) -> SpecCheck:
     """Check a spec's limits against the certificate's coefficients and held-out residuals.
 
     Parameters
@@ -213,6 +215,9 @@ def spec_check(spec, entries: list[Entry], residuals: dict | None) -> SpecCheck:
         From `coefficient_entries`.
     residuals : dict or None
         `Validation.residuals()` (SI), None without a held-out log.
+    guards : dict, optional
+        {term: guard band w, SI}: a coefficient passes only inside its limits by w (ILAC-G8 guarded
+        acceptance); without, simple acceptance.
 
     Returns
     -------
@@ -229,8 +234,10 @@ def spec_check(spec, entries: list[Entry], residuals: dict | None) -> SpecCheck:
         e = by_term[limit.term]
         if e.status == "identified":
             value, sigma = to_si(e.value, e.unit), to_si(e.sigma, e.unit)
-            check.rows.append(SpecRow(limit.term, limit.text(), f"{e.value:.4g} ± {e.sigma:.2g} {e.unit}",
-                                      _judge(limit, value, sigma)))
+            guard = guards.get(limit.term) if guards else None
+            note = f"guard band w = {from_si(guard, e.unit):.2g} {e.unit}" if guard else ""
+            check.rows.append(SpecRow(limit.term, limit.text(), rounded(e.value, e.sigma, e.unit),
+                                      _judge(limit, value, sigma, guard), note))
         elif e.status == "dropped by BIC":
             check.rows.append(SpecRow(limit.term, limit.text(), f"0 {e.unit} (dropped by BIC)", _judge(limit, 0.0, 0.0),
                                       "checked at zero: the data do not resolve it from zero"))

@@ -19,7 +19,8 @@ body { font-family: -apple-system, 'Segoe UI', Roboto, Helvetica, Arial, sans-se
 h1 { font-size: 1.7em; margin-bottom: 0.2em; } h2 { border-bottom: 1px solid #ccc; margin-top: 1.8em; }
 h3 { font-size: 1.05em; margin: 1.2em 0 0.3em; }
 table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.92em; }
-th, td { border: 1px solid #ccc; padding: 3px 8px; text-align: right; vertical-align: top; }
+th, td { border: 1px solid #ccc; padding: 3px 8px; text-align: right; vertical-align: top; white-space: nowrap; }
+td.text, th.text { white-space: normal; }
 th { background: #f2f2f2; } td.name, th.name, td.text { text-align: left; }
 td.text { max-width: 34em; }
 figure { margin: 1em 0; break-inside: avoid; page-break-inside: avoid; }
@@ -36,7 +37,8 @@ td.pass { color: #15803d; } td.fail { color: #b91c1c; font-weight: bold; } td.mu
   section.part.newpage { break-before: page; page-break-before: always; }
   h2 { break-after: avoid; page-break-after: avoid; margin-top: 0.6em; }
   table, tr, figure, img, .verdict { break-inside: avoid; page-break-inside: avoid; }
-  figure img { max-height: 215mm; width: auto; }
+  figure img { max-height: 112mm; width: auto; }
+  figure.tall img { max-height: 235mm; }
   table { font-size: 8.5pt; }
 }
 """
@@ -71,11 +73,22 @@ def figure_png(fig, dpi: int = 110) -> bytes:
     return buffer.getvalue()
 
 
-class Report:
-    """An HTML report under construction: sections of headings, paragraphs, tables and figures."""
+def _css_text(text: str) -> str:
+    """``text`` as a CSS string literal (no '<': the style element ends at '</style')."""
+    escaped = text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", " ").replace("<", "\\3c ")
+    return f'"{escaped}"'
 
-    def __init__(self, title: str, subtitle: str = ""):
+
+class Report:
+    """An HTML report under construction: sections of headings, paragraphs, tables and figures.
+
+    ``header`` and ``footer`` stand on every printed page (CSS page margin boxes), the footer beside
+    "page x of y".
+    """
+
+    def __init__(self, title: str, subtitle: str = "", header: str = "", footer: str = ""):
         self.title, self.subtitle = title, subtitle
+        self.header, self.footer = header, footer
         self.parts: list[str] = []
         self.top: list[str] = []
 
@@ -105,11 +118,12 @@ class Report:
                                           for i, c in enumerate(row)) + "</tr>" for r, row in enumerate(rows))
         self.parts.append(f"<table{ident}><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
 
-    def figure(self, png: bytes, caption: str, title: str = "") -> None:
-        """Add a PNG figure with its caption, embedded; a title stays on its page with it."""
+    def figure(self, png: bytes, caption: str, title: str = "", tall: bool = False) -> None:
+        """Add a PNG figure with its caption, embedded; a title stays on its page with it; ``tall``: a grid of panels, a page high on paper."""
         data = base64.b64encode(png).decode("ascii")
         head = f"<h3>{html.escape(title)}</h3>" if title else ""
-        self.parts.append(f'<figure>{head}<img alt="{html.escape(caption)}" src="data:image/png;base64,{data}">'
+        kind = ' class="tall"' if tall else ""
+        self.parts.append(f'<figure{kind}>{head}<img alt="{html.escape(caption)}" src="data:image/png;base64,{data}">'
                           f"<figcaption>{html.escape(caption)}</figcaption></figure>")
 
     def write(self, path: str | Path) -> None:
@@ -117,8 +131,12 @@ class Report:
         body = "".join(self.parts)
         body = (body[len("</section>"):] if body.startswith("</section>") else '<section class="part">' + body) \
             + "</section>"
+        margins = ("@page { @top-left { content: " + _css_text(self.header or self.title) + "; font-size: 7.5pt; "
+                   "color: #555; } @bottom-left { content: " + _css_text(self.footer) + "; font-size: 7.5pt; "
+                   "color: #555; } @bottom-right { content: \"page \" counter(page) \" of \" counter(pages); "
+                   "font-size: 7.5pt; color: #555; } }")
         page = (f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>{html.escape(self.title)}</title>'
-                f"<style>{STYLE}</style></head><body><h1>{html.escape(self.title)}</h1>"
+                f"<style>{STYLE}{margins}</style></head><body><h1>{html.escape(self.title)}</h1>"
                 f'<p class="meta">{html.escape(self.subtitle)}</p>' + "".join(self.top) + body + LOAD_CHECK +
                 "</body></html>\n")
         with atomic_path(Path(path)) as tmp:

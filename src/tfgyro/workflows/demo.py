@@ -14,6 +14,7 @@ from pathlib import Path
 
 from ..calib.procedure import calibrate
 from ..report.build import build_report
+from ..report.lab import example_lab_file, load_lab
 from ..report.spec import load_spec, unit_spec_file
 from ..sim import labtests, simulate
 from .campaign import run_campaign
@@ -21,6 +22,8 @@ from .campaign import run_campaign
 __all__ = ["DemoResult", "run_demo", "STATIC_SEED_OFFSET"]
 
 STATIC_SEED_OFFSET = 99
+DEMO_SERIAL = "SIM"
+"""The demo unit's serial number: SIM-<seed>, a simulated unit's."""
 """The static run is simulated with seed ``1000·seed + 99``, apart from the campaign's logs."""
 
 
@@ -88,7 +91,8 @@ def run_demo(device, folder: str | Path, seed: int = 0, quick: bool = False, say
     report = folder / "report.html"
     pdf = folder / "report.pdf" if _can_print() else None
     shown = build_report(report, cal, campaign.fit_logs + campaign.heldout_logs, device, campaign.truth, static_comp,
-                         spec=load_spec(unit_spec_file()), pdf=pdf)
+                         spec=load_spec(unit_spec_file()), pdf=pdf, serial=f"{DEMO_SERIAL}-{seed:04d}",
+                         lab=load_lab(example_lab_file()))
     if pdf is None:
         say("report.pdf not written: headless Chromium is needed to print it (Debian: apt-get install chromium)")
     return DemoResult(report, cal_path, logs_dir, shown, pdf)
