@@ -93,7 +93,9 @@ def coefficient_rows(entries, with_prediction: bool, with_truth: bool, budgets: 
 
 
 def _split(text: str) -> tuple[str, str]:
-    """``"v ± u"`` or ``"(v ± u)e-05"`` → (v, u), each with its power of ten."""
+    """``"v ± u"`` or ``"(v ± u)e-05"`` → (v, u), each with its power of ten; a value without σ → (v, "—")."""
+    if " ± " not in text:
+        return text, "—"
     if text.startswith("("):
         inner, power = text[1:].split(")", 1)
         v, u = inner.split(" ± ")
@@ -247,7 +249,8 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
     if check is not None:
         report.heading("Specification", anchor="specification")
         report.table(["quantity", "limit", "found", "result", "note"],
-                     [[r.quantity, r.limit, r.value, r.result, r.note] for r in check.rows], table_id="spec",
+                     [[r.quantity, shown_unit(r.limit), shown_unit(r.value), r.result, shown_unit(r.note)]
+                      for r in check.rows], table_id="spec",
                      classes=[["", "", "", "fail" if r.result.startswith("fail") else
                                ("muted" if r.result == "not verified" else "pass"), "text"] for r in check.rows])
         if lab is not None and lab.guard_band > 0:
@@ -294,7 +297,7 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
                          f"never saw" + (f" ({validation.stepped} window across a temperature step left out)"
                                          if validation.stepped else "") + ".")
         report.table(["temperature", "bias before (deg/h)", "bias after (deg/h)", "± σ (deg/h)"],
-                     [[f"{t:g} °C", f"{b:.4g}", f"{a:.3g}", f"{s:.2g}"] for t, b, a, s in validation.bias],
+                     [[f"{t:g} °C", f"{b:.4g}", *_split(rounded(a, s))] for t, b, a, s in validation.bias],
                      table_id="heldout-bias")
         report.figure(figures.heldout_bias(validation), "Bias at rest over the held-out temperatures, before and "
                       "after compensation (deg/h; after with the standard error of its mean).")
@@ -308,7 +311,7 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
                          ", which no σ here includes: a bias left of a few B is that wander, not a model error. So is a "
                          "scale-factor residual at a low rate, taken from two directions recorded apart.")
         report.table(["temperature", "|rate| (deg/s)", "SF residual before (ppm)", "after (ppm)", "± σ (ppm)"],
-                     [[f"{t:g} °C", f"{r:g}", f"{b:.4g}", f"{a:.3g}", f"{s:.2g}"]
+                     [[f"{t:g} °C", f"{r:g}", f"{b:.4g}", *_split(rounded(a, s))]
                       for t, r, b, a, s in validation.scale_factor], table_id="heldout-sf")
         report.figure(figures.heldout_scale_factor(validation), "Scale-factor residual after compensation against "
                       "rate at each held-out temperature (ppm, from the pair of directions).")
