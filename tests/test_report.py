@@ -146,8 +146,8 @@ def test_the_pdf_is_a4_with_every_section_a_header_and_page_x_of_y_on_each_page_
     for k, sheet in enumerate(sheets, 1):
         assert f"page {k} of {pages}" in sheet and number in sheet.splitlines()[0], k
         assert "The results relate only to the item calibrated." in sheet, k
-    # no number broken across lines: no line ends inside a number or its exponent
-    broken = [line for line in text.splitlines() if re.search(r"(\d[eE][-+]?|\d\.|±)\s*$", line)]
+    # no number broken across lines: no number's exponent or decimal point, and no ±, before a break or a gap
+    broken = [line for line in text.splitlines() if re.search(r"(\d[eE][-+]?|\d\.|±)(\s{2,}|\s*$)", line)]
     assert not broken, broken[:3]
     # each figure is one image on one page: a figure split across pages would be one image on two
     listing = subprocess.run(["pdfimages", "-list", str(pdf)], capture_output=True, text=True, check=True).stdout

@@ -231,7 +231,8 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
     report.table(["field", "value"], identity, table_id="identity", classes=[["", "text"]] * len(identity))
     report.heading("Method and conditions", anchor="conditions")
     if lab is not None:
-        report.paragraph(f"Method: {lab.method}.")
+        own = cal.summary.get("method")
+        report.paragraph(f"Method: {lab.method}." + (f" This calibration's fit: {own}." if own else ""))
         report.paragraph(f"Environmental conditions: {lab.environment}.")
     report.table(["log", "test", "duration", "rates", "temperature", "f_x", "f_z", "sample rate", "origin"],
                  condition_rows(logs), table_id="conditions")
@@ -396,16 +397,18 @@ def _budgets(report: Report, budgets: dict, lab) -> None:
     report.paragraph("Each coefficient's standard uncertainty u combines its sources in quadrature (JCGM 100:2008, "
                      "§5.1.2); a type B input enters through the sensitivity shown, at the calibrated values. ν is "
                      "the degrees of freedom (type B inputs are stated bounds: ∞); ν_eff is Welch–Satterthwaite's.")
-    rows = []
+    rows, classes = [], []
     for b in budgets.values():
         for source, kind, u_i, dof, how in b.rows:
             rows.append([b.term, source, kind, f"{u_i:.2g}", "∞" if math.isinf(dof) else f"{dof:.0f}", how,
                          shown_unit(b.unit)])
-        rows.append([b.term, "combined: u; ν_eff; k; U = k·u", "", f"{b.u:.2g}",
-                     "∞" if math.isinf(b.dof) else f"{b.dof:.0f}", f"k = {b.k:.2f}; U = {b.expanded:.2g}",
+            classes.append(["", "text", "", "", "", "text", ""])
+        rows.append([b.term, "combined: u, ν_eff; k and U = k·u", "", f"{b.u:.2g}",
+                     "∞" if math.isinf(b.dof) else f"{b.dof:.0f}", f"k = {b.k:.2f}, U = {b.expanded:.2g}",
                      shown_unit(b.unit)])
+        classes.append(["", "text", "", "", "", "", ""])      # k and U never wrap
     report.table(["coefficient", "source", "type", "u", "ν", "sensitivity", "unit"], rows, table_id="budget",
-                 classes=[["", "text", "", "", "", "text", ""]] * len(rows))
+                 classes=classes)
     if lab is None:
         report.paragraph("No laboratory file: no type B input is known, and the budget is the fit's alone.")
 

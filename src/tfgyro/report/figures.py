@@ -26,6 +26,11 @@ LEGEND = 8.5
 """Legend font size, pt: readable on paper at the figures' print width."""
 
 
+def outside_legend(ax) -> None:
+    """Put an axes' legend beside it, on the right, where it hides no point."""
+    ax.legend(fontsize=LEGEND, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+
+
 def sf_vs_temperature(parts, cal):
     """Return each rate-table run's scale-factor error against the calibrated model over temperature (PNG)."""
     plt = pyplot()
@@ -46,7 +51,7 @@ def sf_vs_temperature(parts, cal):
     ax.set_xlabel("temperature (°C)")
     ax.set_ylabel("scale-factor error (ppm)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=LEGEND)
+    outside_legend(ax)
     return figure_png(fig)
 
 
@@ -73,7 +78,7 @@ def bias_vs_f(tumble, cal, significant: set) -> tuple[bytes, list]:
         ax.set_xlabel(f"{label} (g)")
         ax.set_ylabel("bias (deg/h)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=LEGEND)
+        outside_legend(ax)
     if drawn:
         fx, fz = np.meshgrid(np.linspace(-6, 6, 61), np.linspace(-6, 6, 61))
         only = {t: c[t] for t in drawn}
@@ -103,7 +108,7 @@ def before_after(parts, cal, title):
     ax.set_yscale("symlog", linthresh=10.0)
     ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=LEGEND)
+    outside_legend(ax)
     return figure_png(fig)
 
 
@@ -124,7 +129,7 @@ def ramp(ramp_log, cal):
     ax.set_xlabel("time (min)")
     ax.set_ylabel("output − true rate, 1 s means (deg/h)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=LEGEND, loc="upper left")
+    outside_legend(ax)
     return figure_png(fig)
 
 
@@ -157,7 +162,7 @@ def allan(raw, comp, fs):
     high = np.nanmax(np.concatenate([a.high, r.deviation]))
     ax.set_xlim(a.result.tau[0] / 1.3, a.result.tau[-1] * 1.3)
     ax.set_ylim(low / 1.6, high * 1.6)
-    ax.legend(fontsize=LEGEND, loc="lower left")
+    outside_legend(ax)
     ax.set_title("Allan deviation of the static log", fontsize=9)
     return figure_png(fig), summary
 
@@ -182,7 +187,7 @@ def paper_comparison(device):
     ax.set_xlabel("time after a 20 g step of f_z (s)")
     ax.set_ylabel("output change (deg/h)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=LEGEND)
+    outside_legend(ax)
     return figure_png(fig), ours, paper
 
 
@@ -225,7 +230,7 @@ def heldout_bias(validation) -> bytes:
     for ax in (left, right):
         ax.set_xlabel("temperature (°C)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=LEGEND)
+        outside_legend(ax)
     fig.suptitle("held-out log: bias at rest over temperature", fontsize=9)
     return figure_png(fig)
 
@@ -243,6 +248,6 @@ def heldout_scale_factor(validation) -> bytes:
     ax.set_xlabel("|rate| (deg/s)")
     ax.set_ylabel("scale-factor residual after compensation (ppm)")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=LEGEND)
+    outside_legend(ax)
     ax.set_title("held-out log: scale-factor residual", fontsize=9)
     return figure_png(fig)

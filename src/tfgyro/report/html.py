@@ -20,7 +20,7 @@ h1 { font-size: 1.7em; margin-bottom: 0.2em; } h2 { border-bottom: 1px solid #cc
 h3 { font-size: 1.05em; margin: 1.2em 0 0.3em; }
 table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.92em; }
 th, td { border: 1px solid #ccc; padding: 3px 8px; text-align: right; vertical-align: top; white-space: nowrap; }
-td.text, th.text { white-space: normal; }
+td.text, th.text { white-space: normal; overflow-wrap: anywhere; }
 th { background: #f2f2f2; } td.name, th.name, td.text { text-align: left; }
 td.text { max-width: 34em; }
 figure { margin: 1em 0; break-inside: avoid; page-break-inside: avoid; }
@@ -68,7 +68,7 @@ def figure_png(fig, dpi: int = 110) -> bytes:
     import matplotlib.pyplot as plt
 
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi)
+    fig.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")   # a legend beside the axes stays in
     plt.close(fig)
     return buffer.getvalue()
 
