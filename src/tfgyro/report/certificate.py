@@ -137,7 +137,7 @@ def identity_rows(cal, device=None, serial: str | None = None, now: datetime | N
             value, unit = p["value"], p["unit"]
             if key in FIELD_PARAMETER_UNITS:
                 value, unit = from_si(value, FIELD_PARAMETER_UNITS[key]), FIELD_PARAMETER_UNITS[key]
-            rows.append([f"device: {key.replace('_', ' ')}", f"{value:.4g}" + ("" if unit == "1" else f" {unit}")])
+            rows.append([f"device: {key.replace('_', ' ')}", f"{value:.6g}" + ("" if unit == "1" else f" {unit}")])
     return rows
 
 
