@@ -16,8 +16,35 @@ REPR_LIMIT = 300
 """Characters a repr stays under."""
 
 
+def rounded_parts(value: float, sigma: float | None = None) -> tuple[str, str]:
+    """Return ``(value, sigma)`` as texts, the value rounded to σ's second significant digit.
+
+    Where σ is below 1e-3 or at 1e5 and above, both carry a shared power of ten (``"0.1e-05"``,
+    ``"7.0e-05"``). Without a σ (or with a σ of 0) the value has six significant digits and σ is "—".
+
+    Examples
+    --------
+    >>> rounded_parts(-311.672, 2.83)
+    ('-311.7', '2.8')
+    >>> rounded_parts(1.36e-6, 7e-5)
+    ('0.1e-05', '7.0e-05')
+    """
+    if not math.isfinite(value):
+        return f"{value}", "—"
+    if sigma is None or not math.isfinite(sigma) or sigma <= 0:
+        return f"{value:.6g}", "—"
+    place = math.floor(math.log10(sigma)) - 1          # the σ's second significant digit
+    if 1e-3 <= sigma < 1e5:
+        decimals = max(0, -place)
+        step = 10.0 ** place
+        return f"{round(value / step) * step:.{decimals}f}", f"{round(sigma / step) * step:.{decimals}f}"
+    power = place + 1
+    scale = 10.0 ** power
+    return f"{value / scale:.1f}e{power:+03d}", f"{sigma / scale:.1f}e{power:+03d}"
+
+
 def rounded(value: float, sigma: float | None = None, unit: str = "") -> str:
-    """Return ``value ± sigma unit`` with the value rounded to σ's second significant digit.
+    """Return ``value ± sigma unit`` with the value rounded to σ's second significant digit (`rounded_parts`).
 
     Parameters
     ----------
@@ -45,18 +72,13 @@ def rounded(value: float, sigma: float | None = None, unit: str = "") -> str:
     '(0.1 ± 7.0)e-05'
     """
     tail = f" {unit}" if unit else ""
-    if not math.isfinite(value):
-        return f"{value}{tail}"
-    if sigma is None or not math.isfinite(sigma) or sigma <= 0:
-        return f"{value:.6g}{tail}"
-    place = math.floor(math.log10(sigma)) - 1          # the σ's second significant digit
-    if 1e-3 <= sigma < 1e5:
-        decimals = max(0, -place)
-        step = 10.0 ** place
-        return f"{round(value / step) * step:.{decimals}f} ± {round(sigma / step) * step:.{decimals}f}{tail}"
-    power = place + 1
-    scale = 10.0 ** power
-    return f"({value / scale:.1f} ± {sigma / scale:.1f})e{power:+03d}{tail}"
+    shown, spread = rounded_parts(value, sigma)
+    if spread == "—":
+        return f"{shown}{tail}"
+    if "e" in spread:
+        power = spread[spread.index("e"):]
+        return f"({shown.removesuffix(power)} ± {spread.removesuffix(power)}){power}{tail}"
+    return f"{shown} ± {spread}{tail}"
 
 
 def rounded_interval(low: float, high: float, sigma: float) -> str:
@@ -69,13 +91,7 @@ def rounded_interval(low: float, high: float, sigma: float) -> str:
     >>> rounded_interval(-0.00198, 0.00194, 0.001)
     '[-0.0020, 0.0019]'
     """
-    def one(value):
-        text = rounded(value, sigma)
-        if text.startswith("("):   # a shared power of ten: (v ± s)e±p
-            mantissa, power = text[1:].split(")", 1)
-            return f"{mantissa.split(' ± ')[0]}{power}"
-        return text.split(" ± ")[0]
-    return f"[{one(low)}, {one(high)}]"
+    return f"[{rounded_parts(low, sigma)[0]}, {rounded_parts(high, sigma)[0]}]"
 
 
 def shown_unit(unit: str) -> str:

@@ -170,8 +170,7 @@ def posteriors(model: CoefficientModel, observations: list[Observation], seeds: 
         misfit = w @ (values[i, r] - o.values)
         chi2 = float(misfit @ misfit)
         dof = len(r) - float(np.trace(np.eye(p) - r_inv @ covariances[i]))
-        log_post = (-0.5 * np.sum(((predicted[i][:, r] - o.values) @ w.T) ** 2, axis=1)
-                    - 0.5 * np.sum((draws[i] @ prior.T) ** 2, axis=1))
+        log_post = _log_density(predicted[i][:, r], draws[i], o.values, w, prior)
         out.append(_checked(model, o, modes[i], covariances[i], draws[i], log_post, slope[i][r], chi2, dof,
                             seeds[i]))
     return out
@@ -222,10 +221,13 @@ def _weights(log_ratio: np.ndarray, draws: np.ndarray) -> tuple[np.ndarray, floa
 def log_posterior(model: CoefficientModel, observation: Observation, z: np.ndarray) -> np.ndarray:
     """Unnormalised log posterior of the scores ``z`` (n, p) given one observation, (n,)."""
     rows = [model.terms.index(t) for t in observation.terms]
-    white = observation.whitening()
     prior = np.linalg.inv(np.linalg.cholesky(model.tolerances.correlation))
-    misfit = (model(z)[:, rows] - observation.values) @ white.T
-    return -0.5 * np.sum(misfit**2, axis=1) - 0.5 * np.sum((z @ prior.T) ** 2, axis=1)
+    return _log_density(model(z)[:, rows], z, observation.values, observation.whitening(), prior)
+
+
+def _log_density(predicted: np.ndarray, z: np.ndarray, values, white, prior) -> np.ndarray:
+    """−½|W (f(z) − y)|² − ½|L_R⁻¹ z|² of each row: the log posterior up to its constant."""
+    return -0.5 * np.sum(((predicted - values) @ white.T) ** 2, axis=1) - 0.5 * np.sum((z @ prior.T) ** 2, axis=1)
 
 
 def _weighted_quantile(values: np.ndarray, weights: np.ndarray, q: float) -> float:

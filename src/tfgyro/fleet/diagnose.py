@@ -174,15 +174,8 @@ def diagnose_units(model: CoefficientModel, observations: list, seeds: list) -> 
     -------
     list of Diagnosis
     """
-    import numba
-
-    threads = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        return [explain(model, o, post) for o, post in zip(observations, posteriors(model, observations, seeds),
-                                                           strict=True)]
-    finally:
-        numba.set_num_threads(threads)
+    return [explain(model, o, post) for o, post in zip(observations, posteriors(model, observations, seeds),
+                                                       strict=True)]
 
 
 def lot_shift(units: list[Diagnosis], model: CoefficientModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

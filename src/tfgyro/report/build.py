@@ -29,7 +29,7 @@ from .. import physics
 from .._version import __version__
 from ..calib.logs import to_si
 from ..calib.windows import windows
-from ..display import rounded, shown_unit
+from ..display import rounded_parts, shown_unit
 from ..units import to_si as to_si_field
 from . import figures
 from .certificate import (
@@ -72,7 +72,7 @@ def coefficient_rows(entries, with_prediction: bool, with_truth: bool, budgets: 
             flag = f"{'yes' if e.significant else 'no'}, {p}" if math.isfinite(e.p_value) else "p not recorded"
             if budgets:
                 b = budgets[e.term]
-                value_text, u_text = _split(rounded(e.value, b.expanded))
+                value_text, u_text = rounded_parts(e.value, b.expanded)
                 numbers = [value_text, u_text, f"{b.k:.2f}"]
             else:
                 numbers = [_number(e.value, ".6g"), _number(e.sigma, ".3g")]
@@ -90,18 +90,6 @@ def coefficient_rows(entries, with_prediction: bool, with_truth: bool, budgets: 
         rows.append(row)
         classes.append(cells)
     return header, rows, classes
-
-
-def _split(text: str) -> tuple[str, str]:
-    """``"v ± u"`` or ``"(v ± u)e-05"`` → (v, u), each with its power of ten; a value without σ → (v, "—")."""
-    if " ± " not in text:
-        return text, "—"
-    if text.startswith("("):
-        inner, power = text[1:].split(")", 1)
-        v, u = inner.split(" ± ")
-        return f"{v}{power}", f"{u}{power}"
-    v, u = text.split(" ± ")
-    return v, u
 
 
 def _noise(static):
@@ -298,7 +286,7 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
                          f"never saw" + (f" ({validation.stepped} window across a temperature step left out)"
                                          if validation.stepped else "") + ".")
         report.table(["temperature", "bias before (deg/h)", "bias after (deg/h)", "± σ (deg/h)"],
-                     [[f"{t:g} °C", f"{b:.4g}", *_split(rounded(a, s))] for t, b, a, s in validation.bias],
+                     [[f"{t:g} °C", f"{b:.4g}", *rounded_parts(a, s)] for t, b, a, s in validation.bias],
                      table_id="heldout-bias")
         report.figure(figures.heldout_bias(validation), "Bias at rest over the held-out temperatures, before and "
                       "after compensation (deg/h; after with the standard error of its mean).")
@@ -312,7 +300,7 @@ def build_report(out, cal, logs=(), device=None, truth=None, static=None, paper_
                          ", which no σ here includes: a bias left of a few B is that wander, not a model error. So is a "
                          "scale-factor residual at a low rate, taken from two directions recorded apart.")
         report.table(["temperature", "|rate| (deg/s)", "SF residual before (ppm)", "after (ppm)", "± σ (ppm)"],
-                     [[f"{t:g} °C", f"{r:g}", f"{b:.4g}", *_split(rounded(a, s))]
+                     [[f"{t:g} °C", f"{r:g}", f"{b:.4g}", *rounded_parts(a, s)]
                       for t, r, b, a, s in validation.scale_factor], table_id="heldout-sf")
         report.figure(figures.heldout_scale_factor(validation), "Scale-factor residual after compensation against "
                       "rate at each held-out temperature (ppm, from the pair of directions).")
